@@ -1,0 +1,178 @@
+# mocapd - GNU Makefile. Objects under $(BUILD)/, binaries in $(BUILD)/bin/.
+#
+#   make deps    install the Debian packages that are missing (as root)
+#   make         build everything (default: all)
+#   make test    deps, build, run every test: one "N passed, N failed" line
+#   make demo    deps, build, run the daemon on the simulated rig for ~10 s
+#   make bench   deps, build, run the benchmarks
+#   make asan    ASan+UBSan build under build/asan and its test run
+#   make fuzz    run each fuzz target longer than make test does
+#   make install PREFIX=/usr DESTDIR=/tmp/stage
+#   make clean
+
+PREFIX ?= /usr/local
+DESTDIR ?=
+BUILD ?= build
+SAN ?=
+
+CC ?= gcc
+CXX ?= g++
+PKG_CONFIG ?= pkg-config
+# The lcm-gen that matches the liblcm we link (pip's lcm puts another on PATH).
+LCM_GEN ?= $(shell $(PKG_CONFIG) --variable=prefix lcm 2>/dev/null || echo /usr)/bin/lcm-gen
+
+# Every dependency comes through pkg-config.
+PKGS := lcm glib-2.0 inih libsystemd opencv4 eigen3 flann liblz4 libgpiod \
+	libusb-1.0 libfreenect libopenni2
+
+WARN := -Wall -Wextra -Werror -Wshadow -Wpointer-arith -Wcast-qual \
+	-Wsign-compare -Wno-unused-parameter
+CWARN := $(WARN) -Wstrict-prototypes -Wmissing-prototypes
+OPT := -O2 -g -fstack-protector-strong -fno-strict-aliasing
+ifeq ($(SAN),1)
+OPT := -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer \
+	-fno-sanitize-recover=undefined
+SANLD := -fsanitize=address,undefined
+endif
+
+# -isystem: third-party headers are not ours to warn about.
+PKG_CFLAGS = $(patsubst -I%,-isystem %,$(shell $(PKG_CONFIG) --cflags $(PKGS) 2>/dev/null))
+PKG_LIBS = $(shell $(PKG_CONFIG) --libs $(PKGS) 2>/dev/null) -llz4
+
+GEN := $(BUILD)/gen
+CPPFLAGS += -I. -I$(GEN) -D_GNU_SOURCE -DMOCAP_PREFIX='"$(PREFIX)"' -MMD -MP
+CFLAGS := -std=c11 $(CWARN) $(OPT)
+CXXFLAGS := -std=c++17 $(WARN) $(OPT) -fvisibility=hidden
+LDFLAGS += $(SANLD) -pthread
+LDLIBS = $(PKG_LIBS) -lm -ldl
+
+# Sources, by directory. main.c and the tools are programs, the rest is
+# the library every program and test links.
+LCM_TYPES := $(wildcard lcm_types/*.lcm)
+GEN_C := $(patsubst lcm_types/%.lcm,$(GEN)/mocap_%.c,$(LCM_TYPES))
+LIB_C := $(filter-out daemon/main.c,$(wildcard daemon/*.c)) \
+	$(wildcard drivers/*.c drivers/*/*.c)
+LIB_CXX := $(wildcard fusion/*.cpp)
+TOOL_SRC := $(wildcard tools/*.c tools/*.cpp)
+TEST_SRC := $(wildcard tests/*/test_*.c tests/*/test_*.cpp)
+FUZZ_SRC := $(wildcard tests/fuzz/fuzz_*.c)
+BENCH_SRC := $(wildcard tests/bench/bench_*.c tests/bench/bench_*.cpp)
+
+obj = $(patsubst %,$(BUILD)/obj/%.o,$(1))
+LIB_OBJ := $(call obj,$(LIB_C) $(LIB_CXX)) $(GEN_C:%.c=%.o)
+LIB := $(BUILD)/libmocap.a
+TOOLS := $(foreach t,$(TOOL_SRC),$(BUILD)/bin/$(subst _,-,$(basename $(notdir $(t)))))
+TESTS := $(foreach t,$(TEST_SRC),$(BUILD)/tests/$(basename $(t:tests/%=%)))
+FUZZ := $(foreach t,$(FUZZ_SRC),$(BUILD)/fuzz/$(basename $(notdir $(t))))
+BENCH := $(foreach t,$(BENCH_SRC),$(BUILD)/bench/$(basename $(notdir $(t))))
+SHIM := $(BUILD)/lib/malloc_count.so
+FACE := $(BUILD)/share/face.ppm
+
+.PHONY: all deps test demo bench asan fuzz install clean check
+all: $(BUILD)/bin/mocapd $(TOOLS) $(SHIM) $(FACE)
+
+deps:
+	@sh tools/deps.sh
+
+# lcm-gen output is generated here, never committed.
+$(GEN)/.stamp: $(LCM_TYPES)
+	@mkdir -p $(GEN)
+	$(LCM_GEN) -c --c-cpath $(GEN) --c-hpath $(GEN) $(LCM_TYPES)
+	@touch $@
+$(GEN_C): $(GEN)/.stamp
+$(GEN)/%.o: $(GEN)/%.c
+	$(CC) $(CPPFLAGS) $(PKG_CFLAGS) -std=c11 $(OPT) -c $< -o $@
+
+$(BUILD)/obj/%.c.o: %.c | $(GEN)/.stamp
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(PKG_CFLAGS) $(CFLAGS) -c $< -o $@
+$(BUILD)/obj/%.cpp.o: %.cpp | $(GEN)/.stamp
+	@mkdir -p $(dir $@)
+	$(CXX) $(CPPFLAGS) $(PKG_CFLAGS) $(CXXFLAGS) -c $< -o $@
+
+$(LIB): $(LIB_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(BUILD)/bin/mocapd: $(call obj,daemon/main.c) $(LIB)
+	@mkdir -p $(dir $@)
+	$(CXX) $(LDFLAGS) $^ $(LDLIBS) -o $@
+
+define tool_rule
+$(BUILD)/bin/$(subst _,-,$(basename $(notdir $(1)))): $(call obj,$(1)) $(LIB)
+	@mkdir -p $$(dir $$@)
+	$$(CXX) $$(LDFLAGS) $$^ $$(LDLIBS) -o $$@
+endef
+$(foreach t,$(TOOL_SRC),$(eval $(call tool_rule,$(t))))
+
+define test_rule
+$(BUILD)/tests/$(basename $(1:tests/%=%)): $(call obj,$(1)) $(LIB)
+	@mkdir -p $$(dir $$@)
+	$$(CXX) $$(LDFLAGS) $$^ $$(LDLIBS) -o $$@
+endef
+$(foreach t,$(TEST_SRC),$(eval $(call test_rule,$(t))))
+
+define bench_rule
+$(BUILD)/bench/$(basename $(notdir $(1))): $(call obj,$(1)) $(LIB)
+	@mkdir -p $$(dir $$@)
+	$$(CXX) $$(LDFLAGS) $$^ $$(LDLIBS) -o $$@
+endef
+$(foreach t,$(BENCH_SRC),$(eval $(call bench_rule,$(t))))
+
+# Fuzz targets: a libFuzzer-style entry point driven by a small main of ours
+# (fixed iteration count in make test, longer in make fuzz).
+define fuzz_rule
+$(BUILD)/fuzz/$(basename $(notdir $(1))): $(call obj,$(1)) $(call obj,tests/fuzz/driver.c) $(LIB)
+	@mkdir -p $$(dir $$@)
+	$$(CXX) $$(LDFLAGS) $$^ $$(LDLIBS) -o $$@
+endef
+$(foreach t,$(FUZZ_SRC),$(eval $(call fuzz_rule,$(t))))
+
+# The malloc-counting LD_PRELOAD shim of the zero-allocation test.
+$(SHIM): tests/shim/malloc_count.c
+	@mkdir -p $(dir $@)
+	$(CC) -std=c11 -O2 -g -fPIC -shared -D_GNU_SOURCE $(WARN) $< -o $@ -ldl
+
+# The simulator's face: a real photograph (opencv-doc), cut around the face
+# that the real frontal cascade finds in it.
+$(FACE): $(BUILD)/bin/mocap-mkface
+	@mkdir -p $(dir $@)
+	$(BUILD)/bin/mocap-mkface /usr/share/doc/opencv-doc/examples/data/messi5.jpg $@
+
+test: deps
+	$(MAKE) all-tests
+	BUILD=$(BUILD) bash tests/run.sh
+check: test
+
+.PHONY: all-tests
+all-tests: all $(TESTS) $(FUZZ)
+
+demo: deps
+	$(MAKE) all
+	BUILD=$(BUILD) bash tools/demo.sh
+
+bench: deps
+	$(MAKE) all $(BENCH)
+	BUILD=$(BUILD) bash tools/bench.sh
+
+asan: deps
+	$(MAKE) BUILD=build/asan SAN=1 all-tests
+	BUILD=build/asan ASAN_OPTIONS=detect_leaks=1 bash tests/run.sh
+
+fuzz: deps
+	$(MAKE) all-tests
+	for f in $(FUZZ); do FUZZ_RUNS=200000 $$f tests/fuzz/corpus || exit 1; done
+
+install: all
+	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/mocapd \
+		$(DESTDIR)$(PREFIX)/share/mocapd/lcm_types $(DESTDIR)/etc/mocapd
+	install -m 0755 $(BUILD)/bin/mocapd $(TOOLS) $(DESTDIR)$(PREFIX)/bin/
+	install -m 0644 $(FACE) $(DESTDIR)$(PREFIX)/share/mocapd/
+	install -m 0644 $(LCM_TYPES) $(DESTDIR)$(PREFIX)/share/mocapd/lcm_types/
+	install -m 0644 etc/mocapd.conf $(DESTDIR)/etc/mocapd/mocapd.conf
+	[ ! -d systemd ] || sh tools/install-systemd.sh "$(DESTDIR)" "$(PREFIX)"
+
+clean:
+	rm -rf $(BUILD)
+
+-include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)

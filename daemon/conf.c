@@ -1,0 +1,326 @@
+/*
+ * conf.c - see conf.h.
+ *
+ * inih gives no line numbers unless built with INI_HANDLER_LINENO, which
+ * Debian's is not: we feed it through ini_parse_stream() with a reader that
+ * counts lines, so every error can name its line.
+ */
+#include "conf.h"
+
+#include <errno.h>
+#include <ini.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../drivers/source.h"
+#include "log.h"
+
+struct parse {
+	struct conf *c;
+	const char *name;
+	int line;
+	int failed;
+	char *err;
+	size_t errlen;
+	/* reader state */
+	FILE *f;
+	const char *text;
+};
+
+static void set_err(struct parse *p, const char *section, const char *key,
+		    const char *value, const char *fmt, ...)
+	__attribute__((format(printf, 5, 6)));
+
+static void set_err(struct parse *p, const char *section, const char *key,
+		    const char *value, const char *fmt, ...)
+{
+	char what[256];
+	va_list ap;
+
+	if (p->failed)
+		return;
+	p->failed = 1;
+	va_start(ap, fmt);
+	vsnprintf(what, sizeof(what), fmt, ap);
+	va_end(ap);
+	snprintf(p->err, p->errlen, "%s:%d: [%s] %s = '%s': %s", p->name,
+		 p->line, section, key, value, what);
+}
+
+static int parse_int(const char *v, long lo, long hi, long *out)
+{
+	char *end;
+	long n;
+
+	errno = 0;
+	n = strtol(v, &end, 10);
+	if (errno || end == v || *end || n < lo || n > hi)
+		return -EINVAL;
+	*out = n;
+	return 0;
+}
+
+static int parse_double(const char *v, double lo, double hi, double *out)
+{
+	char *end;
+	double d;
+
+	errno = 0;
+	d = strtod(v, &end);
+	if (errno || end == v || *end || !isfinite(d) || d < lo || d > hi)
+		return -EINVAL;
+	*out = d;
+	return 0;
+}
+
+static int parse_bool(const char *v, int *out)
+{
+	if (!strcmp(v, "1") || !strcmp(v, "yes") || !strcmp(v, "true") ||
+	    !strcmp(v, "on"))
+		*out = 1;
+	else if (!strcmp(v, "0") || !strcmp(v, "no") || !strcmp(v, "false") ||
+		 !strcmp(v, "off"))
+		*out = 0;
+	else
+		return -EINVAL;
+	return 0;
+}
+
+static int copy_str(char *dst, size_t cap, const char *v)
+{
+	if (strlen(v) >= cap)
+		return -EINVAL;
+	memcpy(dst, v, strlen(v) + 1);
+	return 0;
+}
+
+/* One key of [mocapd]. */
+static void main_key(struct parse *p, const char *k, const char *v)
+{
+	struct conf *c = p->c;
+	long n;
+	double d;
+	char msg[64];
+
+	if (!strcmp(k, "source")) {
+		if (copy_str(c->source, sizeof(c->source), v) < 0 ||
+		    !source_known(v))
+			set_err(p, "mocapd", k, v, "expected sim[:SCENARIO] "
+				"or replay:FILE");
+	} else if (!strcmp(k, "lcm_url")) {
+		if (copy_str(c->lcm_url, sizeof(c->lcm_url), v) < 0 ||
+		    !strstr(v, "://"))
+			set_err(p, "mocapd", k, v, "expected an LCM URL such "
+				"as udpm://239.255.76.67:7667?ttl=0");
+	} else if (!strcmp(k, "role")) {
+		if (!strcmp(v, "all"))
+			c->role = ROLE_ALL;
+		else if (!strcmp(v, "capture"))
+			c->role = ROLE_CAPTURE;
+		else if (!strcmp(v, "fuse"))
+			c->role = ROLE_FUSE;
+		else
+			set_err(p, "mocapd", k, v,
+				"expected all, capture or fuse");
+	} else if (!strcmp(k, "layout")) {
+		if (parse_int(v, 20, 25, &n) < 0 || (n != 20 && n != 25))
+			set_err(p, "mocapd", k, v, "expected 20 (Kinect v1) or "
+				"25 (Kinect v2)");
+		else
+			c->layout = (int)n;
+	} else if (!strcmp(k, "realtime")) {
+		if (parse_bool(v, &c->realtime) < 0)
+			set_err(p, "mocapd", k, v, "expected yes or no");
+	} else if (!strcmp(k, "replay_speed")) {
+		if (parse_double(v, 0.01, 100.0, &c->replay_speed) < 0)
+			set_err(p, "mocapd", k, v,
+				"expected a number between 0.01 and 100");
+	} else if (!strcmp(k, "log_level")) {
+		if (log_level_parse(v, &c->log_level) < 0)
+			set_err(p, "mocapd", k, v,
+				"expected err, warning, info or debug");
+	} else if (!strcmp(k, "duration")) {
+		if (parse_double(v, 0.0, 1e9, &c->duration_s) < 0)
+			set_err(p, "mocapd", k, v,
+				"expected seconds >= 0 (0 = run until stopped)");
+	} else if (!strcmp(k, "sync_deadline_ms")) {
+		if (parse_double(v, 1.0, 1000.0, &d) < 0)
+			set_err(p, "mocapd", k, v, "expected milliseconds "
+				"between 1 and 1000");
+		else
+			c->sync_deadline_ms = d;
+	} else if (!strcmp(k, "publish_camera")) {
+		if (parse_bool(v, &c->publish_camera) < 0)
+			set_err(p, "mocapd", k, v, "expected yes or no");
+	} else if (!strcmp(k, "camera_images")) {
+		if (parse_bool(v, &c->camera_images) < 0)
+			set_err(p, "mocapd", k, v, "expected yes or no");
+	} else if (!strcmp(k, "publish_truth")) {
+		if (parse_bool(v, &c->publish_truth) < 0)
+			set_err(p, "mocapd", k, v, "expected yes or no");
+	} else if (!strcmp(k, "calibration_file")) {
+		if (copy_str(c->calibration_file, sizeof(c->calibration_file),
+			     v) < 0)
+			set_err(p, "mocapd", k, v, "expected a path shorter "
+				"than %d bytes", CONF_PATH_LEN);
+	} else if (!strcmp(k, "record_dir")) {
+		if (copy_str(c->record_dir, sizeof(c->record_dir), v) < 0)
+			set_err(p, "mocapd", k, v, "expected a path shorter "
+				"than %d bytes", CONF_PATH_LEN);
+	} else if (!strcmp(k, "record_at_start")) {
+		if (parse_bool(v, &c->record_at_start) < 0)
+			set_err(p, "mocapd", k, v, "expected yes or no");
+	} else {
+		snprintf(msg, sizeof(msg), "unknown key in [mocapd]");
+		set_err(p, "mocapd", k, v, "%s", msg);
+	}
+}
+
+static int handler(void *user, const char *section, const char *key,
+		   const char *value)
+{
+	struct parse *p = user;
+	char why[192] = "";
+	int rc;
+
+	if (p->failed)
+		return 0;
+	if (!strcmp(section, "mocapd")) {
+		main_key(p, key, value);
+	} else if (!strcmp(section, "sim")) {
+		rc = sim_options_set(&p->c->sim, key, value, why, sizeof(why));
+		if (rc == -ENOENT)
+			set_err(p, section, key, value, "unknown key in [sim]");
+		else if (rc < 0)
+			set_err(p, section, key, value, "expected %s", why);
+	} else if (!strcmp(section, "fusion")) {
+		rc = fusion_config_set(&p->c->fusion, key, value, why,
+				       sizeof(why));
+		if (rc == -ENOENT)
+			set_err(p, section, key, value,
+				"unknown key in [fusion]");
+		else if (rc < 0)
+			set_err(p, section, key, value, "expected %s", why);
+	} else {
+		set_err(p, section, key, value, "unknown section [%s], "
+			"expected mocapd, sim or fusion", section);
+	}
+	return p->failed ? 0 : 1;
+}
+
+/* ini_reader over a FILE or a string, counting lines. */
+static char *reader(char *str, int num, void *stream)
+{
+	struct parse *p = stream;
+	char *r = NULL;
+
+	if (p->f) {
+		r = fgets(str, num, p->f);
+	} else if (p->text && *p->text) {
+		const char *nl = strchr(p->text, '\n');
+		size_t n = nl ? (size_t)(nl - p->text) + 1 : strlen(p->text);
+
+		if (n > (size_t)num - 1)
+			n = (size_t)num - 1;
+		memcpy(str, p->text, n);
+		str[n] = '\0';
+		p->text += n;
+		r = str;
+	}
+	if (r)
+		p->line++;
+	return r;
+}
+
+void conf_default(struct conf *c)
+{
+	memset(c, 0, sizeof(*c));
+	snprintf(c->source, sizeof(c->source), "sim");
+	snprintf(c->lcm_url, sizeof(c->lcm_url), "%s", CONF_DEFAULT_URL);
+	c->role = ROLE_ALL;
+	c->layout = SKELETON_LAYOUT_V1;
+	c->realtime = 1;
+	c->replay_speed = 1.0;
+	c->log_level = LOG_LEVEL_INFO;
+	c->sync_deadline_ms = 50.0;
+	c->publish_truth = 1;
+	sim_options_default(&c->sim);
+	fusion_config_default(&c->fusion, c->sim.ncameras, c->layout);
+}
+
+static int run(struct parse *p, struct conf *c)
+{
+	int rc;
+
+	conf_default(c);
+	snprintf(c->path, sizeof(c->path), "%s", p->name);
+	rc = ini_parse_stream(reader, p, handler, p);
+	if (p->failed)
+		return -EINVAL;
+	if (rc != 0) {
+		/* inih reports the first line it could not parse. */
+		snprintf(p->err, p->errlen, "%s:%d: not an INI line, expected "
+			 "[section] or key = value", p->name, rc > 0 ? rc :
+			 p->line);
+		return -EINVAL;
+	}
+	c->sim.layout = c->layout;
+	c->fusion.layout = c->layout;
+	c->fusion.ncameras = c->sim.ncameras;
+	return conf_check(c, p->err, p->errlen);
+}
+
+int conf_load(struct conf *c, const char *path, char *err, size_t errlen)
+{
+	struct parse p = { .c = c, .name = path, .err = err,
+			   .errlen = errlen };
+	int rc;
+
+	p.f = fopen(path, "r");
+	if (!p.f) {
+		snprintf(err, errlen, "%s: cannot open: %s", path,
+			 strerror(errno));
+		return -ENOENT;
+	}
+	rc = run(&p, c);
+	fclose(p.f);
+	return rc;
+}
+
+int conf_parse_string(struct conf *c, const char *name, const char *text,
+		      char *err, size_t errlen)
+{
+	struct parse p = { .c = c, .name = name, .err = err,
+			   .errlen = errlen, .text = text };
+
+	return run(&p, c);
+}
+
+int conf_check(const struct conf *c, char *err, size_t errlen)
+{
+	char why[192] = "";
+	const char *file = c->path[0] ? c->path : "(defaults)";
+
+	if (!source_known(c->source)) {
+		snprintf(err, errlen, "%s: [mocapd] source = '%s': expected "
+			 "sim[:SCENARIO] or replay:FILE", file, c->source);
+		return -EINVAL;
+	}
+	if (sim_options_check(&c->sim, why, sizeof(why)) < 0) {
+		snprintf(err, errlen, "%s: [sim]: expected %s", file, why);
+		return -EINVAL;
+	}
+	if (fusion_config_check(&c->fusion, why, sizeof(why)) < 0) {
+		snprintf(err, errlen, "%s: [fusion]: expected %s", file, why);
+		return -EINVAL;
+	}
+	if (c->record_at_start && !c->record_dir[0]) {
+		snprintf(err, errlen, "%s: [mocapd] record_at_start = yes: "
+			 "expected record_dir to be set too", file);
+		return -EINVAL;
+	}
+	return 0;
+}

@@ -1,0 +1,67 @@
+/*
+ * conf.h - mocapd's configuration: one INI file (inih), then flags.
+ *
+ * conf_load() parses into a fresh struct and validates it as a whole; the
+ * caller swaps it in only on success (that is how SIGHUP reloads, and how
+ * --check-config works). Errors name the file, the line, the section and
+ * key, the value found and what was expected, in `err`.
+ *
+ * Sections: [mocapd] (this module), [sim] (drivers/sim/sim.h),
+ * [fusion] (fusion/fusion.h), [trigger] and [recorder] (the appliance).
+ * The shipped, commented default is etc/mocapd.conf.
+ */
+#ifndef MOCAP_CONF_H
+#define MOCAP_CONF_H
+
+#include <stddef.h>
+
+#include "../drivers/sim/sim.h"
+#include "../fusion/fusion.h"
+
+#define CONF_PATH_LEN 512
+#define CONF_DEFAULT_PATH "/etc/mocapd/mocapd.conf"
+#define CONF_DEFAULT_URL "udpm://239.255.76.67:7667?ttl=0"
+
+enum conf_role { ROLE_ALL = 0, ROLE_CAPTURE = 1, ROLE_FUSE = 2 };
+
+struct conf {
+	char path[CONF_PATH_LEN];	/* file it came from, "" for none */
+	char source[CONF_PATH_LEN];	/* source URL: sim, sim:box, replay:F */
+	char lcm_url[CONF_PATH_LEN];
+	int role;			/* enum conf_role */
+	int layout;			/* 20 or 25 */
+	int realtime;			/* pace the source at capture rate */
+	double replay_speed;
+	int log_level;			/* enum log_level */
+	double duration_s;		/* stop after this long, 0 = never */
+	double sync_deadline_ms;	/* a frameset waits at most this */
+	int publish_camera;		/* publish MOCAP_CAMERA frames */
+	int camera_images;		/* images in published/recorded frames */
+	int publish_truth;		/* publish MOCAP_TRUTH when known */
+	char calibration_file[CONF_PATH_LEN];	/* stored extrinsics, "" */
+	char record_dir[CONF_PATH_LEN];	/* where takes go, "" = no recording */
+	int record_at_start;		/* start a take at launch */
+	struct sim_options sim;
+	struct fusion_config fusion;
+};
+
+/* Fill *c with the built-in defaults. Never fails. */
+void conf_default(struct conf *c);
+
+/*
+ * Load path into *c (which conf_load fills from the defaults first).
+ * Returns 0, or -EINVAL / -ENOENT with the message in err.
+ */
+int conf_load(struct conf *c, const char *path, char *err, size_t errlen);
+
+/*
+ * Parse INI text as if it came from a file called `name` (tests, fuzzing).
+ * Same contract as conf_load.
+ */
+int conf_parse_string(struct conf *c, const char *name, const char *text,
+		      char *err, size_t errlen);
+
+/* Validate the whole configuration (after flags were applied). */
+int conf_check(const struct conf *c, char *err, size_t errlen);
+
+#endif /* MOCAP_CONF_H */

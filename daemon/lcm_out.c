@@ -1,0 +1,151 @@
+/*
+ * lcm_out.c - see lcm_out.h.
+ */
+#include "lcm_out.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../drivers/camera_msg.h"
+
+#define SMALL_BUF 8192	/* status, trigger, calibration: bounded well below */
+
+struct lcm_out {
+	lcm_t *lcm;
+	int publish_camera, camera_images;
+	lcm_out_tap_fn tap;
+	void *tap_ctx;
+	uint8_t skel_buf[SKELETON_MSG_SIZE];
+	uint8_t small_buf[SMALL_BUF];
+	uint8_t *camera_buf;
+	size_t camera_cap;
+	int64_t published, errors;
+};
+
+struct lcm_out *lcm_out_open(const char *url, int publish_camera,
+			     int camera_images, char *err, size_t errlen)
+{
+	struct lcm_out *o = calloc(1, sizeof(*o));
+
+	if (!o) {
+		snprintf(err, errlen, "lcm: out of memory");
+		return NULL;
+	}
+	o->publish_camera = publish_camera;
+	o->camera_images = camera_images;
+	o->camera_cap = camera_images ? CAMERA_MSG_MAX_SIZE : 4096;
+	o->camera_buf = malloc(o->camera_cap);
+	o->lcm = lcm_create(url);
+	if (!o->camera_buf || !o->lcm) {
+		snprintf(err, errlen, "lcm: cannot open '%s' (is multicast "
+			 "routed? see docs/operations.md)", url);
+		lcm_out_close(o);
+		return NULL;
+	}
+	return o;
+}
+
+void lcm_out_close(struct lcm_out *o)
+{
+	if (!o)
+		return;
+	if (o->lcm)
+		lcm_destroy(o->lcm);
+	free(o->camera_buf);
+	free(o);
+}
+
+lcm_t *lcm_out_lcm(struct lcm_out *o)
+{
+	return o->lcm;
+}
+
+void lcm_out_set_tap(struct lcm_out *o, lcm_out_tap_fn fn, void *ctx)
+{
+	o->tap = fn;
+	o->tap_ctx = ctx;
+}
+
+/* Publish (when asked) and tap an encoded message of length len. */
+static int emit(struct lcm_out *o, const char *channel, int64_t utime,
+		const uint8_t *buf, int len, int publish)
+{
+	if (len < 0) {
+		o->errors++;
+		return -EMSGSIZE;
+	}
+	if (o->tap)
+		o->tap(o->tap_ctx, channel, utime, buf, (size_t)len);
+	if (!publish)
+		return 0;
+	if (lcm_publish(o->lcm, channel, buf, (unsigned int)len) < 0) {
+		o->errors++;
+		return -EIO;
+	}
+	o->published++;
+	return 0;
+}
+
+int lcm_out_skeleton(struct lcm_out *o, const struct unified_skeleton *u)
+{
+	int len = skeleton_msg_encode_unified(u, o->skel_buf,
+					      sizeof(o->skel_buf));
+
+	return emit(o, CH_SKELETON, u->utime, o->skel_buf, len, 1);
+}
+
+int lcm_out_truth(struct lcm_out *o, const struct skeleton *s, int64_t utime,
+		  int64_t frame)
+{
+	int len = skeleton_msg_encode(s, utime, frame, -1, o->skel_buf,
+				      sizeof(o->skel_buf));
+
+	return emit(o, CH_TRUTH, utime, o->skel_buf, len, 1);
+}
+
+int lcm_out_camera(struct lcm_out *o, const struct camera_frame *f)
+{
+	int flags = o->camera_images ? CAMERA_MSG_DEPTH | CAMERA_MSG_COLOUR : 0;
+	int len;
+
+	if (!o->publish_camera && !o->tap)
+		return 0;
+	len = camera_msg_encode(f, flags, o->camera_buf, o->camera_cap);
+	return emit(o, CH_CAMERA, f->utime, o->camera_buf, len,
+		    o->publish_camera);
+}
+
+int lcm_out_status(struct lcm_out *o, const mocap_status_t *s)
+{
+	int len = -1;
+
+	if (mocap_status_t_encoded_size(s) <= SMALL_BUF)
+		len = mocap_status_t_encode(o->small_buf, 0, SMALL_BUF, s);
+	return emit(o, CH_STATUS, s->utime, o->small_buf, len, 1);
+}
+
+int lcm_out_trigger(struct lcm_out *o, const mocap_trigger_t *t)
+{
+	int len = mocap_trigger_t_encode(o->small_buf, 0, SMALL_BUF, t);
+
+	return emit(o, CH_TRIGGER, t->utime, o->small_buf, len, 1);
+}
+
+int lcm_out_calibration(struct lcm_out *o, const mocap_calibration_t *c)
+{
+	int len = mocap_calibration_t_encode(o->small_buf, 0, SMALL_BUF, c);
+
+	return emit(o, CH_CALIBRATION, c->utime, o->small_buf, len, 1);
+}
+
+int64_t lcm_out_published(const struct lcm_out *o)
+{
+	return o->published;
+}
+
+int64_t lcm_out_errors(const struct lcm_out *o)
+{
+	return o->errors;
+}

@@ -1,0 +1,481 @@
+/*
+ * loop.c - see loop.h.
+ *
+ * Order of work in one turn of the loop: read what the source has ready
+ * into the sync's staging buffer, complete framesets, fuse and publish
+ * each, then the fixed-rate housekeeping (status and calibration at 1 Hz,
+ * the watchdog), then sleep in ppoll() until the nearest deadline.
+ */
+#include "loop.h"
+
+#include <errno.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/statvfs.h>
+#include <time.h>
+
+#include "../drivers/source.h"
+#include "../fusion/fusion.h"
+#include "lcm_out.h"
+#include "log.h"
+#include "notify.h"
+#include "sync.h"
+
+#define LAT_RING 64		/* latencies kept for the 1 Hz percentiles */
+#define STATUS_PERIOD_US 1000000
+#define READS_PER_TURN 64	/* bound the work between housekeeping */
+
+struct loop {
+	struct conf conf;
+	struct source *src;
+	struct fusion *fusion;
+	struct lcm_out *out;
+	struct sync *sync;
+	struct notify *notify;
+	int ncameras;
+	int64_t period_us;
+	int ended;		/* the source has no more frames */
+	int ready_sent;
+	int64_t start_mono, start_real;
+	int64_t next_status;
+	struct frameset fs;
+	struct unified_skeleton unified;
+	struct skeleton truth;
+	struct loop_stats stats;
+	/* fusion latency (frameset complete -> published), µs */
+	int64_t lat[LAT_RING];
+	int nlat, lat_head;
+	int64_t last_frames[MOCAP_MAX_CAMERAS];	/* for fps */
+	/* status strings live here: status_t points into them */
+	char cam_error[MOCAP_MAX_CAMERAS][128];
+	char message[128];
+	char take_file[8];
+	mocap_status_t status;
+	mocap_calibration_t calib;
+};
+
+static int64_t mono_us(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+static int64_t real_us(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_REALTIME, &ts);
+	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+/* Give fusion the extrinsics the source knows (the simulator's truth, a
+ * recording's calibration). Without them fusion calibrates itself. */
+static int seed_extrinsics(struct loop *l)
+{
+	int known = 0;
+
+	for (int c = 0; c < l->ncameras; c++) {
+		struct pose p;
+
+		if (source_extrinsics(l->src, c, &p) == 0 &&
+		    fusion_set_extrinsics(l->fusion, c, &p) == 0)
+			known++;
+	}
+	return known;
+}
+
+struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
+{
+	struct loop *l = calloc(1, sizeof(*l));
+	struct source_options so = { 0 };
+	struct fusion_config fc;
+	size_t pixels = (size_t)MOCAP_MAX_WIDTH * MOCAP_MAX_HEIGHT;
+
+	if (!l) {
+		snprintf(err, errlen, "out of memory");
+		return NULL;
+	}
+	l->conf = *c;
+	so.sim = &l->conf.sim;
+	so.realtime = c->realtime;
+	so.speed = c->replay_speed;
+	so.want_images = 1;
+	l->src = source_open(c->source, &so, err, errlen);
+	if (!l->src)
+		goto fail;
+	l->ncameras = source_ncameras(l->src);
+	l->period_us = source_period_us(l->src);
+	fc = c->fusion;
+	fc.ncameras = l->ncameras;
+	l->fusion = fusion_create(&fc, err, errlen);
+	if (!l->fusion)
+		goto fail;
+	l->conf.fusion = fc;
+	l->sync = sync_create(l->ncameras, l->period_us,
+			      (int64_t)(c->sync_deadline_ms * 1000.0), pixels,
+			      pixels * 3);
+	if (!l->sync) {
+		snprintf(err, errlen, "sync: cannot allocate frame buffers for "
+			 "%d cameras", l->ncameras);
+		goto fail;
+	}
+	l->out = lcm_out_open(c->lcm_url, c->publish_camera, c->camera_images,
+			      err, errlen);
+	if (!l->out)
+		goto fail;
+	l->notify = notify_open();
+	if (!l->notify) {
+		snprintf(err, errlen, "notify: out of memory");
+		goto fail;
+	}
+	if (seed_extrinsics(l) < l->ncameras)
+		log_info("source knows no extrinsics for some cameras: fusion "
+			 "calibrates them from skeletons");
+	l->status.cameras[0].last_error = l->cam_error[0];
+	for (int i = 0; i < 8; i++)
+		l->status.cameras[i].last_error =
+			l->cam_error[i < MOCAP_MAX_CAMERAS ? i : 0];
+	l->status.take_file = l->take_file;
+	l->status.message = l->message;
+	log_info("source %s: %d cameras, %.1f fps; publishing on %s",
+		 c->source, l->ncameras, 1e6 / (double)l->period_us,
+		 c->lcm_url);
+	return l;
+fail:
+	loop_destroy(l);
+	return NULL;
+}
+
+void loop_destroy(struct loop *l)
+{
+	if (!l)
+		return;
+	notify_close(l->notify);
+	lcm_out_close(l->out);
+	sync_destroy(l->sync);
+	fusion_destroy(l->fusion);
+	source_close(l->src);
+	free(l);
+}
+
+void loop_get_stats(const struct loop *l, struct loop_stats *out)
+{
+	*out = l->stats;
+	out->malformed = source_malformed(l->src);
+}
+
+static void note_latency(struct loop *l, int64_t us)
+{
+	l->lat[l->lat_head] = us;
+	l->lat_head = (l->lat_head + 1) % LAT_RING;
+	if (l->nlat < LAT_RING)
+		l->nlat++;
+}
+
+/* p50 and p99 of the kept latencies, ms (insertion sort: n <= 64). */
+static void latency_percentiles(const struct loop *l, float *p50, float *p99)
+{
+	int64_t v[LAT_RING];
+	int n = l->nlat;
+
+	*p50 = *p99 = 0.0f;
+	if (!n)
+		return;
+	memcpy(v, l->lat, sizeof(v[0]) * (size_t)n);
+	for (int i = 1; i < n; i++) {
+		int64_t x = v[i];
+		int j = i - 1;
+		while (j >= 0 && v[j] > x) {
+			v[j + 1] = v[j];
+			j--;
+		}
+		v[j + 1] = x;
+	}
+	*p50 = (float)v[n / 2] / 1000.0f;
+	*p99 = (float)v[(n * 99) / 100 < n ? (n * 99) / 100 : n - 1] / 1000.0f;
+}
+
+/* Fuse one frameset and publish what it gives. No allocation. */
+static void process(struct loop *l, const struct frameset *fs)
+{
+	int64_t t0 = mono_us();
+	int rc;
+
+	l->stats.framesets++;
+	for (int c = 0; c < fs->ncameras; c++)
+		if (fs->present[c])
+			lcm_out_camera(l->out, &fs->cam[c]);
+	if (l->conf.publish_truth &&
+	    source_truth(l->src, fs->utime, &l->truth) == 0)
+		lcm_out_truth(l->out, &l->truth, fs->utime, fs->frame);
+	rc = fusion_step(l->fusion, fs, &l->unified);
+	if (rc < 0) {
+		l->stats.fusion_errors++;
+		return;
+	}
+	if (lcm_out_skeleton(l->out, &l->unified) == 0) {
+		l->stats.published++;
+		notify_progress(l->notify);
+	}
+	note_latency(l, mono_us() - t0);
+}
+
+static void publish_calibration(struct loop *l, int64_t now_real)
+{
+	mocap_calibration_t *m = &l->calib;
+	int truth = 0;
+
+	/* The source's extrinsics (truth when simulated) ... */
+	memset(m, 0, sizeof(*m));
+	m->utime = now_real;
+	m->source = MOCAP_CALIBRATION_T_SOURCE_TRUTH;
+	m->ncameras = (int8_t)l->ncameras;
+	for (int c = 0; c < l->ncameras; c++) {
+		struct pose p;
+
+		m->cameras[c].camera = (int8_t)c;
+		if (source_extrinsics(l->src, c, &p) < 0)
+			continue;
+		m->cameras[c].valid = 1;
+		memcpy(m->cameras[c].rotation, p.r, sizeof(p.r));
+		memcpy(m->cameras[c].translation, p.t, sizeof(p.t));
+		truth++;
+	}
+	if (truth && !strncmp(l->conf.source, "sim", 3))
+		lcm_out_calibration(l->out, m);
+	/* ... and what fusion works with. */
+	m->source = l->conf.fusion.calibration == FUSION_CALIB_FIXED
+			    ? MOCAP_CALIBRATION_T_SOURCE_FILE
+			    : MOCAP_CALIBRATION_T_SOURCE_SKELETON;
+	m->reference = (int8_t)l->conf.fusion.reference_camera;
+	for (int c = 0; c < l->ncameras; c++) {
+		struct pose p;
+		float res = 0.0f;
+		int used = 0;
+
+		m->cameras[c].valid = 0;
+		if (fusion_get_extrinsics(l->fusion, c, &p, &res, &used) < 0)
+			continue;
+		m->cameras[c].valid = 1;
+		memcpy(m->cameras[c].rotation, p.r, sizeof(p.r));
+		memcpy(m->cameras[c].translation, p.t, sizeof(p.t));
+		m->cameras[c].residual_m = res;
+		m->cameras[c].joints_used = used;
+	}
+	lcm_out_calibration(l->out, m);
+}
+
+static void publish_status(struct loop *l, int64_t now_mono)
+{
+	mocap_status_t *s = &l->status;
+	int streaming = 0;
+	struct statvfs vfs;
+
+	s->utime = real_us();
+	s->uptime_us = now_mono - l->start_mono;
+	s->framesets = l->stats.framesets;
+	s->published = l->stats.published;
+	s->dropped = l->stats.fusion_errors;
+	s->malformed = source_malformed(l->src);
+	latency_percentiles(l, &s->fusion_p50_ms, &s->fusion_p99_ms);
+	s->ncameras = (int8_t)l->ncameras;
+	for (int c = 0; c < l->ncameras; c++) {
+		struct sync_camera_stats st;
+		mocap_camera_status_t *cs = &s->cameras[c];
+
+		sync_camera_stats(l->sync, c, &st);
+		cs->camera = (int8_t)c;
+		cs->fps = (float)(st.frames - l->last_frames[c]);
+		l->last_frames[c] = st.frames;
+		cs->frames = st.frames;
+		cs->dropped = st.late + st.overflow + st.missing;
+		/* lost: nothing for 3 frame periods */
+		if (!st.last_mono)
+			cs->state = 0;
+		else if (now_mono - st.last_mono > 3 * l->period_us &&
+			 !l->ended)
+			cs->state = 2;
+		else
+			cs->state = 1;
+		streaming += cs->state == 1;
+	}
+	s->take_state = 0;
+	s->disk_free_bytes = -1;
+	if (l->conf.record_dir[0] && statvfs(l->conf.record_dir, &vfs) == 0)
+		s->disk_free_bytes = (int64_t)vfs.f_bavail * (int64_t)vfs.f_frsize;
+	snprintf(l->message, sizeof(l->message), "streaming %d of %d cameras",
+		 streaming, l->ncameras);
+	lcm_out_status(l->out, s);
+	notify_status(l->notify, l->message);
+}
+
+/* Read what the source has ready and complete framesets. */
+static int pump(struct loop *l, int64_t *budget)
+{
+	for (int n = 0; n < READS_PER_TURN && !l->ended; n++) {
+		int rc = source_read(l->src, sync_slot(l->sync));
+
+		if (rc == 0)
+			break;
+		if (rc == -ENODATA || rc < 0) {
+			l->ended = 1;
+			if (rc != -ENODATA || source_error(l->src)[0]) {
+				log_err("source %s: %s", l->conf.source,
+					source_error(l->src)[0]
+						? source_error(l->src)
+						: strerror(-rc));
+				return -EIO;
+			}
+			break;
+		}
+		sync_push(l->sync, mono_us());
+		while ((!budget || *budget > 0) &&
+		       sync_pop(l->sync, mono_us(), 0, &l->fs) == 1) {
+			process(l, &l->fs);
+			if (budget)
+				(*budget)--;
+		}
+		if (budget && *budget <= 0)
+			return 0;
+	}
+	while ((!budget || *budget > 0) &&
+	       sync_pop(l->sync, mono_us(), l->ended, &l->fs) == 1) {
+		process(l, &l->fs);
+		if (budget)
+			(*budget)--;
+	}
+	return 0;
+}
+
+int64_t loop_run_framesets(struct loop *l, int64_t n)
+{
+	int64_t budget = n;
+
+	while (budget > 0 && !l->ended) {
+		int64_t due = source_next_due(l->src);
+		int64_t now = mono_us();
+		if (due > now) {
+			struct timespec ts = { (due - now) / 1000000,
+					       ((due - now) % 1000000) * 1000 };
+			nanosleep(&ts, NULL);
+		}
+		if (pump(l, &budget) < 0)
+			return -EIO;
+	}
+	return n - budget;
+}
+
+static int64_t min_due(int64_t a, int64_t b)
+{
+	if (a < 0)
+		return b;
+	if (b < 0)
+		return a;
+	return a < b ? a : b;
+}
+
+int loop_run(struct loop *l, volatile sig_atomic_t *sig)
+{
+	int64_t end = 0, now;
+	sigset_t unblocked;
+	struct pollfd pfd[2];
+
+	sigemptyset(&unblocked);
+	if (!l->start_mono) {
+		l->start_mono = mono_us();
+		l->start_real = real_us();
+		l->next_status = l->start_mono;
+	}
+	if (l->conf.duration_s > 0)
+		end = mono_us() + (int64_t)(l->conf.duration_s * 1e6);
+	for (;;) {
+		int64_t due, timeout_us;
+		int nfd = 0, fd;
+
+		if (*sig) {
+			int s = *sig;
+			*sig = 0;
+			if (s == SIGHUP)
+				return LOOP_RELOAD;
+			log_info("signal %d: stopping", s);
+			break;
+		}
+		if (pump(l, NULL) < 0)
+			return -EIO;
+		now = mono_us();
+		if (l->stats.published && !l->ready_sent) {
+			notify_ready(l->notify, "streaming");
+			l->ready_sent = 1;
+		}
+		if (now >= l->next_status) {
+			publish_status(l, now);
+			publish_calibration(l, real_us());
+			l->next_status += STATUS_PERIOD_US;
+			if (l->next_status < now)
+				l->next_status = now + STATUS_PERIOD_US;
+		}
+		notify_tick(l->notify, now);
+		if (l->ended) {
+			log_info("source %s ended after %lld framesets",
+				 l->conf.source,
+				 (long long)l->stats.framesets);
+			break;
+		}
+		if (end && now >= end) {
+			log_info("duration of %.1f s reached",
+				 l->conf.duration_s);
+			break;
+		}
+		due = source_next_due(l->src);
+		due = min_due(due, sync_deadline(l->sync));
+		due = min_due(due, l->next_status);
+		due = min_due(due, notify_next_due(l->notify));
+		if (end)
+			due = min_due(due, end);
+		timeout_us = due < 0 ? 1000000 : due - now;
+		if (timeout_us < 0)
+			timeout_us = 0;
+		fd = source_fd(l->src);
+		if (fd >= 0) {
+			pfd[nfd].fd = fd;
+			pfd[nfd++].events = POLLIN;
+		}
+		struct timespec ts = { timeout_us / 1000000,
+				       (timeout_us % 1000000) * 1000 };
+		if (ppoll(pfd, (nfds_t)nfd, &ts, &unblocked) < 0 &&
+		    errno != EINTR) {
+			log_warn("ppoll");
+			return -errno;
+		}
+	}
+	notify_stopping(l->notify);
+	return LOOP_STOPPED;
+}
+
+int loop_reload(struct loop *l, const struct conf *c, char *err,
+		size_t errlen)
+{
+	if (strcmp(c->source, l->conf.source) ||
+	    strcmp(c->lcm_url, l->conf.lcm_url) ||
+	    c->sim.ncameras != l->conf.sim.ncameras ||
+	    c->sim.width != l->conf.sim.width ||
+	    c->sim.height != l->conf.sim.height || c->layout != l->conf.layout) {
+		snprintf(err, errlen, "%s: source, lcm_url, cameras, image size "
+			 "and layout need a restart; keeping the running "
+			 "configuration", c->path);
+		return -EPERM;
+	}
+	notify_reloading(l->notify);
+	l->conf.duration_s = c->duration_s;
+	l->conf.publish_truth = c->publish_truth;
+	log_set_level(c->log_level);
+	l->conf.log_level = c->log_level;
+	notify_status(l->notify, "reloaded");
+	/* sd_notify wants READY=1 again after RELOADING=1 */
+	notify_ready(l->notify, "streaming");
+	return 0;
+}

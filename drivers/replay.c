@@ -1,0 +1,329 @@
+/*
+ * replay.c - the "replay:FILE" source: camera frames from an LCM log.
+ *
+ * Reads MOCAP_CAMERA (camera_frame_t), MOCAP_TRUTH (skeleton_t) and
+ * MOCAP_CALIBRATION (calibration_t) events from a log written by mocapd's
+ * recorder, mocap-sim or any LCM tool (lcm-logger). Other channels are
+ * skipped. A malformed camera frame is dropped and counted; a corrupt
+ * record ends the replay with an error naming the file and byte offset.
+ * All buffers are allocated at open.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "camera_msg.h"
+#include "lcmlog.h"
+#include "source.h"
+
+#include "mocap_calibration_t.h"
+
+#define TRUTH_RING 64
+/* Events scanned at open to learn the rig (cameras, calibration). */
+#define SCAN_EVENTS 4000
+
+struct replay {
+	struct lcmlog *log;
+	int ncameras;
+	int64_t period_us;
+	int realtime;
+	double speed;
+	int64_t t0_log, t0_mono;	/* pacing: first utime, its mono time */
+	int ended;
+	int64_t malformed;
+	struct pose extr[MOCAP_MAX_CAMERAS];
+	int have_extr[MOCAP_MAX_CAMERAS];
+	struct { int64_t utime; struct skeleton s; } truth[TRUTH_RING];
+	int ntruth, truth_head;
+	/* the next camera frame, decoded ahead so pacing knows its time */
+	struct frame_buf ahead;
+	int have_ahead;
+	char err[256];
+};
+
+static int64_t mono_us(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+static void take_calibration(struct replay *r, const struct lcmlog_event *ev)
+{
+	mocap_calibration_t m;
+
+	if (mocap_calibration_t_decode(ev->data, 0, (int)ev->len, &m) < 0) {
+		r->malformed++;
+		return;
+	}
+	for (int i = 0; i < m.ncameras && i < 8; i++) {
+		const mocap_camera_pose_t *p = &m.cameras[i];
+		int ok = p->valid && p->camera >= 0 &&
+			 p->camera < MOCAP_MAX_CAMERAS;
+
+		for (int k = 0; ok && k < 9; k++)
+			ok = isfinite(p->rotation[k]);
+		for (int k = 0; ok && k < 3; k++)
+			ok = isfinite(p->translation[k]);
+		if (!ok)
+			continue;
+		memcpy(r->extr[p->camera].r, p->rotation, sizeof(p->rotation));
+		memcpy(r->extr[p->camera].t, p->translation,
+		       sizeof(p->translation));
+		r->have_extr[p->camera] = 1;
+	}
+}
+
+static void take_truth(struct replay *r, const struct lcmlog_event *ev)
+{
+	int64_t utime;
+	int slot = r->truth_head;
+
+	if (skeleton_msg_decode(ev->data, ev->len, &r->truth[slot].s, &utime,
+				NULL, NULL, NULL, NULL, NULL, 0) < 0) {
+		r->malformed++;
+		return;
+	}
+	r->truth[slot].utime = utime;
+	r->truth_head = (slot + 1) % TRUTH_RING;
+	if (r->ntruth < TRUTH_RING)
+		r->ntruth++;
+}
+
+/* Learn the cameras and the first calibration from the head of the log. */
+static int scan(struct replay *r, struct frame_buf *scratch, char *err,
+		size_t errlen)
+{
+	struct lcmlog_event ev;
+	int64_t first = 0, prev[MOCAP_MAX_CAMERAS] = { 0 };
+	int64_t best_period = 0;
+	int rc = 0, n = 0, maxcam = -1;
+
+	while (n++ < SCAN_EVENTS &&
+	       (rc = lcmlog_next(r->log, &ev, err, errlen)) > 0) {
+		if (strcmp(ev.channel, "MOCAP_CALIBRATION") == 0) {
+			take_calibration(r, &ev);
+			continue;
+		}
+		if (strcmp(ev.channel, "MOCAP_CAMERA") != 0)
+			continue;
+		if (camera_msg_decode(ev.data, ev.len, scratch, NULL, 0) < 0)
+			continue;
+		int c = scratch->f.camera;
+		if (c > maxcam)
+			maxcam = c;
+		if (!first)
+			first = scratch->f.utime;
+		if (prev[c]) {
+			int64_t d = scratch->f.utime - prev[c];
+			if (d > 1000 && (!best_period || d < best_period))
+				best_period = d;
+		}
+		prev[c] = scratch->f.utime;
+	}
+	if (maxcam < 0) {
+		if (!err[0] || rc >= 0)
+			snprintf(err, errlen, "no valid MOCAP_CAMERA event in "
+				 "the first %d events", SCAN_EVENTS);
+		return -ENODATA;
+	}
+	r->ncameras = maxcam + 1;
+	r->period_us = best_period ? best_period : 33333;
+	err[0] = '\0';
+	return lcmlog_rewind(r->log);
+}
+
+static void replay_close(void *impl)
+{
+	struct replay *r = impl;
+
+	if (!r)
+		return;
+	lcmlog_close(r->log);
+	free(r->ahead.depth_buf);
+	free(r->ahead.colour_buf);
+	free(r);
+}
+
+static int replay_open(void **impl, const char *arg,
+		       const struct source_options *opt, char *err,
+		       size_t errlen)
+{
+	struct replay *r = calloc(1, sizeof(*r));
+	char why[256] = "";
+	int rc;
+
+	if (!r)
+		return -ENOMEM;
+	r->ahead.depth_cap = (size_t)MOCAP_MAX_WIDTH * MOCAP_MAX_HEIGHT;
+	r->ahead.colour_cap = r->ahead.depth_cap * 3;
+	r->ahead.depth_buf = malloc(r->ahead.depth_cap * 2);
+	r->ahead.colour_buf = malloc(r->ahead.colour_cap);
+	if (!r->ahead.depth_buf || !r->ahead.colour_buf) {
+		snprintf(err, errlen, "replay: out of memory");
+		replay_close(r);
+		return -ENOMEM;
+	}
+	if (!arg || !*arg) {
+		snprintf(err, errlen, "replay: expected replay:FILE");
+		free(r);
+		return -EINVAL;
+	}
+	r->log = lcmlog_open(arg, CAMERA_MSG_MAX_SIZE, err, errlen);
+	if (!r->log) {
+		replay_close(r);
+		return -ENOENT;
+	}
+	rc = scan(r, &r->ahead, why, sizeof(why));
+	if (rc < 0) {
+		snprintf(err, errlen, "%s: %s", arg, why);
+		replay_close(r);
+		return rc;
+	}
+	r->realtime = opt ? opt->realtime : 0;
+	r->speed = opt && opt->speed > 0 ? opt->speed : 1.0;
+	*impl = r;
+	return 0;
+}
+
+static int replay_ncameras(void *impl)
+{
+	return ((struct replay *)impl)->ncameras;
+}
+
+static int64_t replay_period(void *impl)
+{
+	return ((struct replay *)impl)->period_us;
+}
+
+static int replay_fd(void *impl)
+{
+	return -1;
+}
+
+static int64_t replay_next_due(void *impl)
+{
+	struct replay *r = impl;
+
+	if (!r->realtime || !r->have_ahead)
+		return 0;
+	return r->t0_mono +
+	       (int64_t)((double)(r->ahead.f.utime - r->t0_log) / r->speed);
+}
+
+/* Hand the frame decoded ahead to the caller (images copied). */
+static int give(struct replay *r, struct frame_buf *out)
+{
+	const struct camera_frame *f = &r->ahead.f;
+	size_t pixels = (size_t)f->k.width * (size_t)f->k.height;
+
+	if ((f->depth && out->depth_cap < pixels) ||
+	    (f->colour && out->colour_cap < pixels * 3))
+		return -ENOSPC;
+	out->f = *f;
+	if (f->depth) {
+		memcpy(out->depth_buf, f->depth, pixels * 2);
+		out->f.depth = out->depth_buf;
+	}
+	if (f->colour) {
+		memcpy(out->colour_buf, f->colour, pixels * 3);
+		out->f.colour = out->colour_buf;
+	}
+	r->have_ahead = 0;
+	return 1;
+}
+
+static int replay_read(void *impl, struct frame_buf *out)
+{
+	struct replay *r = impl;
+	struct lcmlog_event ev;
+	int rc;
+
+	if (r->have_ahead)
+		return replay_next_due(r) > mono_us() ? 0 : give(r, out);
+	if (r->ended)
+		return -ENODATA;
+	while ((rc = lcmlog_next(r->log, &ev, r->err, sizeof(r->err))) > 0) {
+		if (strcmp(ev.channel, "MOCAP_TRUTH") == 0) {
+			take_truth(r, &ev);
+			continue;
+		}
+		if (strcmp(ev.channel, "MOCAP_CALIBRATION") == 0) {
+			take_calibration(r, &ev);
+			continue;
+		}
+		if (strcmp(ev.channel, "MOCAP_CAMERA") != 0)
+			continue;
+		if (camera_msg_decode(ev.data, ev.len, &r->ahead, NULL, 0) < 0 ||
+		    r->ahead.f.camera >= r->ncameras) {
+			r->malformed++;
+			continue;
+		}
+		r->have_ahead = 1;
+		if (!r->t0_log) {
+			r->t0_log = r->ahead.f.utime;
+			r->t0_mono = mono_us();
+		}
+		return replay_read(r, out);
+	}
+	r->ended = 1;
+	return rc == 0 ? -ENODATA : rc;
+}
+
+static int replay_truth(void *impl, int64_t utime, struct skeleton *out)
+{
+	struct replay *r = impl;
+	int best = -1;
+	int64_t bestd = 0;
+
+	for (int i = 0; i < r->ntruth; i++) {
+		int64_t d = llabs(r->truth[i].utime - utime);
+		if (best < 0 || d < bestd) {
+			best = i;
+			bestd = d;
+		}
+	}
+	if (best < 0 || bestd > r->period_us / 2)
+		return -ENOENT;
+	*out = r->truth[best].s;
+	return 0;
+}
+
+static int replay_extrinsics(void *impl, int camera, struct pose *out)
+{
+	struct replay *r = impl;
+
+	if (camera < 0 || camera >= MOCAP_MAX_CAMERAS || !r->have_extr[camera])
+		return -ENOENT;
+	*out = r->extr[camera];
+	return 0;
+}
+
+static int64_t replay_malformed(void *impl)
+{
+	return ((struct replay *)impl)->malformed;
+}
+
+static const char *replay_error(void *impl)
+{
+	return ((struct replay *)impl)->err;
+}
+
+const struct source_ops replay_source_ops = {
+	.scheme = "replay",
+	.open = replay_open,
+	.close = replay_close,
+	.ncameras = replay_ncameras,
+	.period_us = replay_period,
+	.fd = replay_fd,
+	.next_due = replay_next_due,
+	.read = replay_read,
+	.truth = replay_truth,
+	.extrinsics = replay_extrinsics,
+	.malformed = replay_malformed,
+	.error = replay_error,
+};

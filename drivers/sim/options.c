@@ -1,0 +1,428 @@
+/*
+ * options.c - the simulator's options: defaults, the [sim] configuration
+ * keys, and the check of the whole set. See docs/simulator.md for the table.
+ */
+#include <errno.h>
+#include <limits.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include "sim_internal.h"
+
+static const char *const scenario_names[] = {
+	"walk", "turn", "box", "idle", "crouch",
+};
+
+int sim_scenario_parse(const char *name)
+{
+	for (size_t i = 0; i < sizeof(scenario_names) / sizeof(*scenario_names);
+	     i++)
+		if (!strcmp(name, scenario_names[i]))
+			return (int)i;
+	return -1;
+}
+
+void sim_options_default(struct sim_options *o)
+{
+	static const int64_t offsets[MOCAP_MAX_CAMERAS] = {
+		0, 1500, -2500, 4000, -1000, 2000, -3000, 500,
+	};
+
+	memset(o, 0, sizeof(*o));
+	strcpy(o->scenario, "walk");
+	o->seed = 1;
+	o->ncameras = 4;
+	o->width = 640;
+	o->height = 480;
+	o->layout = 20;
+	o->fps = 30.0;
+	o->frames = 0;
+	o->speed = 1.0;
+	o->actor_height_m = 1.75;
+	o->arm_ratio = 1.0;
+	o->leg_ratio = 1.0;
+	o->rig_radius_m = 2.5;
+	o->camera_height_m = 1.0;
+	for (int i = 0; i < MOCAP_MAX_CAMERAS; i++) {
+		o->camera_azimuth_deg[i] = NAN;
+		o->clock_offset_us[i] = offsets[i];
+	}
+	o->handheld_camera = -1;
+	o->jitter_m = 0.008;
+	o->drop_rate = 0.005;
+	o->failure_rate = 0.1;
+	o->depth_noise = 1.0;
+	o->ir_holes = 1;
+	o->render_depth = 1;
+	o->render_colour = 1;
+	o->start_utime = 0;
+	o->face_image[0] = '\0';
+	o->walk_radius_m = 0.7;
+	o->facing_deg = NAN;
+}
+
+static int get_int(const char *v, long long lo, long long hi, long long *out,
+		   char *why, size_t whylen)
+{
+	char *end;
+	long long x;
+
+	errno = 0;
+	x = strtoll(v, &end, 0);
+	while (*end == ' ' || *end == '\t')
+		end++;
+	if (errno || end == v || *end || x < lo || x > hi) {
+		snprintf(why, whylen, "an integer between %lld and %lld", lo,
+			 hi);
+		return -EINVAL;
+	}
+	*out = x;
+	return 0;
+}
+
+static int get_double(const char *v, double lo, double hi, double *out,
+		      char *why, size_t whylen)
+{
+	char *end;
+	double x;
+
+	errno = 0;
+	x = strtod(v, &end);
+	while (*end == ' ' || *end == '\t')
+		end++;
+	if (errno || end == v || *end || !isfinite(x) || x < lo || x > hi) {
+		snprintf(why, whylen, "a number between %g and %g", lo, hi);
+		return -EINVAL;
+	}
+	*out = x;
+	return 0;
+}
+
+static int get_bool(const char *v, int *out, char *why, size_t whylen)
+{
+	if (!strcasecmp(v, "1") || !strcasecmp(v, "yes") ||
+	    !strcasecmp(v, "true") || !strcasecmp(v, "on")) {
+		*out = 1;
+		return 0;
+	}
+	if (!strcasecmp(v, "0") || !strcasecmp(v, "no") ||
+	    !strcasecmp(v, "false") || !strcasecmp(v, "off")) {
+		*out = 0;
+		return 0;
+	}
+	snprintf(why, whylen, "a boolean (yes/no, true/false, 1/0)");
+	return -EINVAL;
+}
+
+/* A comma-separated list of up to MOCAP_MAX_CAMERAS numbers. */
+static int get_list(const char *v, double lo, double hi, double *out,
+		    int *n, char *why, size_t whylen)
+{
+	const char *p = v;
+
+	*n = 0;
+	for (;;) {
+		char *end;
+		double x;
+
+		errno = 0;
+		x = strtod(p, &end);
+		if (errno || end == p || !isfinite(x) || x < lo || x > hi ||
+		    *n >= MOCAP_MAX_CAMERAS)
+			goto bad;
+		out[(*n)++] = x;
+		while (*end == ' ' || *end == '\t')
+			end++;
+		if (!*end)
+			return 0;
+		if (*end != ',')
+			goto bad;
+		p = end + 1;
+	}
+bad:
+	snprintf(why, whylen,
+		 "a comma-separated list of 1 to %d numbers between %g and %g",
+		 MOCAP_MAX_CAMERAS, lo, hi);
+	return -EINVAL;
+}
+
+int sim_options_set(struct sim_options *o, const char *key,
+		    const char *value, char *why, size_t whylen)
+{
+	char dummy[8];
+	long long i;
+	double d, list[MOCAP_MAX_CAMERAS];
+	int n, rc, b;
+
+	if (!why) {
+		why = dummy;
+		whylen = sizeof(dummy);
+	}
+	if (!key || !value) {
+		snprintf(why, whylen, "a key and a value");
+		return -EINVAL;
+	}
+	if (!strcmp(key, "scenario")) {
+		if (sim_scenario_parse(value) < 0) {
+			snprintf(why, whylen,
+				 "one of walk, turn, box, idle, crouch");
+			return -EINVAL;
+		}
+		snprintf(o->scenario, sizeof(o->scenario), "%s", value);
+		return 0;
+	}
+#define INT(name, field, lo, hi) \
+	if (!strcmp(key, name)) { \
+		rc = get_int(value, lo, hi, &i, why, whylen); \
+		if (!rc) \
+			o->field = i; \
+		return rc; \
+	}
+#define DBL(name, field, lo, hi) \
+	if (!strcmp(key, name)) { \
+		rc = get_double(value, lo, hi, &d, why, whylen); \
+		if (!rc) \
+			o->field = d; \
+		return rc; \
+	}
+#define BOOL(name, field) \
+	if (!strcmp(key, name)) { \
+		rc = get_bool(value, &b, why, whylen); \
+		if (!rc) \
+			o->field = b; \
+		return rc; \
+	}
+	if (!strcmp(key, "seed")) {
+		char *end;
+		unsigned long long u;
+
+		errno = 0;
+		u = strtoull(value, &end, 0);
+		if (errno || end == value || *end || value[0] == '-') {
+			snprintf(why, whylen,
+				 "an unsigned 64-bit integer");
+			return -EINVAL;
+		}
+		o->seed = u;
+		return 0;
+	}
+	INT("cameras", ncameras, 1, MOCAP_MAX_CAMERAS)
+	INT("ncameras", ncameras, 1, MOCAP_MAX_CAMERAS)
+	INT("width", width, 32, MOCAP_MAX_WIDTH)
+	INT("height", height, 24, MOCAP_MAX_HEIGHT)
+	if (!strcmp(key, "layout")) {
+		rc = get_int(value, 20, 25, &i, why, whylen);
+		if (rc || (i != 20 && i != 25)) {
+			snprintf(why, whylen,
+				 "20 (Kinect v1) or 25 (Kinect v2)");
+			return -EINVAL;
+		}
+		o->layout = (int)i;
+		return 0;
+	}
+	DBL("fps", fps, 1.0, 120.0)
+	INT("frames", frames, 0, INT64_MAX)
+	DBL("speed", speed, 0.05, 5.0)
+	DBL("actor_height", actor_height_m, 1.0, 2.3)
+	DBL("actor_height_m", actor_height_m, 1.0, 2.3)
+	DBL("arm_ratio", arm_ratio, 0.7, 1.3)
+	DBL("leg_ratio", leg_ratio, 0.7, 1.3)
+	DBL("rig_radius", rig_radius_m, 1.0, 3.3)
+	DBL("rig_radius_m", rig_radius_m, 1.0, 3.3)
+	DBL("camera_height", camera_height_m, 0.2, 2.8)
+	DBL("camera_height_m", camera_height_m, 0.2, 2.8)
+	DBL("walk_radius", walk_radius_m, 0.0, 1.5)
+	DBL("walk_radius_m", walk_radius_m, 0.0, 1.5)
+	INT("handheld_camera", handheld_camera, -1, MOCAP_MAX_CAMERAS - 1)
+	DBL("jitter_m", jitter_m, 0.0, 0.1)
+	DBL("jitter", jitter_m, 0.0, 0.1)
+	DBL("drop_rate", drop_rate, 0.0, 0.9)
+	DBL("failure_rate", failure_rate, 0.0, 10.0)
+	DBL("depth_noise", depth_noise, 0.0, 10.0)
+	BOOL("ir_holes", ir_holes)
+	BOOL("render_depth", render_depth)
+	BOOL("render_colour", render_colour)
+	BOOL("render_color", render_colour)
+	INT("start_utime", start_utime, 0, INT64_MAX / 2)
+#undef INT
+#undef DBL
+#undef BOOL
+	if (!strcmp(key, "facing") || !strcmp(key, "facing_deg")) {
+		if (!strcmp(value, "auto")) {
+			o->facing_deg = NAN;
+			return 0;
+		}
+		rc = get_double(value, -360.0, 360.0, &d, why, whylen);
+		if (rc)
+			snprintf(why, whylen,
+				 "'auto' or an azimuth between -360 and 360 "
+				 "degrees");
+		else
+			o->facing_deg = d;
+		return rc;
+	}
+	if (!strcmp(key, "camera_azimuths")) {
+		if (!strcmp(value, "auto")) {
+			for (int c = 0; c < MOCAP_MAX_CAMERAS; c++)
+				o->camera_azimuth_deg[c] = NAN;
+			return 0;
+		}
+		rc = get_list(value, -360.0, 360.0, list, &n, why, whylen);
+		if (rc)
+			return rc;
+		for (int c = 0; c < MOCAP_MAX_CAMERAS; c++)
+			o->camera_azimuth_deg[c] = c < n ? list[c] : NAN;
+		return 0;
+	}
+	if (!strcmp(key, "clock_offsets_us")) {
+		rc = get_list(value, -1e6, 1e6, list, &n, why, whylen);
+		if (rc)
+			return rc;
+		for (int c = 0; c < MOCAP_MAX_CAMERAS; c++)
+			o->clock_offset_us[c] = c < n ? (int64_t)list[c] : 0;
+		return 0;
+	}
+	if (!strcmp(key, "resolution")) {
+		int w, h;
+		char tail;
+
+		if (sscanf(value, "%dx%d%c", &w, &h, &tail) != 2 ||
+		    w < 32 || w > MOCAP_MAX_WIDTH || h < 24 ||
+		    h > MOCAP_MAX_HEIGHT) {
+			snprintf(why, whylen,
+				 "WIDTHxHEIGHT within 32x24 .. 640x480, "
+				 "e.g. 320x240");
+			return -EINVAL;
+		}
+		o->width = w;
+		o->height = h;
+		return 0;
+	}
+	if (!strcmp(key, "face_image")) {
+		if (strlen(value) >= sizeof(o->face_image)) {
+			snprintf(why, whylen, "a path shorter than %zu bytes",
+				 sizeof(o->face_image));
+			return -EINVAL;
+		}
+		snprintf(o->face_image, sizeof(o->face_image), "%s", value);
+		return 0;
+	}
+	snprintf(why, whylen, "a [sim] key (see docs/simulator.md)");
+	return -ENOENT;
+}
+
+int sim_options_check(const struct sim_options *o, char *why, size_t whylen)
+{
+	char dummy[8];
+
+	if (!why) {
+		why = dummy;
+		whylen = sizeof(dummy);
+	}
+	if (sim_scenario_parse(o->scenario) < 0) {
+		snprintf(why, whylen, "scenario to be one of walk, turn, box, "
+			 "idle, crouch, not '%.16s'", o->scenario);
+		return -EINVAL;
+	}
+	if (o->ncameras < 1 || o->ncameras > MOCAP_MAX_CAMERAS) {
+		snprintf(why, whylen, "cameras between 1 and %d, not %d",
+			 MOCAP_MAX_CAMERAS, o->ncameras);
+		return -EINVAL;
+	}
+	if (o->width < 32 || o->width > MOCAP_MAX_WIDTH || o->height < 24 ||
+	    o->height > MOCAP_MAX_HEIGHT) {
+		snprintf(why, whylen, "width x height within 32x24 .. %dx%d, "
+			 "not %dx%d", MOCAP_MAX_WIDTH, MOCAP_MAX_HEIGHT,
+			 o->width, o->height);
+		return -EINVAL;
+	}
+	if (o->layout != 20 && o->layout != 25) {
+		snprintf(why, whylen, "layout 20 or 25, not %d", o->layout);
+		return -EINVAL;
+	}
+	if (!(o->fps >= 1.0 && o->fps <= 120.0)) {
+		snprintf(why, whylen, "fps between 1 and 120, not %g", o->fps);
+		return -EINVAL;
+	}
+	if (o->frames < 0) {
+		snprintf(why, whylen, "frames >= 0, not %lld",
+			 (long long)o->frames);
+		return -EINVAL;
+	}
+	if (!(o->speed >= 0.05 && o->speed <= 5.0) ||
+	    !(o->actor_height_m >= 1.0 && o->actor_height_m <= 2.3) ||
+	    !(o->arm_ratio >= 0.7 && o->arm_ratio <= 1.3) ||
+	    !(o->leg_ratio >= 0.7 && o->leg_ratio <= 1.3)) {
+		snprintf(why, whylen, "speed 0.05..5, actor_height 1..2.3 m, "
+			 "arm_ratio and leg_ratio 0.7..1.3");
+		return -EINVAL;
+	}
+	if (!(o->rig_radius_m >= 1.0 && o->rig_radius_m <= 3.3)) {
+		snprintf(why, whylen, "rig_radius between 1 and 3.3 m (inside "
+			 "the %.0f m room), not %g", 2 * SIM_ROOM_HALF,
+			 o->rig_radius_m);
+		return -EINVAL;
+	}
+	if (!(o->camera_height_m >= 0.2 && o->camera_height_m <= 2.8)) {
+		snprintf(why, whylen, "camera_height between 0.2 and 2.8 m, "
+			 "not %g", o->camera_height_m);
+		return -EINVAL;
+	}
+	if (!(o->walk_radius_m >= 0.0 &&
+	      (o->walk_radius_m <= o->rig_radius_m - 0.8 ||
+	       strcmp(o->scenario, "walk")))) {
+		snprintf(why, whylen, "walk_radius between 0 and rig_radius - "
+			 "0.8 m (%g), not %g", o->rig_radius_m - 0.8,
+			 o->walk_radius_m);
+		return -EINVAL;
+	}
+	{
+		int nset = 0;
+
+		for (int c = 0; c < MOCAP_MAX_CAMERAS; c++)
+			if (!isnan(o->camera_azimuth_deg[c]))
+				nset++;
+		if (nset && nset < o->ncameras) {
+			snprintf(why, whylen, "camera_azimuths with one value "
+				 "per camera (cameras = %d), not %d values",
+				 o->ncameras, nset);
+			return -EINVAL;
+		}
+	}
+	if (o->handheld_camera < -1 || o->handheld_camera >= o->ncameras) {
+		snprintf(why, whylen, "handheld_camera -1 (none) or a camera "
+			 "between 0 and %d, not %d", o->ncameras - 1,
+			 o->handheld_camera);
+		return -EINVAL;
+	}
+	for (int c = 0; c < o->ncameras; c++) {
+		if (o->clock_offset_us[c] < -1000000 ||
+		    o->clock_offset_us[c] > 1000000) {
+			snprintf(why, whylen, "clock_offsets_us within +-1 s, "
+				 "not %lld for camera %d",
+				 (long long)o->clock_offset_us[c], c);
+			return -EINVAL;
+		}
+	}
+	if (!(o->jitter_m >= 0 && o->jitter_m <= 0.1) ||
+	    !(o->drop_rate >= 0 && o->drop_rate <= 0.9) ||
+	    !(o->failure_rate >= 0 && o->failure_rate <= 10) ||
+	    !(o->depth_noise >= 0 && o->depth_noise <= 10)) {
+		snprintf(why, whylen, "jitter_m 0..0.1, drop_rate 0..0.9, "
+			 "failure_rate 0..10, depth_noise 0..10");
+		return -EINVAL;
+	}
+	if (o->start_utime < 0) {
+		snprintf(why, whylen, "start_utime >= 0 (0 = wall clock)");
+		return -EINVAL;
+	}
+	if (!isnan(o->facing_deg) &&
+	    !(o->facing_deg >= -360 && o->facing_deg <= 360)) {
+		snprintf(why, whylen, "facing 'auto' or -360..360 degrees");
+		return -EINVAL;
+	}
+	return 0;
+}

@@ -1,0 +1,148 @@
+/*
+ * sensor.c - what a Kinect v1's skeleton tracker reports, given the truth.
+ *
+ * The failure modes (docs/simulator.md), per camera:
+ *  - faced: truth plus Gaussian jitter, jitter_m per axis at rest, growing
+ *    with the joint's speed (motion blur of the depth image);
+ *  - joints hidden behind the body from this camera: INFERRED, with a drift
+ *    that wanders (an Ornstein-Uhlenbeck walk, ~5 cm) and decays once seen;
+ *  - the actor's back toward the camera (facing > 110 deg, hysteresis down
+ *    to 95 deg): the tracker still fits a frontal skeleton, so left and
+ *    right are swapped (layout->mirror) and the joints sit on the back
+ *    surface, mostly TRACKED. This is the trap the paper's face test is for;
+ *  - tracking failures: a limb jumps 20-50 cm for 3-8 frames, still
+ *    TRACKED; failure_rate per camera-second, scaled up by the speed of the
+ *    hands and feet;
+ *  - joints outside the image or nearer than 0.5 m: NOT_TRACKED; fewer than
+ *    6 joints in view: the whole skeleton is lost.
+ */
+#include <math.h>
+#include <string.h>
+
+#include "sim_internal.h"
+
+#define BACK_ENTER_DEG 110.0
+#define BACK_LEAVE_DEG 95.0
+
+static int occluded(const struct sim_actor *a, const float cam[3],
+		    const float p[3], uint32_t own)
+{
+	float d[3], n[3], len;
+
+	for (int i = 0; i < 3; i++)
+		d[i] = p[i] - cam[i];
+	len = sqrtf(v3dot(d, d));
+	if (len <= 1e-6f)
+		return 0;
+	for (int i = 0; i < 3; i++)
+		d[i] /= len;
+	for (int k = 0; k < a->nprims; k++) {
+		float t;
+
+		if (own & (1u << k))
+			continue;
+		t = sim_prim_hit(&a->prim[k], cam, d, n);
+		if (t > 0 && t < len - 0.02f)
+			return 1;
+	}
+	return 0;
+}
+
+void sim_sensor_skeleton(struct sim *s, int c, double dt)
+{
+	struct sim_cam *cam = &s->cam[c];
+	const struct sim_actor *a = &s->actor;
+	const struct skeleton_layout *l = a->lay;
+	float C[3] = {(float)cam->pose.t[0], (float)cam->pose.t[1],
+		      (float)cam->pose.t[2]};
+	float rep[SKELETON_MAX_JOINTS][3];
+	int state[SKELETON_MAX_JOINTS], inview = 0;
+	double facing, vtips = 0;
+
+	{
+		double dx = C[0] - a->head_c[0], dz = C[2] - a->head_c[2];
+		double to = atan2(dx, dz), diff = a->yaw - to;
+
+		diff = fmod(diff, 2 * M_PI);
+		if (diff < 0)
+			diff += 2 * M_PI;
+		if (diff > M_PI)
+			diff = 2 * M_PI - diff;
+		facing = diff * 180 / M_PI;
+	}
+	cam->facing_deg = facing;
+	if (!cam->back && facing > BACK_ENTER_DEG)
+		cam->back = 1;
+	else if (cam->back && facing < BACK_LEAVE_DEG)
+		cam->back = 0;
+
+	for (int k = 0; k < 4; k++)
+		vtips += a->tip_joint[k] >= 0 ? s->speed[a->tip_joint[k]] : 0;
+	vtips /= 4;
+	if (cam->fail_left > 0) {
+		if (--cam->fail_left == 0)
+			cam->fail_limb = -1;
+	} else if (sim_rng_uniform(&cam->rng_skel) <
+		   s->o.failure_rate * dt * (1.0 + vtips / 0.5)) {
+		double th = 2 * M_PI * sim_rng_uniform(&cam->rng_skel);
+		double ph = acos(2 * sim_rng_uniform(&cam->rng_skel) - 1);
+		double m = 0.2 + 0.3 * sim_rng_uniform(&cam->rng_skel);
+
+		cam->fail_limb = (int)(sim_rng_next(&cam->rng_skel) % 4);
+		cam->fail_left = 3 + (int)(sim_rng_next(&cam->rng_skel) % 6);
+		cam->fail_off[0] = (float)(m * sin(ph) * cos(th));
+		cam->fail_off[1] = (float)(m * sin(ph) * sin(th));
+		cam->fail_off[2] = (float)(m * cos(ph));
+	}
+
+	for (int j = 0; j < l->njoints; j++) {
+		int src = cam->back ? l->mirror[j] : j;
+		float p[3], pc[3], u, v;
+		double sigma;
+
+		memcpy(p, a->joint[src], sizeof(p));
+		if (cam->back) {
+			/* onto the surface that faces the camera */
+			float d[3], n;
+
+			for (int i = 0; i < 3; i++)
+				d[i] = C[i] - p[i];
+			n = sqrtf(v3dot(d, d));
+			for (int i = 0; i < 3; i++)
+				p[i] += d[i] / n * a->joint_r[src];
+		}
+		pose_apply_inverse(&cam->pose, p, pc);
+		if (pc[2] < SIM_MIN_Z || camera_project(&s->k, pc, &u, &v) ||
+		    u < 0 || v < 0 || u >= (float)s->k.width ||
+		    v >= (float)s->k.height) {
+			state[j] = JOINT_NOT_TRACKED;
+		} else {
+			inview++;
+			state[j] = occluded(a, C, p, a->own_prims[src]) ?
+				JOINT_INFERRED : JOINT_TRACKED;
+		}
+		for (int i = 0; i < 3; i++) {
+			if (state[j] == JOINT_INFERRED)
+				cam->drift[j][i] = (float)(0.9 * cam->drift[j][i] +
+					0.02 * sim_rng_gauss(&cam->rng_skel));
+			else
+				cam->drift[j][i] *= 0.5f;
+		}
+		sigma = s->o.jitter_m * (1.0 + s->speed[src] / 2.0) *
+			(state[j] == JOINT_INFERRED ? 2.0 : 1.0);
+		for (int i = 0; i < 3; i++) {
+			p[i] += cam->drift[j][i] +
+				(float)(sigma * sim_rng_gauss(&cam->rng_skel));
+			if (cam->fail_limb >= 0 && a->limb_of[j] == cam->fail_limb)
+				p[i] += a->limb_weight[j] * cam->fail_off[i];
+		}
+		memcpy(rep[j], p, sizeof(p));
+	}
+	cam->skel.layout = l->njoints;
+	memset(cam->skel.joint, 0, sizeof(cam->skel.joint));
+	for (int j = 0; j < l->njoints; j++) {
+		pose_apply_inverse(&cam->pose, rep[j], cam->skel.joint[j].pos);
+		cam->skel.joint[j].state =
+			(int8_t)(inview < 6 ? JOINT_NOT_TRACKED : state[j]);
+	}
+}

@@ -1,0 +1,414 @@
+/*
+ * sim.c - the simulated rig: N virtual Kinect v1 sensors on a circle around
+ * the actor, one frameset per sim_next(). Everything is allocated in
+ * sim_create(); sim_next() only computes.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "sim_internal.h"
+
+/* Camera at c looking at target, upright: z forward, y up, x = y cross z
+ * (the sensor's left), world from camera. */
+static void look_at(struct pose *p, const double c[3], const double tg[3])
+{
+	double z[3] = {tg[0] - c[0], tg[1] - c[1], tg[2] - c[2]};
+	double x[3], y[3], n;
+
+	n = sqrt(z[0] * z[0] + z[1] * z[1] + z[2] * z[2]);
+	for (int i = 0; i < 3; i++)
+		z[i] /= n;
+	/* x = (0,1,0) x z */
+	x[0] = z[2];
+	x[1] = 0;
+	x[2] = -z[0];
+	n = sqrt(x[0] * x[0] + x[2] * x[2]);
+	x[0] /= n;
+	x[2] /= n;
+	/* y = z x x */
+	y[0] = z[1] * x[2] - z[2] * x[1];
+	y[1] = z[2] * x[0] - z[0] * x[2];
+	y[2] = z[0] * x[1] - z[1] * x[0];
+	for (int i = 0; i < 3; i++) {
+		p->r[3 * i + 0] = x[i];
+		p->r[3 * i + 1] = y[i];
+		p->r[3 * i + 2] = z[i];
+		p->t[i] = c[i];
+	}
+}
+
+static void mount(const struct sim *s, int c, double t, struct pose *p)
+{
+	double a = s->az_deg[c] * M_PI / 180, R = s->o.rig_radius_m;
+	double pos[3] = {R * sin(a), s->o.camera_height_m, R * cos(a)};
+	double tg[3] = {0, 0.9 * s->o.actor_height_m / 1.75, 0};
+
+	if (s->o.handheld_camera == c) {
+		/* A hand-held camera: slow sway of a few cm and degrees. */
+		double ph = (double)(s->o.seed % 1000) * 0.001 * 2 * M_PI;
+
+		pos[0] += 0.04 * sin(2 * M_PI * 0.31 * t + ph);
+		pos[1] += 0.02 * sin(2 * M_PI * 0.47 * t + 2 * ph);
+		pos[2] += 0.04 * sin(2 * M_PI * 0.23 * t + 3 * ph);
+		tg[0] += 0.08 * sin(2 * M_PI * 0.19 * t + ph);
+		tg[1] += 0.04 * sin(2 * M_PI * 0.27 * t);
+	}
+	look_at(p, pos, tg);
+}
+
+static int access_ok(const char *path)
+{
+	return access(path, R_OK) == 0;
+}
+
+/* The face image: face_image, else the installed one, else the build's. */
+static int load_face(struct sim *s, char *err, size_t errlen)
+{
+	char path[SIM_PATH_LEN + 32];
+	const char *env = getenv("MOCAP_FACE_IMAGE");
+	const char *build = getenv("BUILD");
+	float half_w = 0.9f * 0.075f * s->actor.scale;
+	float ppm = s->k.fx / 1.5f;
+
+	if (s->o.face_image[0])
+		return sim_face_load(&s->face, s->o.face_image, half_w, ppm,
+				     err, errlen);
+	if (env && *env)
+		return sim_face_load(&s->face, env, half_w, ppm, err, errlen);
+	snprintf(path, sizeof(path), "%s", MOCAP_PREFIX "/share/mocapd/face.ppm");
+	if (access_ok(path))
+		return sim_face_load(&s->face, path, half_w, ppm, err, errlen);
+	if (build && *build) {
+		snprintf(path, sizeof(path), "%s/share/face.ppm", build);
+		if (access_ok(path))
+			return sim_face_load(&s->face, path, half_w, ppm, err,
+					     errlen);
+	}
+	return sim_face_load(&s->face, "build/share/face.ppm", half_w, ppm,
+			     err, errlen);
+}
+
+struct sim *sim_create(const struct sim_options *o, char *err, size_t errlen)
+{
+	char why[192], dummy[8];
+	struct sim *s;
+	size_t npx;
+	int W, H;
+
+	if (!err) {
+		err = dummy;
+		errlen = sizeof(dummy);
+	}
+	if (sim_options_check(o, why, sizeof(why)) < 0) {
+		snprintf(err, errlen, "sim: expected %s", why);
+		return NULL;
+	}
+	s = calloc(1, sizeof(*s));
+	if (!s) {
+		snprintf(err, errlen, "sim: out of memory");
+		return NULL;
+	}
+	s->o = *o;
+	s->ncams = o->ncameras;
+	W = o->width;
+	H = o->height;
+	npx = (size_t)W * H;
+	s->k = kinect_v1_intrinsics(W, H);
+	s->period_us = llround(1e6 / o->fps);
+	for (int c = 0; c < s->ncams; c++)
+		s->az_deg[c] = isnan(o->camera_azimuth_deg[0]) ?
+			360.0 * c / s->ncams : o->camera_azimuth_deg[c];
+	for (int c = 0; c < s->ncams; c++) {
+		struct sim_cam *cam = &s->cam[c];
+
+		mount(s, c, 0, &cam->pose0);
+		cam->pose = cam->pose0;
+		cam->clock_offset = o->clock_offset_us[c];
+		cam->fail_limb = -1;
+		sim_rng_seed(&cam->rng_skel, o->seed, 100 + (uint64_t)c);
+		sim_rng_seed(&cam->rng_img, o->seed, 200 + (uint64_t)c);
+	}
+	if (sim_actor_init(&s->actor, o, s->az_deg, s->ncams) < 0) {
+		snprintf(err, errlen, "sim: cannot build the actor for layout "
+			 "%d, scenario '%s'", o->layout, o->scenario);
+		goto fail;
+	}
+	memcpy(s->prev_joint, s->actor.joint, sizeof(s->prev_joint));
+	s->sigma_d = 0.0016 * SIM_DISP_K * o->depth_noise;
+	for (int d = 1; d < SIM_DISP_MAX; d++) {
+		double z = SIM_DISP_K / d;
+
+		s->lut[d] = z < SIM_MIN_Z || z > SIM_MAX_Z ? 0 :
+			(uint16_t)lround(z * 1000);
+	}
+	if (o->render_colour && load_face(s, err, errlen) < 0)
+		goto fail;
+	if (o->render_depth || o->render_colour) {
+		struct sim_rng g;
+
+		s->ray = malloc(npx * 3 * sizeof(float));
+		s->zbuf = malloc(npx * sizeof(float));
+		s->cosi = calloc(npx, 1);
+		s->flags = calloc(npx, 1);
+		s->gauss = malloc(SIM_NOISE_TABLE * sizeof(float));
+		if (!s->ray || !s->zbuf || !s->cosi || !s->flags || !s->gauss)
+			goto oom;
+		sim_rng_seed(&g, o->seed, 7);
+		for (int i = 0; i < SIM_NOISE_TABLE; i++)
+			s->gauss[i] = (float)sim_rng_gauss(&g);
+		for (int y = 0; y < H; y++)
+			for (int x = 0; x < W; x++) {
+				float *r = &s->ray[3 * ((size_t)y * W + x)];
+				float n;
+
+				r[0] = (s->k.cx - (float)x) / s->k.fx;
+				r[1] = (s->k.cy - (float)y) / s->k.fy;
+				r[2] = 1;
+				n = sqrtf(v3dot(r, r));
+				r[0] /= n, r[1] /= n, r[2] /= n;
+			}
+		for (int c = 0; c < s->ncams; c++) {
+			struct sim_cam *cam = &s->cam[c];
+
+			cam->depth = calloc(npx, 2);
+			cam->colour = calloc(npx, 3);
+			cam->bg_z = calloc(npx, sizeof(float));
+			cam->bg_colour = calloc(npx, 3);
+			if (!cam->depth || !cam->colour || !cam->bg_z ||
+			    !cam->bg_colour)
+				goto oom;
+			for (int v = 0; v < SIM_BG_VARIANTS; v++) {
+				cam->bg_depth[v] = calloc(npx, 2);
+				if (!cam->bg_depth[v])
+					goto oom;
+			}
+		}
+		for (int c = 0; c < s->ncams; c++)
+			sim_render_background(s, c, SIM_BG_VARIANTS);
+	}
+	if (o->start_utime) {
+		s->start_utime = o->start_utime;
+	} else {
+		struct timespec ts;
+
+		clock_gettime(CLOCK_REALTIME, &ts);
+		s->start_utime = (int64_t)ts.tv_sec * 1000000 +
+				 ts.tv_nsec / 1000;
+	}
+	return s;
+oom:
+	snprintf(err, errlen, "sim: out of memory for %d cameras at %dx%d",
+		 s->ncams, W, H);
+fail:
+	sim_destroy(s);
+	return NULL;
+}
+
+void sim_destroy(struct sim *s)
+{
+	if (!s)
+		return;
+	for (int c = 0; c < MOCAP_MAX_CAMERAS; c++) {
+		struct sim_cam *cam = &s->cam[c];
+
+		free(cam->depth);
+		free(cam->colour);
+		free(cam->bg_z);
+		free(cam->bg_colour);
+		for (int v = 0; v < SIM_BG_VARIANTS; v++)
+			free(cam->bg_depth[v]);
+	}
+	free(s->ray);
+	free(s->zbuf);
+	free(s->cosi);
+	free(s->flags);
+	free(s->gauss);
+	sim_face_free(&s->face);
+	free(s);
+}
+
+int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth)
+{
+	const struct skeleton_layout *l = s->actor.lay;
+	double t = (double)s->frame / s->o.fps, dt = 1.0 / s->o.fps;
+	int images = s->o.render_depth || s->o.render_colour;
+
+	if (s->o.frames && s->frame >= s->o.frames)
+		return -ENODATA;
+	sim_actor_pose(&s->actor, t * s->o.speed);
+	for (int j = 0; j < l->njoints; j++) {
+		float d[3];
+
+		for (int i = 0; i < 3; i++)
+			d[i] = s->actor.joint[j][i] - s->prev_joint[j][i];
+		s->speed[j] = s->frame ? sqrtf(v3dot(d, d)) / (float)dt : 0;
+	}
+	memcpy(s->prev_joint, s->actor.joint, sizeof(s->prev_joint));
+	if (s->o.handheld_camera >= 0)
+		mount(s, s->o.handheld_camera, t,
+		      &s->cam[s->o.handheld_camera].pose);
+
+	memset(fs, 0, sizeof(*fs));
+	fs->frame = s->frame;
+	fs->utime = s->start_utime + llround((double)s->frame * 1e6 /
+					     s->o.fps);
+	fs->ncameras = s->ncams;
+	for (int c = 0; c < s->ncams; c++) {
+		struct sim_cam *cam = &s->cam[c];
+		struct camera_frame *f = &fs->cam[c];
+
+		cam->dropped = sim_rng_uniform(&cam->rng_skel) < s->o.drop_rate;
+		sim_sensor_skeleton(s, c, dt);
+		if (cam->dropped)
+			continue;
+		if (images) {
+			uint32_t seed = (uint32_t)sim_rng_next(&cam->rng_img);
+
+			if (s->naive) {
+				sim_render_naive(s, c, seed);
+			} else {
+				if (s->o.handheld_camera == c)
+					sim_render_background(s, c, 1);
+				sim_render_camera(s, c, seed);
+			}
+		}
+		fs->present[c] = 1;
+		f->utime = fs->utime + cam->clock_offset;
+		f->sequence = s->frame;
+		f->camera = c;
+		f->k = s->k;
+		f->skel = cam->skel;
+		f->face = FACE_UNKNOWN;
+		f->depth = s->o.render_depth ? cam->depth : NULL;
+		f->colour = s->o.render_colour ? cam->colour : NULL;
+	}
+	if (truth) {
+		memset(truth, 0, sizeof(*truth));
+		truth->layout = l->njoints;
+		for (int j = 0; j < l->njoints; j++) {
+			memcpy(truth->joint[j].pos, s->actor.joint[j], 12);
+			truth->joint[j].state = JOINT_TRACKED;
+		}
+	}
+	s->frame++;
+	return 0;
+}
+
+int sim_extrinsics(const struct sim *s, int camera, struct pose *out)
+{
+	if (!s || camera < 0 || camera >= s->ncams)
+		return -EINVAL;
+	*out = s->cam[camera].pose;
+	return 0;
+}
+
+int sim_ncameras(const struct sim *s)
+{
+	return s->ncams;
+}
+
+int64_t sim_period_us(const struct sim *s)
+{
+	return s->period_us;
+}
+
+struct intrinsics sim_intrinsics(const struct sim *s)
+{
+	return s->k;
+}
+
+double sim_facing_deg(const struct sim *s, int camera)
+{
+	if (!s || camera < 0 || camera >= s->ncams)
+		return NAN;
+	return s->cam[camera].facing_deg;
+}
+
+int sim_camera_truth(const struct sim *s, int camera,
+		     struct sim_cam_truth *out)
+{
+	const struct sim_cam *cam;
+
+	if (!s || camera < 0 || camera >= s->ncams)
+		return -EINVAL;
+	cam = &s->cam[camera];
+	memset(out, 0, sizeof(*out));
+	out->facing_deg = cam->facing_deg;
+	out->back_facing = cam->back;
+	out->failure_limb = cam->fail_limb;
+	out->dropped = cam->dropped;
+	memcpy(out->joint_speed_mps, s->speed, sizeof(s->speed));
+	return 0;
+}
+
+int sim_surface_z(const struct sim *s, int camera, float u, float v,
+		  float *z_m, int *body)
+{
+	const struct sim_cam *cam;
+	float d[3], n[3], nw[3], pw[3], z, ci, best = 1e30f;
+	const float zero[3] = {0, 0, 0};
+
+	if (!s || camera < 0 || camera >= s->ncams)
+		return -EINVAL;
+	cam = &s->cam[camera];
+	d[0] = (s->k.cx - u) / s->k.fx;
+	d[1] = (s->k.cy - v) / s->k.fy;
+	d[2] = 1;
+	z = sqrtf(v3dot(d, d));
+	d[0] /= z, d[1] /= z, d[2] /= z;
+	for (int k = 0; k < s->actor.nprims; k++) {
+		struct sim_prim q = s->actor.prim[k];
+		float t;
+
+		pose_apply_inverse(&cam->pose, s->actor.prim[k].a, q.a);
+		if (q.kind == PRIM_CAPSULE) {
+			pose_apply_inverse(&cam->pose, s->actor.prim[k].b, q.b);
+		} else {
+			for (int i = 0; i < 3; i++) {
+				const float *w = s->actor.prim[k].rot + 3 * i;
+				const double *r = cam->pose.r;
+
+				for (int j = 0; j < 3; j++)
+					q.rot[3 * i + j] = (float)(
+						r[j] * w[0] + r[3 + j] * w[1] +
+						r[6 + j] * w[2]);
+			}
+		}
+		t = sim_prim_hit(&q, zero, d, n);
+		if (t > 0 && t * d[2] < best)
+			best = t * d[2];
+	}
+	sim_room_hit(&cam->pose, d, &z, &ci, nw, pw);
+	if (best < 1e29f && (z <= 0 || best < z)) {
+		*z_m = best;
+		if (body)
+			*body = 1;
+	} else {
+		*z_m = z > 0 ? z : 0;
+		if (body)
+			*body = 0;
+	}
+	if (*z_m > SIM_MAX_Z)
+		*z_m = 0;
+	return 0;
+}
+
+double sim_depth_sigma_m(const struct sim *s, double z_m)
+{
+	return s->sigma_d * z_m * z_m / SIM_DISP_K;
+}
+
+double sim_depth_step_m(const struct sim *s, double z_m)
+{
+	return z_m * z_m / SIM_DISP_K;
+}
+
+void sim_set_naive_render(struct sim *s, int on)
+{
+	s->naive = on;
+}

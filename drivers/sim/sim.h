@@ -1,0 +1,152 @@
+/*
+ * sim.h - the simulated Kinect rig: options and the "sim" source.
+ *
+ * A seeded, deterministic rig of N virtual Kinect v1 sensors around an
+ * articulated actor, with ground truth. Opened through source_open("sim")
+ * or "sim:SCENARIO"; the options below come from the [sim] section of the
+ * configuration (sim_options_set) and are borrowed by the source for the
+ * duration of source_open() only (it copies what it needs).
+ *
+ * Error convention: 0 or a negative errno value; `why` receives a message
+ * saying what was expected.
+ */
+#ifndef MOCAP_SIM_H
+#define MOCAP_SIM_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "../source.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define SIM_SCENARIO_LEN 16
+#define SIM_PATH_LEN 256
+
+struct sim_options {
+	char scenario[SIM_SCENARIO_LEN];	/* walk, turn, box, idle, crouch */
+	uint64_t seed;
+	int ncameras;			/* 1..MOCAP_MAX_CAMERAS */
+	int width, height;		/* 640x480, 320x240 or 160x120 */
+	int layout;			/* 20 or 25 joints */
+	double fps;			/* capture rate, frames per second */
+	int64_t frames;			/* framesets, 0 = endless */
+	double speed;			/* motion speed factor, 1 = nominal */
+	double actor_height_m;
+	double arm_ratio, leg_ratio;	/* limb length factors, 1 = nominal */
+	double rig_radius_m;		/* camera distance from the centre */
+	double camera_height_m;
+	double camera_azimuth_deg[MOCAP_MAX_CAMERAS];	/* NAN = evenly spaced */
+	int handheld_camera;		/* camera that sways as if hand-held, -1 */
+	double jitter_m;		/* skeleton jitter when faced, std, m */
+	double drop_rate;		/* probability a camera drops a frame */
+	int64_t clock_offset_us[MOCAP_MAX_CAMERAS];
+	double failure_rate;		/* tracking failures per camera-second */
+	double depth_noise;		/* scale of the z^2 depth noise model */
+	int ir_holes;			/* 1: holes where IR patterns overlap */
+	int render_depth, render_colour;
+	int64_t start_utime;		/* µs of frame 0; 0 = wall clock at open */
+	char face_image[SIM_PATH_LEN];	/* binary PPM (P6) of a real face */
+	/* Added with the simulator proper (docs/simulator.md). */
+	double walk_radius_m;		/* radius of the walk scenario's circle */
+	double facing_deg;		/* idle/box/crouch facing azimuth; NAN =
+					   auto (box: away from the last camera) */
+};
+
+/* Fill *o with the defaults (4 cameras, walk, 640x480, seed 1). */
+void sim_options_default(struct sim_options *o);
+
+/*
+ * Set one option from its configuration text. Returns 0, -ENOENT for an
+ * unknown key, or -EINVAL with `why` saying what value was expected.
+ */
+int sim_options_set(struct sim_options *o, const char *key,
+		    const char *value, char *why, size_t whylen);
+
+/* Check the options as a whole (ranges, scenario name). 0 or -EINVAL. */
+int sim_options_check(const struct sim_options *o, char *why, size_t whylen);
+
+extern const struct source_ops sim_source_ops;
+
+/*
+ * The simulator itself, for tools and tests (the source above wraps it).
+ *
+ * sim_create() copies the options and allocates every buffer the rig will
+ * ever need (images, backgrounds, the face texture); afterwards nothing
+ * allocates. It returns NULL with a message naming the option or file in
+ * err. The object belongs to one thread.
+ */
+struct sim;
+
+struct sim *sim_create(const struct sim_options *o, char *err, size_t errlen);
+void sim_destroy(struct sim *s);			/* accepts NULL */
+
+/*
+ * Render the next frameset into *fs. fs->cam[c].depth / .colour point into
+ * the sim's own buffers, valid until the next sim_next() or sim_destroy().
+ * Dropped frames have fs->present[c] = 0. *truth (may be NULL) receives the
+ * world-frame ground truth at the frameset's instant (all joints TRACKED).
+ * fs->frame = 0, 1, 2, ...; fs->utime = start + frame * period, and each
+ * camera's utime adds its clock offset. Returns 0, or -ENODATA after
+ * o->frames framesets (frames = 0: endless). Never allocates.
+ */
+int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth);
+
+/* True extrinsics (world from camera) at the last frameset. 0 or -EINVAL. */
+int sim_extrinsics(const struct sim *s, int camera, struct pose *out);
+
+/* Cameras, nominal period (µs) and intrinsics of the rig. Never fail. */
+int sim_ncameras(const struct sim *s);
+int64_t sim_period_us(const struct sim *s);
+struct intrinsics sim_intrinsics(const struct sim *s);
+
+/*
+ * Truth for tests, about the last frameset. sim_facing_deg(): yaw of the
+ * actor's face relative to the direction to camera c, degrees in [0, 180]
+ * (0 = faces the camera; NAN for a bad camera id).
+ */
+double sim_facing_deg(const struct sim *s, int camera);
+
+/* Per-camera truth about how the virtual sensor failed at the last frameset. */
+struct sim_cam_truth {
+	double facing_deg;	/* as sim_facing_deg() */
+	int back_facing;	/* 1: the tracker reports a mirrored skeleton */
+	int failure_limb;	/* limb jumped by a tracking failure, -1 none
+				   (0 left arm, 1 right arm, 2 left leg,
+				   3 right leg) */
+	int dropped;		/* 1: this camera dropped the frame */
+	float joint_speed_mps[SKELETON_MAX_JOINTS];	/* true joint speeds */
+};
+int sim_camera_truth(const struct sim *s, int camera,
+		     struct sim_cam_truth *out);
+
+/*
+ * Noise-free surface depth (z, metres, camera frame) that camera c sees at
+ * pixel (u, v) at the last frameset: the body if `body` is not NULL and set
+ * to 1, else the room; 0 with *z_m = 0 when nothing is in range. 0 or
+ * -EINVAL.
+ */
+int sim_surface_z(const struct sim *s, int camera, float u, float v,
+		  float *z_m, int *body);
+
+/*
+ * The depth noise model: standard deviation (m) and quantisation step (m)
+ * of a reading at depth z_m with the configured depth_noise. Never fail.
+ */
+double sim_depth_sigma_m(const struct sim *s, double z_m);
+double sim_depth_step_m(const struct sim *s, double z_m);
+
+/*
+ * Benchmark baseline: 1 renders every pixel of every camera by ray-casting
+ * all body primitives and the room (no cached background, no bounding
+ * rectangles). Output is statistically the same, not bit-identical.
+ */
+void sim_set_naive_render(struct sim *s, int on);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* MOCAP_SIM_H */

@@ -1,0 +1,168 @@
+/*
+ * sim_internal.h - what the simulator's files share (not for users: the
+ * public interface is sim.h).
+ *
+ * Files: options.c (the [sim] keys), rng.c (seeded PRNG), actor.c (the
+ * articulated actor and its body surface), render.c (depth and colour),
+ * sensor.c (the Kinect tracker's error model), sim.c (the rig and the
+ * frameset), sim_source.c (the "sim" source).
+ */
+#ifndef MOCAP_SIM_INTERNAL_H
+#define MOCAP_SIM_INTERNAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "sim.h"
+#include "../../fusion/frame.h"
+#include "../../fusion/skeleton.h"
+
+/* ---- rng.c: xoshiro256** seeded by splitmix64; bit-identical everywhere. */
+struct sim_rng {
+	uint64_t s[4];
+};
+
+void sim_rng_seed(struct sim_rng *r, uint64_t seed, uint64_t stream);
+uint64_t sim_rng_next(struct sim_rng *r);
+double sim_rng_uniform(struct sim_rng *r);		/* [0, 1) */
+double sim_rng_gauss(struct sim_rng *r);		/* N(0, 1) */
+
+/* ---- actor.c */
+#define SIM_MAX_PRIMS 32
+
+enum sim_prim_kind { PRIM_CAPSULE, PRIM_ELLIPSOID };
+
+enum sim_material {
+	MAT_SHIRT, MAT_SKIN, MAT_TROUSERS, MAT_SHOES, MAT_HEAD,
+};
+
+/* One piece of the body surface, in the world frame. */
+struct sim_prim {
+	int kind;		/* enum sim_prim_kind */
+	int material;		/* enum sim_material */
+	float a[3], b[3];	/* capsule axis ends; ellipsoid centre in a */
+	float r;		/* capsule radius, m */
+	float axes[3];		/* ellipsoid semi-axes (left, up, forward) */
+	float rot[9];		/* ellipsoid: rows = local axes in world */
+};
+
+struct sim_actor {
+	const struct skeleton_layout *lay;
+	int scenario;				/* enum sim_scenario */
+	float scale;				/* height / 1.75 m */
+	float bone_len[SKELETON_MAX_BONES];
+	float bone_r[SKELETON_MAX_BONES];	/* capsule radius, 0 = none */
+	int bone_mat[SKELETON_MAX_BONES];
+	float joint_r[SKELETON_MAX_JOINTS];	/* body radius at the joint */
+	uint32_t own_prims[SKELETON_MAX_JOINTS];/* prims a joint sits in */
+	int limb_of[SKELETON_MAX_JOINTS];	/* 0..3 or -1 */
+	float limb_weight[SKELETON_MAX_JOINTS];	/* share of a limb's jump */
+	int tip_joint[4];			/* hand/foot of each limb */
+	float ankle_h;				/* ankle height on the floor */
+	/* scenario parameters and state */
+	double facing_rad;
+	double walk_radius, phase0, stride;
+	double punch_t0, punch_next;
+	int punch_side;
+	struct sim_rng rng;
+	/* the pose at the current instant */
+	float joint[SKELETON_MAX_JOINTS][3];	/* world, m */
+	float yaw;				/* facing azimuth, rad */
+	float head_c[3];			/* head centre, world */
+	int nprims;
+	struct sim_prim prim[SIM_MAX_PRIMS];
+	int torso_prim0, head_prim;
+};
+
+enum sim_scenario { SC_WALK, SC_TURN, SC_BOX, SC_IDLE, SC_CROUCH };
+
+int sim_scenario_parse(const char *name);	/* enum or -1 */
+int sim_actor_init(struct sim_actor *a, const struct sim_options *o,
+		   const double *cam_az_deg, int ncams);
+void sim_actor_pose(struct sim_actor *a, double t);	/* t: scenario s */
+
+/*
+ * First hit of a ray (origin o, unit direction d) with prim p, as ray
+ * length t > 0 with outward unit normal n; -1 if none.
+ */
+float sim_prim_hit(const struct sim_prim *p, const float o[3],
+		   const float d[3], float n[3]);
+
+/* ---- render.c */
+struct sim_face {
+	int w, h;
+	uint8_t *rgb;		/* w*h*3, box-filtered to the expected size */
+	float half_w, half_h;	/* metres on the head the texture covers */
+};
+
+int sim_face_load(struct sim_face *f, const char *path, float head_half_w,
+		  float px_per_m, char *err, size_t errlen);
+void sim_face_free(struct sim_face *f);
+
+/* ---- the rig (sim.c) */
+#define SIM_BG_VARIANTS 4
+#define SIM_DISP_K 351.0	/* disparity units * m: z = K / d */
+#define SIM_DISP_MAX 2048
+#define SIM_MIN_Z 0.5
+#define SIM_MAX_Z 7.0
+#define SIM_ROOM_HALF 3.5
+#define SIM_ROOM_HEIGHT 3.0
+#define SIM_NOISE_TABLE 65536
+
+struct sim_cam {
+	struct pose pose;		/* world from camera, current */
+	struct pose pose0;		/* mounted pose (hand-held sways) */
+	uint16_t *depth;		/* output, mm */
+	uint8_t *colour;		/* output, RGB8 */
+	uint16_t *bg_depth[SIM_BG_VARIANTS];	/* noisy room depth, mm */
+	float *bg_z;			/* noise-free room z, m (0 none) */
+	uint8_t *bg_colour;
+	struct sim_rng rng_skel, rng_img;
+	int64_t clock_offset;
+	/* tracker state */
+	float drift[SKELETON_MAX_JOINTS][3];
+	int back;
+	int fail_limb, fail_left;
+	float fail_off[3];
+	double facing_deg;
+	int dropped;
+	struct skeleton skel;		/* camera frame */
+};
+
+struct sim {
+	struct sim_options o;
+	int ncams;
+	struct intrinsics k;
+	int64_t period_us;
+	int64_t frame;
+	int64_t start_utime;
+	double az_deg[MOCAP_MAX_CAMERAS];
+	struct sim_actor actor;
+	float prev_joint[SKELETON_MAX_JOINTS][3];
+	float speed[SKELETON_MAX_JOINTS];	/* m/s */
+	struct sim_cam cam[MOCAP_MAX_CAMERAS];
+	float *ray;			/* W*H*3 unit rays, camera frame */
+	float *zbuf;			/* W*H body z, m (scratch) */
+	uint8_t *cosi;			/* W*H incidence cosine * 255 */
+	uint8_t *flags;			/* W*H: 1 IR overlap */
+	float *gauss;			/* SIM_NOISE_TABLE N(0,1) samples */
+	uint16_t lut[SIM_DISP_MAX];	/* disparity -> mm */
+	double sigma_d;			/* noise std, disparity units */
+	struct sim_face face;
+	int naive;
+};
+
+void sim_render_background(struct sim *s, int c, int variants);
+void sim_render_camera(struct sim *s, int c, uint32_t seed);
+void sim_render_naive(struct sim *s, int c, uint32_t seed);
+void sim_room_hit(const struct pose *p, const float dcam[3], float *z,
+		  float *cosi, float nw[3], float pw[3]);
+void sim_sensor_skeleton(struct sim *s, int c, double dt);
+
+/* small vector helpers */
+static inline float v3dot(const float a[3], const float b[3])
+{
+	return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+#endif /* MOCAP_SIM_INTERNAL_H */

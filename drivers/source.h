@@ -1,0 +1,106 @@
+/*
+ * source.h - where camera frames come from.
+ *
+ * Every source (the simulator, a recording, a Kinect, a remote capture node)
+ * implements one provider vtable, chosen by the scheme of a URL the way LCM
+ * chooses its providers: "sim", "sim:box", "replay:take.lcmlog", ...
+ * The frame loop never knows which one it talks to.
+ *
+ * Error convention (whole project): functions return 0 (or a count) on
+ * success and a negative errno value on failure; constructors return NULL and
+ * fill a caller-provided message buffer. Nothing here logs: messages go up.
+ *
+ * Threading: a source object belongs to the thread that opened it.
+ */
+#ifndef MOCAP_SOURCE_H
+#define MOCAP_SOURCE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "../fusion/frame.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+struct sim_options;
+
+/*
+ * A caller-owned frame buffer. The caller allocates depth_buf and colour_buf
+ * once at start-up (capacities in samples and bytes); read() fills `f` and
+ * points f.depth / f.colour into these buffers, or sets them NULL when the
+ * source has no such image. The source never keeps pointers into them.
+ */
+struct frame_buf {
+	struct camera_frame f;
+	uint16_t *depth_buf;
+	size_t depth_cap;	/* uint16 samples */
+	uint8_t *colour_buf;
+	size_t colour_cap;	/* bytes */
+};
+
+/* What a source may need to know; unused fields are ignored. Borrowed. */
+struct source_options {
+	const struct sim_options *sim;	/* simulator settings, or NULL */
+	int realtime;			/* 1: pace frames at capture rate */
+	double speed;			/* replay speed factor (realtime=1) */
+	int want_images;		/* 0: skeletons only, skip images */
+};
+
+struct source_ops {
+	const char *scheme;
+	/* Open with the URL's argument (after "scheme:", "" if none). */
+	int (*open)(void **impl, const char *arg,
+		    const struct source_options *opt, char *err, size_t errlen);
+	void (*close)(void *impl);
+	/* Cameras in the rig (known after open). */
+	int (*ncameras)(void *impl);
+	/* Nominal frame period in µs (33333 for 30 fps). */
+	int64_t (*period_us)(void *impl);
+	/* fd to poll for input, or -1 when paced by next_due only. */
+	int (*fd)(void *impl);
+	/* CLOCK_MONOTONIC µs at which read() next has data; 0 = now; -1 = fd. */
+	int64_t (*next_due)(void *impl);
+	/* One frame into *out: 1 read, 0 nothing now, -ENODATA end, <0 error. */
+	int (*read)(void *impl, struct frame_buf *out);
+	/* Ground truth (world frame) at capture time utime, or -ENOENT. */
+	int (*truth)(void *impl, int64_t utime, struct skeleton *out);
+	/* Extrinsics the source knows for a camera, or -ENOENT. */
+	int (*extrinsics)(void *impl, int camera, struct pose *out);
+	/* Frames this source counted as malformed or dropped (>= 0). */
+	int64_t (*malformed)(void *impl);
+	/* Why the stream ended or failed ("" if it did not); may be NULL. */
+	const char *(*error)(void *impl);
+};
+
+struct source;
+
+/*
+ * Open the source named by url ("sim", "sim:walk", "replay:FILE", ...).
+ * Returns a new source, freed with source_close(), or NULL with a message
+ * naming the URL and the reason in err (err may be NULL).
+ */
+struct source *source_open(const char *url, const struct source_options *opt,
+			   char *err, size_t errlen);
+void source_close(struct source *s);	/* accepts NULL */
+
+int source_ncameras(struct source *s);
+int64_t source_period_us(struct source *s);
+int source_fd(struct source *s);
+int64_t source_next_due(struct source *s);
+int source_read(struct source *s, struct frame_buf *out);
+int source_truth(struct source *s, int64_t utime, struct skeleton *out);
+int source_extrinsics(struct source *s, int camera, struct pose *out);
+int64_t source_malformed(struct source *s);
+const char *source_scheme(const struct source *s);
+const char *source_error(struct source *s);	/* never NULL */
+
+/* 1 if url names a scheme this build knows. Never fails. */
+int source_known(const char *url);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* MOCAP_SOURCE_H */

@@ -1,0 +1,100 @@
+// calib.h - the paper's dynamic extrinsic calibration from skeletons.
+//
+// "For all the cameras oriented towards the face of the actor, we use the
+// 3-space mapping of the joints with the confidence score greater than 2 and
+// find the least squares solution to determine the transformation that maps
+// one camera to the other ... if more than two cameras are used, they are
+// mapped to one reference camera."
+//
+// The least-squares rigid transform is Kabsch/Umeyama without scale, solved
+// from sufficient statistics (weights, centroids, 3x3 cross-covariance) so
+// that a static rig can accumulate every frame's correspondences in fixed
+// memory and refine its calibration over the whole take; a moving rig
+// solves each frameset on its own. Poses of cameras that never share a
+// frameset with the reference are chained through the strongest pairs.
+//
+// Eigen fixed-size types only: nothing here allocates. Internal C++ header.
+#ifndef MOCAP_FUSION_CALIB_H
+#define MOCAP_FUSION_CALIB_H
+
+#include <Eigen/Core>
+
+#include "frame.h"
+#include "score.h"
+
+namespace mocap {
+
+// Sufficient statistics of weighted correspondences p (camera a) -> q
+// (camera b), enough to solve and to evaluate any rigid q = R p + t.
+struct PairAccum {
+  double w;
+  Eigen::Vector3d sp, sq;   // weighted sums
+  Eigen::Matrix3d spq;      // sum of w p q^T
+  double spp, sqq;          // sums of w |p|^2, w |q|^2
+  int frames;               // framesets that contributed
+  void Reset();
+  void Add(const Eigen::Vector3d &p, const Eigen::Vector3d &q, double w);
+  void Merge(const PairAccum &o);
+};
+
+// Least-squares rigid transform q = R p + t from the statistics (Kabsch:
+// SVD of the centred cross-covariance, with the reflection fix). Returns
+// false when fewer than 3 points' worth of weight or a degenerate set.
+bool SolveRigid(const PairAccum &a, Eigen::Matrix3d *r, Eigen::Vector3d *t);
+
+// RMS of |q - (R p + t)| over the accumulated correspondences, metres.
+double RigidRms(const PairAccum &a, const Eigen::Matrix3d &r,
+                const Eigen::Vector3d &t);
+
+// The values of enum fusion_calibration (fusion.h).
+constexpr int kCalibFixed = 0, kCalibStatic = 1, kCalibMoving = 2;
+
+struct CalibParams {
+  int mode = kCalibStatic;
+  int reference = 0;
+  float min_score = 2.0f;   // "joints with the confidence score greater than 2"
+  int min_joints = 6;       // per frameset and pair
+  float frame_gate_m = 0.06f;  // a pair's frameset RMS above this is rejected
+  int min_frames = 15;      // accumulated framesets before a pair is trusted
+};
+
+// The calibration of the rig: world-from-camera poses and how they came.
+class Calibrator {
+ public:
+  void Init(const CalibParams &p, int ncameras);
+  void SetGiven(int cam, const Eigen::Matrix3d &r, const Eigen::Vector3d &t);
+  // One frameset: cam_ok[c] = present and front-facing; skel[c] in camera c's
+  // frame; s1[c] the Eq. 1 terms. Updates the poses by the mode's rule.
+  void Update(const uint8_t *cam_ok, const skeleton *const *skel,
+              const JointTerms (*s1)[SKELETON_MAX_JOINTS], int njoints);
+  bool Known(int c) const { return known_[c]; }
+  const Eigen::Matrix3d &R(int c) const { return r_[c]; }
+  const Eigen::Vector3d &T(int c) const { return t_[c]; }
+  float Residual(int c) const { return residual_[c]; }
+  int JointsUsed(int c) const { return used_[c]; }
+  bool Given(int c) const { return given_[c]; }
+  // Pair statistics of cameras a < b (for tests and reports).
+  const PairAccum &Pair(int a, int b) const { return acc_[a][b]; }
+  int Solves() const { return solves_; }
+
+ private:
+  void Chain(const PairAccum (*acc)[MOCAP_MAX_CAMERAS], int min_frames,
+             bool keep_given);
+  CalibParams p_;
+  int n_ = 0;
+  int solves_ = 0;
+  bool known_[MOCAP_MAX_CAMERAS];
+  bool given_[MOCAP_MAX_CAMERAS];
+  Eigen::Matrix3d r_[MOCAP_MAX_CAMERAS];
+  Eigen::Vector3d t_[MOCAP_MAX_CAMERAS];
+  Eigen::Matrix3d given_r_[MOCAP_MAX_CAMERAS];
+  Eigen::Vector3d given_t_[MOCAP_MAX_CAMERAS];
+  float residual_[MOCAP_MAX_CAMERAS];
+  int used_[MOCAP_MAX_CAMERAS];
+  PairAccum acc_[MOCAP_MAX_CAMERAS][MOCAP_MAX_CAMERAS];    // static: all frames
+  PairAccum frame_[MOCAP_MAX_CAMERAS][MOCAP_MAX_CAMERAS];  // this frameset
+};
+
+}  // namespace mocap
+
+#endif  // MOCAP_FUSION_CALIB_H

@@ -1,0 +1,269 @@
+// front.cpp - front-facing cameras: ROI face detection and the Discussion's
+// sanity checks (see front.h).
+#include "front.h"
+
+#include <cmath>
+#include <cstdio>
+#include <Eigen/Geometry>
+// OpenCV's headers do not build under our warning flags.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wcast-qual"
+#pragma GCC diagnostic ignored "-Wshadow"
+#include <opencv2/imgproc.hpp>
+#include <opencv2/objdetect.hpp>
+#pragma GCC diagnostic pop
+#include <vector>
+
+namespace mocap {
+
+struct FaceDetector::Impl {
+  cv::CascadeClassifier frontal, profile;
+  FaceParams p;
+  cv::Mat canvas;   // roi_px x roi_px RGB, the resampled search region
+  cv::Mat grey, mirror;
+  std::vector<cv::Rect> boxes;
+  cv::Mat full_grey;  // full-frame baseline only
+};
+
+FaceDetector::FaceDetector() : impl_(new Impl) {}
+FaceDetector::~FaceDetector() = default;
+
+bool FaceDetector::Load(const char *dir, const FaceParams &p, char *err,
+                        size_t errlen) {
+  char path[512];
+  impl_->p = p;
+  std::snprintf(path, sizeof(path), "%s/haarcascade_frontalface_default.xml",
+                dir);
+  if (!impl_->frontal.load(path)) {
+    std::snprintf(err, errlen, "%s: cannot load the frontal face cascade "
+                  "(expected opencv-data's haarcascades)", path);
+    return false;
+  }
+  std::snprintf(path, sizeof(path), "%s/haarcascade_profileface.xml", dir);
+  if (!impl_->profile.load(path)) {
+    std::snprintf(err, errlen, "%s: cannot load the profile face cascade "
+                  "(expected opencv-data's haarcascades)", path);
+    return false;
+  }
+  impl_->canvas.create(p.roi_px, p.roi_px, CV_8UC3);
+  impl_->grey.create(p.roi_px, p.roi_px, CV_8UC1);
+  impl_->mirror.create(p.roi_px, p.roi_px, CV_8UC1);
+  impl_->boxes.reserve(64);
+  return true;
+}
+
+// Run one cascade; keep the best box whose width is within [lo, hi] px.
+static bool RunCascade(cv::CascadeClassifier &c, const cv::Mat &img,
+                       std::vector<cv::Rect> &boxes, const FaceParams &p,
+                       float lo, float hi, cv::Rect *best, int *rejected) {
+  int minw = static_cast<int>(lo) > 20 ? static_cast<int>(lo) : 20;
+  int maxw = static_cast<int>(hi + 1.0f);
+  if (maxw <= minw) maxw = minw + 1;
+  boxes.clear();
+  c.detectMultiScale(img, boxes, 1.1, p.min_neighbors, 0,
+                     cv::Size(minw, minw), cv::Size(maxw, maxw));
+  bool found = false;
+  for (const cv::Rect &r : boxes) {
+    if (r.width < lo || r.width > hi) {
+      (*rejected)++;
+      continue;
+    }
+    if (!found || r.area() > best->area()) *best = r;
+    found = true;
+  }
+  return found;
+}
+
+int FaceDetector::DetectRoi(const camera_frame &f, const float head[3],
+                            FaceHit *hit) {
+  Impl &m = *impl_;
+  const FaceParams &p = m.p;
+  *hit = FaceHit{FACE_NONE, 0, 0, 0, 0, 0, 0};
+  float u, v;
+  if (!f.colour || camera_project(&f.k, head, &u, &v) < 0) return FACE_NONE;
+  const float z = head[2];
+  // Region around the head, sized from its depth: roi_m metres across.
+  float side = f.k.fx * p.roi_m / z;
+  if (side < 8.0f) return FACE_NONE;
+  const float scale = p.roi_px / side;  // canvas px per image px
+  float x0 = u - side * 0.5f, y0 = v - side * 0.5f;
+  cv::Rect want(static_cast<int>(std::floor(x0)), static_cast<int>(std::floor(y0)),
+                static_cast<int>(side + 0.5f), static_cast<int>(side + 0.5f));
+  cv::Rect img_r(0, 0, f.k.width, f.k.height);
+  cv::Rect have = want & img_r;
+  if (have.width < 4 || have.height < 4) return FACE_NONE;
+  cv::Mat colour(f.k.height, f.k.width, CV_8UC3,
+                 const_cast<uint8_t *>(f.colour));
+  m.canvas.setTo(cv::Scalar(128, 128, 128));
+  cv::Rect dst(static_cast<int>((have.x - want.x) * scale),
+               static_cast<int>((have.y - want.y) * scale),
+               static_cast<int>(have.width * scale),
+               static_cast<int>(have.height * scale));
+  dst &= cv::Rect(0, 0, p.roi_px, p.roi_px);
+  if (dst.width < 4 || dst.height < 4) return FACE_NONE;
+  cv::Mat sub = m.canvas(dst);
+  cv::resize(colour(have), sub, sub.size(), 0, 0, cv::INTER_AREA);
+  cv::cvtColor(m.canvas, m.grey, cv::COLOR_RGB2GRAY);
+  cv::equalizeHist(m.grey, m.grey);
+  // Size check: a face of face_m metres at the head's depth.
+  const float expect = p.face_m * f.k.fx / z * scale;
+  const float lo = p.size_lo * expect, hi = p.size_hi * expect;
+  cv::Rect best;
+  int kind = FACE_NONE;
+  bool mirrored = false;
+  hit->cascades = 1;
+  if (RunCascade(m.frontal, m.grey, m.boxes, p, lo, hi, &best, &hit->rejected)) {
+    kind = FACE_FRONTAL;
+  } else {
+    hit->cascades++;
+    if (RunCascade(m.profile, m.grey, m.boxes, p, lo, hi, &best,
+                   &hit->rejected)) {
+      kind = FACE_PROFILE;
+    } else {
+      // The profile model looks one way: mirror for the other direction.
+      hit->cascades++;
+      cv::flip(m.grey, m.mirror, 1);
+      if (RunCascade(m.profile, m.mirror, m.boxes, p, lo, hi, &best,
+                     &hit->rejected)) {
+        kind = FACE_PROFILE;
+        mirrored = true;
+      }
+    }
+  }
+  if (kind == FACE_NONE) return FACE_NONE;
+  float bx = mirrored ? p.roi_px - best.x - best.width : best.x;
+  hit->kind = kind;
+  hit->x = want.x + bx / scale;
+  hit->y = want.y + best.y / scale;
+  hit->w = best.width / scale;
+  hit->h = best.height / scale;
+  return kind;
+}
+
+int FaceDetector::DetectFull(const camera_frame &f, const float *head,
+                             FaceHit *hit) {
+  Impl &m = *impl_;
+  const FaceParams &p = m.p;
+  *hit = FaceHit{FACE_NONE, 0, 0, 0, 0, 0, 0};
+  if (!f.colour) return FACE_NONE;
+  cv::Mat colour(f.k.height, f.k.width, CV_8UC3,
+                 const_cast<uint8_t *>(f.colour));
+  cv::cvtColor(colour, m.full_grey, cv::COLOR_RGB2GRAY);
+  cv::equalizeHist(m.full_grey, m.full_grey);
+  float lo = 20.0f, hi = static_cast<float>(f.k.height);
+  if (head && head[2] > 0.3f) {
+    float e = p.face_m * f.k.fx / head[2];
+    lo = p.size_lo * e;
+    hi = p.size_hi * e;
+  }
+  cv::Rect best;
+  int kind = FACE_NONE;
+  cv::Mat mirror;
+  hit->cascades = 3;  // the paper's pipeline runs both models every frame
+  bool fr = RunCascade(m.frontal, m.full_grey, m.boxes, p, lo, hi, &best,
+                       &hit->rejected);
+  cv::Rect pb;
+  bool pr = RunCascade(m.profile, m.full_grey, m.boxes, p, lo, hi, &pb,
+                       &hit->rejected);
+  cv::flip(m.full_grey, mirror, 1);
+  cv::Rect mb;
+  bool mr = RunCascade(m.profile, mirror, m.boxes, p, lo, hi, &mb,
+                       &hit->rejected);
+  if (fr) {
+    kind = FACE_FRONTAL;
+  } else if (pr) {
+    kind = FACE_PROFILE;
+    best = pb;
+  } else if (mr) {
+    kind = FACE_PROFILE;
+    best = mb;
+    best.x = f.k.width - mb.x - mb.width;
+  }
+  if (kind == FACE_NONE) return FACE_NONE;
+  hit->kind = kind;
+  hit->x = static_cast<float>(best.x);
+  hit->y = static_cast<float>(best.y);
+  hit->w = static_cast<float>(best.width);
+  hit->h = static_cast<float>(best.height);
+  return kind;
+}
+
+int FrontDecide(FrontTrack *t, int evidence, bool root_ok, float root_dot,
+                int ahead, int64_t frame, const FrontParams &p) {
+  int front;
+  if (evidence == 1) {
+    // A face where the body turned away from the camera a frame ago is a
+    // false positive (a face-like patch on the back of the head or behind).
+    front = !(root_ok && root_dot < p.away_cos && !t->front);
+  } else if (evidence == 0) {
+    // Gap bridging, look-back: keep a faced camera for up to gap_max frames
+    // unless the root normal says the body has turned (n . v below 70 deg),
+    // "it is unlikely that the actor was rotated by 90 degrees in a single
+    // frame".
+    front = t->front && t->gap < p.gap_max && ahead != 0 &&
+            (!root_ok || root_dot > p.keep_cos);
+  } else {
+    // No evidence (no colour, no hint): the root normal alone.
+    front = root_ok ? root_dot > p.keep_cos : t->front;
+  }
+  if (evidence == 1 && front) {
+    t->gap = 0;
+    t->last_face_frame = frame;
+  } else {
+    t->gap++;
+  }
+  t->front = front;
+  return front;
+}
+
+bool SkeletonForward(const skeleton_layout *lay, const Eigen::Vector3f *world,
+                     const skeleton &s, Eigen::Vector3f *fwd) {
+  Eigen::Vector3f lr = Eigen::Vector3f::Zero();
+  int pairs = 0;
+  const int l[2] = {lay->shoulder_left, lay->hip_left};
+  const int r[2] = {lay->shoulder_right, lay->hip_right};
+  for (int i = 0; i < 2; i++) {
+    if (s.joint[l[i]].state == JOINT_NOT_TRACKED ||
+        s.joint[r[i]].state == JOINT_NOT_TRACKED)
+      continue;
+    lr += world[l[i]] - world[r[i]];
+    pairs++;
+  }
+  if (!pairs) return false;
+  // Forward = (left - right) x up, in the horizontal plane (y up).
+  Eigen::Vector3f f = lr.cross(Eigen::Vector3f::UnitY());
+  f.y() = 0.0f;
+  float n = f.norm();
+  if (!(n > 1e-4f)) return false;
+  *fwd = f / n;
+  return true;
+}
+
+void CrossViewFront(const Eigen::Vector3f *fwd, const uint8_t *has, int n,
+                    const Eigen::Vector3f *prev, uint8_t *front,
+                    Eigen::Vector3f *agreed) {
+  const float agree_cos = 0.707f;  // within 45 degrees
+  int best = -1, best_count = 0;
+  float best_prev = -2.0f;
+  for (int c = 0; c < n; c++) {
+    if (!has[c]) continue;
+    int count = 0;
+    for (int k = 0; k < n; k++)
+      if (has[k] && fwd[c].dot(fwd[k]) > agree_cos) count++;
+    float pd = prev ? fwd[c].dot(*prev) : 0.0f;
+    if (count > best_count || (count == best_count && pd > best_prev)) {
+      best = c;
+      best_count = count;
+      best_prev = pd;
+    }
+  }
+  Eigen::Vector3f mean = Eigen::Vector3f::Zero();
+  for (int c = 0; c < n; c++) {
+    if (!has[c]) continue;
+    front[c] = best >= 0 && fwd[best].dot(fwd[c]) > agree_cos;
+    if (front[c]) mean += fwd[c];
+  }
+  if (best >= 0 && mean.norm() > 1e-6f) *agreed = mean.normalized();
+}
+
+}  // namespace mocap

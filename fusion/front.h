@@ -1,0 +1,120 @@
+// front.h - which cameras does the actor face? (the paper's step 5)
+//
+// "we use one of the standard face detection methods (Viola and Jones,
+// 2001) over the RGB data to determine the front-facing actors. We use two
+// profiles, one for the frontal face and one for the profile face." Here:
+// the frontal cascade, then the profile cascade on the image and on its
+// mirror (the profile model knows one direction only), searched in a region
+// around the head joint projected into the colour image and sized from the
+// head's depth, resampled to a fixed size so every call costs about the
+// same (full frames cost 200 ms, FACTS.md).
+//
+// The Discussion's sanity checks live in FrontTrack:
+//  - a face whose size is implausible for the head's depth is discarded;
+//  - a short gap in detection is bridged from the frames before it (live:
+//    look-back only; fusion.cpp keeps an optional small look-ahead);
+//  - the root joint's normal of the previous frame keeps a camera that was
+//    faced from flipping to back-facing in one frame ("it is unlikely that
+//    the actor was rotated by 90 degrees in a single frame"), and likewise
+//    rejects a "face" in a camera the actor's body turns away from.
+// Beyond the paper, CrossViewFront judges cameras without colour from the
+// left/right consistency of their skeletons in the world.
+//
+// FaceDetector::Load allocates (OpenCV models, fixed-size image buffers);
+// Detect* call OpenCV's detectMultiScale, which allocates on every call
+// (measured in tests/fusion/test_noalloc.cpp and docs/fusion.md). Nothing
+// else here allocates. Internal C++ header.
+#ifndef MOCAP_FUSION_FRONT_H
+#define MOCAP_FUSION_FRONT_H
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+
+#include "frame.h"
+
+namespace mocap {
+
+struct FaceHit {
+  int kind;          // enum face_hint: FACE_NONE / FRONTAL / PROFILE
+  float x, y, w, h;  // box in the colour image, pixels (kind != NONE)
+  int rejected;      // boxes discarded by the size check
+  int cascades;      // cascade runs spent
+};
+
+struct FaceParams {
+  float face_m = 0.16f;    // physical face width the size check expects
+  float size_lo = 0.55f;   // accepted width: [lo, hi] x the expected width
+  float size_hi = 1.8f;
+  float roi_m = 0.50f;     // side of the search region around the head
+  int roi_px = 112;        // the region is resampled to roi_px x roi_px
+  int min_neighbors = 3;
+};
+
+class FaceDetector {
+ public:
+  FaceDetector();
+  ~FaceDetector();
+  FaceDetector(const FaceDetector &) = delete;
+  FaceDetector &operator=(const FaceDetector &) = delete;
+  // Load the frontal and profile Haar cascades from dir. False with err.
+  bool Load(const char *dir, const FaceParams &p, char *err, size_t errlen);
+  // Search around the head joint (camera frame, metres) of f's skeleton.
+  // f must carry colour. Returns the hit kind.
+  int DetectRoi(const camera_frame &f, const float head[3], FaceHit *hit);
+  // The paper's way: the whole colour image, every cascade (the benchmark's
+  // baseline). The size check uses the head depth when head is not null.
+  int DetectFull(const camera_frame &f, const float *head, FaceHit *hit);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+struct FrontParams {
+  int gap_max = 8;          // frames of missing face bridged
+  float keep_cos = 0.34f;   // bridge only while n_root . v > this (70 deg)
+  float away_cos = -0.17f;  // n_root . v below this (100 deg): not front
+};
+
+// Per camera memory of the front decision.
+struct FrontTrack {
+  int front;      // last decision
+  int gap;        // frames since the last face (or positive evidence)
+  int64_t last_face_frame;
+  void Reset() {
+    front = 0;
+    gap = 1 << 20;
+    last_face_frame = -1;
+  }
+};
+
+// One frame's decision for one camera. evidence: 1 face found, 0 none,
+// -1 no evidence at all. root_ok: root_dot is n_root(t-1) . v_c (unit view
+// vector from the root joint to camera c). ahead: -1 live (look-back only),
+// else 1 if a face is found within the look-ahead frames, 0 if not: a gap is
+// then bridged only when the face comes back ("we look at the frames before
+// and after the missing frames").
+int FrontDecide(FrontTrack *t, int evidence, bool root_ok, float root_dot,
+                int ahead, int64_t frame, const FrontParams &p);
+
+// Beyond the paper: the actor's forward direction claimed by a skeleton
+// (left-minus-right across shoulders and hips, crossed with world up), in
+// the world frame. False when the joints are missing.
+bool SkeletonForward(const skeleton_layout *lay, const Eigen::Vector3f *world,
+                     const skeleton &s, Eigen::Vector3f *fwd);
+
+// Beyond the paper: cross-view left/right consistency. A Kinect always
+// claims the actor faces it; the cameras actually faced agree on one forward
+// direction, the mirrored ones each claim a different reflection of it. The
+// largest group of agreeing cameras (ties: nearest the previous forward)
+// is front. fwd[c]/has[c]: each camera's claimed forward; prev may be null.
+// Writes front[c] for cameras with has[c], and the agreed forward.
+void CrossViewFront(const Eigen::Vector3f *fwd, const uint8_t *has, int n,
+                    const Eigen::Vector3f *prev, uint8_t *front,
+                    Eigen::Vector3f *agreed);
+
+}  // namespace mocap
+
+#endif  // MOCAP_FUSION_FRONT_H

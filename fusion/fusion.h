@@ -1,0 +1,178 @@
+/*
+ * fusion.h - the plain C face of the C++17 fusion core.
+ *
+ * One frameset in, one unified 360° skeleton out, by the method of Ahmed,
+ * "Multi-View RGB-D Video Analysis and Fusion for 360 Degrees Unified Motion
+ * Reconstruction": front-facing cameras, Eq. 1, extrinsics, normals, Eq. 2,
+ * per-joint selection. The modules behind it are listed in docs/fusion.md.
+ *
+ * Conventions: functions return 0 or a negative errno value; no exception
+ * crosses this header; fusion_create() allocates everything the frame loop
+ * will need, and fusion_step() allocates nothing (see docs/fusion.md for the
+ * one stage, face detection, whose OpenCV calls do).
+ *
+ * Ownership: the caller owns the fusion object and frees it with
+ * fusion_destroy(). Frames passed to fusion_step() are borrowed for the call
+ * only. A fusion object is used by one thread at a time.
+ */
+#ifndef MOCAP_FUSION_H
+#define MOCAP_FUSION_H
+
+#include <stddef.h>
+
+#include "frame.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#if defined(__GNUC__)
+#define FUSION_API __attribute__((visibility("default")))
+#else
+#define FUSION_API
+#endif
+
+#define FUSION_PATH_LEN 256
+
+/* How extrinsics are obtained (the paper's dynamic extrinsic calibration). */
+enum fusion_calibration {
+	FUSION_CALIB_FIXED = 0,	 /* use the given extrinsics as they are */
+	FUSION_CALIB_STATIC = 1, /* given or solved once, refined over time */
+	FUSION_CALIB_MOVING = 2, /* solved every frameset (hand-held rigs) */
+};
+
+struct fusion_config {
+	int ncameras;		/* 1..MOCAP_MAX_CAMERAS */
+	int layout;		/* 20 or 25 */
+	float sigma, rho;	/* D term thresholds (Eq. 1), 1.2 / 2.0 */
+	float still_m;		/* displacement below which a joint is still */
+	float occlusion_m;	/* O term: tolerance of joint z vs depth */
+	int learn_frames;	/* frames of front cameras to learn ideal bones */
+	int have_ideal_bones;	/* 1: ideal_bones given, do not learn */
+	float ideal_bones[SKELETON_MAX_BONES];	/* metres, bone order */
+	int face_detection;	/* 1: cascades on colour; 0: use frame hints */
+	char cascade_dir[FUSION_PATH_LEN];
+	int face_lookahead;	/* frames of look-ahead allowed (0 live) */
+	int face_gap_max;	/* longest face gap bridged, frames */
+	int calibration;	/* enum fusion_calibration */
+	int reference_camera;
+	int normals;		/* 1: compute the N term of Eq. 2 */
+	float hysteresis;	/* score margin to switch a joint's camera */
+	int blend;		/* 1: confidence-weighted blend of good cameras */
+	float smoothing;	/* temporal filter strength 0..1, 0 = off */
+	/* Added by the fusion issue (defaults from fusion_config_default). */
+	float normal_radius_m;	/* neighbourhood ball of the plane fit */
+	int face_rotate;	/* 1: detect on one camera per frameset in turn */
+	float blend_margin;	/* score margin of cameras blended */
+	float calib_min_score;	/* Eq. 1 score a joint needs for calibration */
+	int timing;		/* 1: time each stage (fusion_last_timing) */
+	float face_keep_deg;	/* bridge a face gap while the root normal is
+				   within this angle of the camera */
+};
+
+/* Fill *c with the paper's defaults for `ncameras` and `layout`. */
+FUSION_API void fusion_config_default(struct fusion_config *c, int ncameras,
+				      int layout);
+
+/*
+ * Set one [fusion] option from its configuration text. Returns 0, -ENOENT
+ * for an unknown key, -EINVAL with `why` saying what was expected.
+ */
+FUSION_API int fusion_config_set(struct fusion_config *c, const char *key,
+				 const char *value, char *why, size_t whylen);
+
+/* Validate the whole configuration. 0 or -EINVAL with `why`. */
+FUSION_API int fusion_config_check(const struct fusion_config *c, char *why,
+				   size_t whylen);
+
+/*
+ * Create a fusion object. Returns NULL with a message in err on failure
+ * (bad configuration, cascade files missing, out of memory).
+ */
+FUSION_API struct fusion *fusion_create(const struct fusion_config *c,
+					char *err, size_t errlen);
+FUSION_API void fusion_destroy(struct fusion *f); /* accepts NULL */
+
+/* Give the extrinsics of a camera (world from camera). 0 or -EINVAL. */
+FUSION_API int fusion_set_extrinsics(struct fusion *f, int camera,
+				     const struct pose *p);
+
+/*
+ * Current extrinsics of a camera, with the RMS residual (metres) and the
+ * number of joints of the last solve (0 if given). 0, or -ENOENT if unknown.
+ */
+FUSION_API int fusion_get_extrinsics(const struct fusion *f, int camera,
+				     struct pose *out, float *residual_m,
+				     int *joints_used);
+
+/*
+ * Fuse one frameset into *out. 0, -EINVAL on a malformed frameset. With
+ * face_lookahead = L > 0 the output is the frameset L steps back (its own
+ * frame number and utime), and the first L calls return -EAGAIN.
+ */
+FUSION_API int fusion_step(struct fusion *f, const struct frameset *fs,
+			   struct unified_skeleton *out);
+
+/* What fusion decided about one camera in the last step. */
+struct fusion_camera_report {
+	int present;		/* the camera was in the frameset */
+	int front;		/* judged front-facing */
+	int face;		/* enum face_hint of the detector or hint */
+	float score[SKELETON_MAX_JOINTS];	/* Eq. 2 per joint, 0 if unused */
+};
+
+/* The function shares the struct's name; C++ warns under -Wshadow. */
+#if defined(__cplusplus) && defined(__GNUC__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wshadow"
+#endif
+FUSION_API int fusion_camera_report(const struct fusion *f, int camera,
+				    struct fusion_camera_report *out);
+#if defined(__cplusplus) && defined(__GNUC__)
+#pragma GCC diagnostic pop
+#endif
+
+/*
+ * Per-stage cost of the last fusion_step() (config key timing = 1), wall
+ * and thread CPU time in microseconds. -ENODATA when timing is off.
+ */
+enum fusion_stage {
+	FUSION_STAGE_FRONT = 0,	 /* face detection + front decision */
+	FUSION_STAGE_SCORE,	 /* Eq. 1 */
+	FUSION_STAGE_CALIB,	 /* dynamic extrinsic calibration */
+	FUSION_STAGE_NORMALS,	 /* per-joint normals */
+	FUSION_STAGE_SELECT,	 /* Eq. 2 + selection */
+	FUSION_STAGE_TOTAL,
+	FUSION_NSTAGES
+};
+struct fusion_timing {
+	double wall_us[FUSION_NSTAGES];
+	double cpu_us[FUSION_NSTAGES];
+	int face_cascades;	/* cascade runs in the last step */
+};
+FUSION_API int fusion_last_timing(const struct fusion *f,
+				  struct fusion_timing *out);
+
+/*
+ * Ideal bone lengths in use (metres, layout's bone order, nbones floats).
+ * Returns 1 when known (given or learned), 0 while still learning.
+ */
+FUSION_API int fusion_ideal_bones(const struct fusion *f, float *out);
+
+/*
+ * Save the current extrinsics to a text file ("camera N" then the 9
+ * row-major rotation values, the 3 translation values, residual and joints
+ * per line), or load such a file (as given extrinsics). 0, or a negative
+ * errno with err naming the file, line and what was expected.
+ */
+FUSION_API int fusion_save_calibration(const struct fusion *f,
+				       const char *path, char *err,
+				       size_t errlen);
+FUSION_API int fusion_load_calibration(struct fusion *f, const char *path,
+				       char *err, size_t errlen);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* MOCAP_FUSION_H */

@@ -1,0 +1,66 @@
+// select.cpp - Equation 2 and the per-joint camera choice (see select.h).
+#include "select.h"
+
+namespace mocap {
+
+float OrientationTerm(const Eigen::Vector3f &n, const Eigen::Vector3f &v) {
+  float d = n.dot(v);
+  if (!(d > 0.0f)) return 0.0f;  // also NaN
+  return d > 1.0f ? 1.0f : d;
+}
+
+void SelectJoint(const SelectParams &p, int j, const Candidate *cand, int n,
+                 SelectState *st, unified_joint *out) {
+  if (n <= 0) {
+    out->state = JOINT_NOT_TRACKED;
+    out->score = 0.0f;
+    out->camera = -1;
+    for (int k = 0; k < 3; k++) out->pos[k] = st->have[j] ? st->pos[j][k] : 0.0f;
+    st->cam[j] = -1;
+    return;
+  }
+  // The paper: the camera with the highest Eq. 2 score.
+  int best = 0;
+  for (int i = 1; i < n; i++)
+    if (cand[i].score > cand[best].score) best = i;
+  // Hysteresis: stay with the previous camera while it is nearly as good.
+  if (p.hysteresis > 0.0f && st->cam[j] >= 0) {
+    for (int i = 0; i < n; i++) {
+      if (cand[i].camera == st->cam[j] &&
+          cand[i].score >= cand[best].score - p.hysteresis) {
+        best = i;
+        break;
+      }
+    }
+  }
+  const Candidate &b = cand[best];
+  Eigen::Vector3f pos = b.pos;
+  if (p.blend) {
+    // Weighted mean of the cameras within blend_margin of the best, weights
+    // falling linearly to 0 at the margin.
+    Eigen::Vector3f acc = Eigen::Vector3f::Zero();
+    float wsum = 0.0f;
+    for (int i = 0; i < n; i++) {
+      float w = p.blend_margin - (b.score - cand[i].score);
+      if (i == best) w = p.blend_margin;
+      if (!(w > 0.0f) || cand[i].state == JOINT_NOT_TRACKED) continue;
+      // Never blend a sample far from the chosen one (a failure or a
+      // mirror): it would pull the joint into the middle.
+      if ((cand[i].pos - b.pos).norm() > 0.08f) continue;
+      acc += w * cand[i].pos;
+      wsum += w;
+    }
+    if (wsum > 0.0f) pos = acc / wsum;
+  }
+  if (p.smoothing > 0.0f && st->have[j] && (pos - st->pos[j]).norm() < p.reset_m)
+    pos = p.smoothing * st->pos[j] + (1.0f - p.smoothing) * pos;
+  for (int k = 0; k < 3; k++) out->pos[k] = pos[k];
+  out->state = static_cast<int8_t>(b.state);
+  out->score = b.score;
+  out->camera = static_cast<int8_t>(b.camera);
+  st->cam[j] = static_cast<int8_t>(b.camera);
+  st->pos[j] = pos;
+  st->have[j] = 1;
+}
+
+}  // namespace mocap

@@ -1,0 +1,83 @@
+// select.h - the paper's final score, Equation 2, and the per-joint choice.
+//
+//   S(j_t^c) = R + O + D + B + (1.0 - N(j_t^c))                  (Eq. 2)
+//
+// with N the dot product of the joint's normal n(j_t^c) and the view vector
+// v(j_t^c) from the joint to camera c. The text says "the maximum value of
+// (1.0 - N) is 1 if n is oriented towards C and it decreases as the actor
+// rotates away" and that the term "increases the confidence score for the
+// joints of the front-facing camera". Read literally, n . v = 1 when n
+// points at C, so 1 - n . v would be 0 there and grow to 2 facing away: the
+// opposite of what the paper says the term does. We keep the stated
+// behaviour, which is the one consistent with the rest of the method: the
+// term is 1 when n points at C and decreases as the actor turns away, i.e.
+// (1 - N) with N = 1 - n . v the angular deviation, clamped to [0, 1]:
+//
+//   term = clamp(n . v, 0, 1)
+//
+// (OrientationTerm below). docs/fusion.md discusses the choice.
+//
+// Then "we reconstruct the unified skeleton at t by selecting each of the
+// 20 joints from the camera c that has the highest confidence score". Beyond
+// the paper, optional: hysteresis (keep the previous camera of a joint while
+// its score is within a margin of the best, against the flicker the
+// Discussion reports), a confidence-weighted blend of the cameras within a
+// margin of the best (the Discussion's future work), and a temporal filter.
+//
+// Nothing here allocates. Internal C++ header.
+#ifndef MOCAP_FUSION_SELECT_H
+#define MOCAP_FUSION_SELECT_H
+
+#include <Eigen/Core>
+
+#include "frame.h"
+#include "score.h"
+
+namespace mocap {
+
+// The orientation term of Eq. 2 (see the header comment for the sign).
+float OrientationTerm(const Eigen::Vector3f &n, const Eigen::Vector3f &v);
+
+// Eq. 2 from the Eq. 1 terms and the orientation term.
+inline float Eq2(const JointTerms &t, float orient) {
+  return t.r + t.o + t.d + t.b + orient;
+}
+
+struct SelectParams {
+  float hysteresis = 0.0f;  // score margin before a joint changes camera
+  int blend = 0;            // 1: weighted blend of cameras near the best
+  float blend_margin = 0.5f;
+  float smoothing = 0.0f;   // 0 off .. <1: exponential filter weight
+  float reset_m = 0.25f;    // a filtered joint further than this jumps
+};
+
+// One candidate for one joint: a front camera's sample in the world frame.
+struct Candidate {
+  int camera;
+  int state;
+  float score;              // Eq. 2
+  Eigen::Vector3f pos;      // world
+};
+
+struct SelectState {
+  int8_t cam[SKELETON_MAX_JOINTS];
+  Eigen::Vector3f pos[SKELETON_MAX_JOINTS];
+  uint8_t have[SKELETON_MAX_JOINTS];
+  void Reset() {
+    for (int j = 0; j < SKELETON_MAX_JOINTS; j++) {
+      cam[j] = -1;
+      have[j] = 0;
+      pos[j].setZero();
+    }
+  }
+};
+
+// Choose joint j from its candidates (cand[0..n)). Writes the unified joint
+// and updates the state. With no candidate the joint is NOT_TRACKED,
+// camera -1, score 0 at its last position.
+void SelectJoint(const SelectParams &p, int j, const Candidate *cand, int n,
+                 SelectState *st, unified_joint *out);
+
+}  // namespace mocap
+
+#endif  // MOCAP_FUSION_SELECT_H

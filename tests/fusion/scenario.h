@@ -1,0 +1,173 @@
+// scenario.h - run the simulator through fusion and the evaluation (shared
+// by the scenario tests; header-only, test code).
+#ifndef MOCAP_TESTS_FUSION_SCENARIO_H
+#define MOCAP_TESTS_FUSION_SCENARIO_H
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include "drivers/sim/sim.h"
+#include "fusion/cloud.h"
+#include "fusion/eval.h"
+#include "fusion/fusion.h"
+
+struct ScenarioResult {
+  bool ok = false;
+  char err[256] = "";
+  int frames = 0;
+  int ncams = 0;
+  int back_frames[MOCAP_MAX_CAMERAS] = {};   // sim: mirrored skeleton
+  int back_judged[MOCAP_MAX_CAMERAS] = {};   // ... and judged not front
+  int uni_missing = 0;                       // unified joints with camera -1
+};
+
+// opts: extra "key=value" pairs for the simulator, separated by spaces;
+// fopts: same for [fusion]. given_poses: 1 = all true extrinsics, 0 = only
+// the reference camera's (self-calibration).
+// face_hints: 1 = stand in for a working face detector at the capture node:
+// each frame's face hint is FRONTAL when the sim's truth says the actor
+// faces the camera within 75 degrees, with 10 % seeded misses (the paper's
+// detector misses some frames too), NONE otherwise.
+static inline bool RunScenario(const char *scenario, int ncams, int frames,
+                               uint64_t seed, const char *opts,
+                               const char *fopts, int given_poses,
+                               mocap::Evaluator *ev, ScenarioResult *res,
+                               fusion **keep = nullptr, int face_hints = 0) {
+  uint64_t miss_rng = seed * 2654435761u + 1;
+  sim_options so;
+  sim_options_default(&so);
+  char why[256];
+  std::snprintf(so.scenario, sizeof(so.scenario), "%s", scenario);
+  so.ncameras = ncams;
+  so.width = 320;
+  so.height = 240;
+  so.frames = frames;
+  so.seed = seed;
+  const char *build = std::getenv("BUILD");
+  std::snprintf(so.face_image, sizeof(so.face_image), "%s/share/face.ppm",
+                build ? build : "build");
+  auto apply = [&](const char *list, bool fusion_keys, fusion_config *fc) {
+    if (!list) return true;
+    std::string s(list);
+    size_t p = 0;
+    while (p < s.size()) {
+      size_t e = s.find(' ', p);
+      if (e == std::string::npos) e = s.size();
+      std::string kv = s.substr(p, e - p);
+      p = e + 1;
+      if (kv.empty()) continue;
+      size_t eq = kv.find('=');
+      std::string k = kv.substr(0, eq), v = kv.substr(eq + 1);
+      int rc = fusion_keys ? fusion_config_set(fc, k.c_str(), v.c_str(), why, sizeof(why))
+                           : sim_options_set(&so, k.c_str(), v.c_str(), why, sizeof(why));
+      if (rc < 0) {
+        std::snprintf(res->err, sizeof(res->err), "%s: %s", k.c_str(), why);
+        return false;
+      }
+    }
+    return true;
+  };
+  if (!apply(opts, false, nullptr)) return false;
+  sim *sm = sim_create(&so, res->err, sizeof(res->err));
+  if (!sm) return false;
+  fusion_config fc;
+  fusion_config_default(&fc, ncams, 20);
+  if (!apply(fopts, true, &fc)) {
+    sim_destroy(sm);
+    return false;
+  }
+  fusion *fu = fusion_create(&fc, res->err, sizeof(res->err));
+  if (!fu) {
+    sim_destroy(sm);
+    return false;
+  }
+  pose truth_pose[MOCAP_MAX_CAMERAS];
+  frameset *fs = new frameset();
+  skeleton truth;
+  for (int c = 0; c < ncams; c++) sim_extrinsics(sm, c, &truth_pose[c]);
+  for (int c = 0; c < ncams; c++)
+    if (given_poses || c == fc.reference_camera)
+      fusion_set_extrinsics(fu, c, &truth_pose[c]);
+  mocap::Cloud cloud;
+  cloud.Init(static_cast<size_t>(ncams) * 320 * 240);
+  mocap::EvalOptions eo;
+  eo.cloud_stride = 2;
+  bool first = true;
+  res->ncams = ncams;
+  for (int i = 0; i < frames; i++) {
+    int rc = sim_next(sm, fs, &truth);
+    if (rc < 0) break;
+    for (int c = 0; c < ncams; c++) sim_extrinsics(sm, c, &truth_pose[c]);
+    if (face_hints) {
+      for (int c = 0; c < ncams; c++) {
+        miss_rng = miss_rng * 6364136223846793005ull + 1442695040888963407ull;
+        bool miss = (miss_rng >> 33) % 10 == 0;
+        fs->cam[c].face = sim_facing_deg(sm, c) < 75.0 && !miss ? FACE_FRONTAL : FACE_NONE;
+      }
+    }
+    unified_skeleton u;
+    rc = fusion_step(fu, fs, &u);
+    if (rc < 0) {
+      std::snprintf(res->err, sizeof(res->err), "fusion_step: %d", rc);
+      break;
+    }
+    if (first) {
+      ev->Init(20, ncams, nullptr, eo);
+      first = false;
+    }
+    mocap::EvalFrame f;
+    f.frame = fs->frame;
+    f.have_truth = true;
+    f.truth = truth;
+    f.uni = u;
+    f.ncams = ncams;
+    mocap::DepthView views[MOCAP_MAX_CAMERAS];
+    int nv = 0;
+    for (int c = 0; c < ncams; c++) {
+      f.present[c] = fs->present[c];
+      struct fusion_camera_report r;
+      fusion_camera_report(fu, c, &r);
+      f.judged_front[c] = static_cast<uint8_t>(r.front);
+      struct sim_cam_truth st;
+      sim_camera_truth(sm, c, &st);
+      f.facing_deg[c] = static_cast<float>(st.facing_deg);
+      if (fs->present[c]) {
+        if (st.back_facing) {
+          res->back_frames[c]++;
+          res->back_judged[c] += !r.front;
+        }
+        f.cam[c] = fs->cam[c].skel;
+        for (int j = 0; j < 20; j++)
+          pose_apply(&truth_pose[c], fs->cam[c].skel.joint[j].pos, f.cam[c].joint[j].pos);
+        mocap::DepthView &v = views[nv++];
+        v.f = &fs->cam[c];
+        for (int a = 0; a < 3; a++) {
+          for (int b = 0; b < 3; b++)
+            v.r(a, b) = static_cast<float>(truth_pose[c].r[3 * a + b]);
+          v.t(a) = static_cast<float>(truth_pose[c].t[a]);
+        }
+        v.rt = v.r.transpose();
+      }
+    }
+    for (int j = 0; j < 20; j++) res->uni_missing += u.joint[j].camera < 0;
+    const float *root = truth.joint[V1_HIP_CENTER].pos;
+    cloud.Build(views, nv, 1, 0.05f, root[0], root[2], 0.9f);
+    f.cloud = cloud.xyz();
+    f.npoints = static_cast<int>(cloud.size());
+    ev->Add(f);
+    res->frames++;
+  }
+  delete fs;
+  sim_destroy(sm);
+  if (keep)
+    *keep = fu;
+  else
+    fusion_destroy(fu);
+  res->ok = res->frames == frames;
+  return res->ok;
+}
+
+#endif  // MOCAP_TESTS_FUSION_SCENARIO_H

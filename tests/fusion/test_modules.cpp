@@ -1,0 +1,342 @@
+// test_modules.cpp - each fusion module on synthetic data with known
+// answers: Eq. 1 terms, Kabsch/Umeyama on known rigid transforms with
+// noise, plane-fit normals on known planes, Eq. 2's orientation term and
+// the selection, the front decision's sanity checks, cross-view consistency.
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "fusion/calib.h"
+#include "fusion/front.h"
+#include "fusion/normals.h"
+#include "fusion/score.h"
+#include "fusion/select.h"
+#include "tests/harness.h"
+
+using namespace mocap;
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+using Eigen::Vector3f;
+
+static std::mt19937_64 rng;
+
+static double Gauss(double s) {
+  std::normal_distribution<double> d(0.0, s);
+  return d(rng);
+}
+
+static Matrix3d RandomRotation() {
+  Eigen::Quaterniond q(Gauss(1), Gauss(1), Gauss(1), Gauss(1));
+  return q.normalized().toRotationMatrix();
+}
+
+static double AngleDeg(const Matrix3d &a, const Matrix3d &b) {
+  double c = ((a.transpose() * b).trace() - 1.0) / 2.0;
+  c = c > 1 ? 1 : c < -1 ? -1 : c;
+  return std::acos(c) * 180.0 / M_PI;
+}
+
+static void TestScore() {
+  CHECK(ScoreR(JOINT_TRACKED) == 1.0f && ScoreR(JOINT_INFERRED) == 0.5f &&
+            ScoreR(JOINT_NOT_TRACKED) == 0.0f,
+        "R: tracked 1, inferred 0.5, not tracked 0");
+  ScoreParams p;  // sigma 1.2, rho 2.0, still 5 mm
+  CHECK(ScoreD(0.004f, 0.02f, p) == 1.0f, "D: not moving (4 mm) -> 1");
+  CHECK(ScoreD(0.023f, 0.02f, p) == 1.0f, "D: d_t <= sigma d_{t-1} -> 1");
+  CHECK(ScoreD(0.030f, 0.02f, p) == 0.5f, "D: sigma < ratio <= rho -> 0.5");
+  CHECK(ScoreD(0.050f, 0.02f, p) == 0.0f, "D: ratio > rho -> 0");
+  CHECK(ScoreD(0.050f, -1.0f, p) == 1.0f, "D: no history -> 1");
+  CHECK(std::fabs(ScoreB(0.4f, 0.5f) - 0.8f) < 1e-6f &&
+            std::fabs(ScoreB(0.625f, 0.5f) - 0.8f) < 1e-6f &&
+            ScoreB(0.5f, 0.5f) == 1.0f,
+        "B: L/Lideal below, Lideal/L above, 1 at the ideal");
+
+  // O against a depth image: a wall at 2.0 m, joints at 2.05 m (just
+  // behind the surface, as Kinect joints are) and at 2.5 m (behind the wall).
+  const int w = 64, h = 48;
+  std::vector<uint16_t> depth(w * h, 2000);
+  camera_frame f{};
+  f.k = kinect_v1_intrinsics(w, h);
+  f.depth = depth.data();
+  float visible[3] = {0.0f, 0.0f, 2.05f}, hidden[3] = {0.1f, 0.0f, 2.5f};
+  CHECK(ScoreO(f, visible, 0.10f) == 1.0f, "O: joint at the surface is visible");
+  CHECK(ScoreO(f, hidden, 0.10f) == 0.0f, "O: joint 0.5 m behind depth is occluded");
+  f.depth = nullptr;
+  CHECK(ScoreO(f, hidden, 0.10f) == 1.0f, "O: no depth image -> 1 (cannot tell)");
+
+  // Eq. 1 over a skeleton, with a jump of one joint on frame 3.
+  const skeleton_layout *lay = skeleton_layout_get(20);
+  float ideal[SKELETON_MAX_BONES];
+  skeleton_ideal_bone_lengths(lay, 1.75f, ideal);
+  camera_frame cf{};
+  cf.k = kinect_v1_intrinsics(w, h);
+  cf.skel.layout = 20;
+  // A straight chain along x with ideal lengths: B = 1 everywhere.
+  for (int j = 0; j < 20; j++) {
+    cf.skel.joint[j].state = JOINT_TRACKED;
+    cf.skel.joint[j].pos[2] = 2.5f;
+  }
+  // Place joints so every bone has its ideal length: walk the bone table.
+  for (int b = 0; b < lay->nbones; b++) {
+    const bone &bn = lay->bones[b];
+    float *pp = cf.skel.joint[bn.parent].pos, *pc = cf.skel.joint[bn.child].pos;
+    pc[0] = pp[0];
+    pc[1] = pp[1] - ideal[b];
+    pc[2] = pp[2];
+  }
+  ScoreHistory hist;
+  hist.Reset();
+  JointTerms t[SKELETON_MAX_JOINTS];
+  float base_x = cf.skel.joint[V1_HAND_LEFT].pos[0];
+  for (int fr = 0; fr < 4; fr++) {
+    for (int j = 0; j < 20; j++) cf.skel.joint[j].pos[0] += 0.02f;  // steady motion
+    if (fr == 3) cf.skel.joint[V1_HAND_LEFT].pos[0] += 0.3f;       // a jump
+    ScoreFrame(p, lay, cf, fr, ideal, &hist, t);
+  }
+  (void)base_x;
+  CHECK(std::fabs(t[V1_HEAD].s1 - 4.0f) < 1e-4f, "Eq. 1: steady, visible, ideal head scores 4 (got %g)",
+        t[V1_HEAD].s1);
+  CHECK(t[V1_HAND_LEFT].d == 0.0f && t[V1_HAND_LEFT].b < 1.0f &&
+            t[V1_HAND_LEFT].s1 < 3.0f,
+        "Eq. 1: a jumping hand loses D (%g) and B (%g)", t[V1_HAND_LEFT].d,
+        t[V1_HAND_LEFT].b);
+}
+
+static void TestCalib() {
+  // Known rigid transforms with 1 cm noise on 20 joints: recovered within
+  // 2 cm and 1 degree, for 50 random cases.
+  int ok = 0, ok_rms = 0;
+  for (int trial = 0; trial < 50; trial++) {
+    Matrix3d r = RandomRotation();
+    Vector3d t(Gauss(2), Gauss(2), Gauss(2));
+    PairAccum a;
+    a.Reset();
+    for (int i = 0; i < 20; i++) {
+      Vector3d p(Gauss(0.5), Gauss(0.8), 2.5 + Gauss(0.3));
+      Vector3d q = r * p + t + Vector3d(Gauss(0.01), Gauss(0.01), Gauss(0.01));
+      a.Add(p, q, 1.0);
+    }
+    Matrix3d rs;
+    Vector3d ts;
+    // Judge translation where the points are (the centroid), not at the
+    // origin 2.5 m away, where any rotation error is magnified.
+    Vector3d pm = a.sp / a.w;
+    if (SolveRigid(a, &rs, &ts) && ((rs * pm + ts) - (r * pm + t)).norm() < 0.01 &&
+        AngleDeg(rs, r) < 1.5)
+      ok++;
+    double rms = RigidRms(a, rs, ts);
+    if (rms > 0.01 && rms < 0.025) ok_rms++;  // ~ sqrt(3) * 1 cm
+  }
+  CHECK(ok == 50, "Kabsch recovers 50/50 random transforms within 1 cm / 1.5 deg (got %d)", ok);
+  CHECK(ok_rms == 50, "RMS residual matches the 1 cm noise (%d/50)", ok_rms);
+  CHECK(std::fabs(RigidRms(PairAccum{}, Matrix3d::Identity(), Vector3d::Zero())) == 0.0,
+        "RMS of nothing is 0");
+  // Collinear points are degenerate.
+  PairAccum line;
+  line.Reset();
+  for (int i = 0; i < 10; i++) line.Add(Vector3d(i, 0, 0), Vector3d(i, 0, 0), 1);
+  Matrix3d rs;
+  Vector3d ts;
+  CHECK(!SolveRigid(line, &rs, &ts), "collinear correspondences are refused");
+
+  // The calibrator: three cameras, the reference with a given pose; camera
+  // 2 never shares a frameset with 0 and is chained through 1.
+  const int nc = 3;
+  Matrix3d wr[nc];
+  Vector3d wt[nc];
+  for (int c = 0; c < nc; c++) {
+    wr[c] = Eigen::AngleAxisd(c * M_PI / 2, Vector3d::UnitY()).toRotationMatrix();
+    wt[c] = Eigen::AngleAxisd(c * M_PI / 2, Vector3d::UnitY()) * Vector3d(0, 1, -2.5);
+  }
+  Calibrator cal;
+  CalibParams cp;
+  cal.Init(cp, nc);
+  cal.SetGiven(0, wr[0], wt[0]);
+  skeleton sk[nc];
+  const skeleton *skp[nc] = {&sk[0], &sk[1], &sk[2]};
+  JointTerms terms[nc][SKELETON_MAX_JOINTS];
+  for (int fr = 0; fr < 60; fr++) {
+    Vector3d world[20];
+    for (int j = 0; j < 20; j++)
+      world[j] = Vector3d(Gauss(0.3), 0.2 + 1.6 * j / 20.0, Gauss(0.3));
+    uint8_t ok_cam[nc];
+    for (int c = 0; c < nc; c++) {
+      sk[c].layout = 20;
+      for (int j = 0; j < 20; j++) {
+        Vector3d pc = wr[c].transpose() * (world[j] - wt[c]) +
+                      Vector3d(Gauss(0.005), Gauss(0.005), Gauss(0.005));
+        for (int k = 0; k < 3; k++) sk[c].joint[j].pos[k] = static_cast<float>(pc(k));
+        sk[c].joint[j].state = JOINT_TRACKED;
+        terms[c][j] = JointTerms{1, 1, 1, 1, 4};
+      }
+    }
+    // Pairs (0,1) on even frames, (1,2) on odd frames.
+    ok_cam[0] = fr % 2 == 0;
+    ok_cam[1] = 1;
+    ok_cam[2] = fr % 2 == 1;
+    // One outlier joint in camera 1 on some frames (a tracking failure).
+    if (fr % 5 == 0) sk[1].joint[7].pos[0] += 0.4f;
+    cal.Update(ok_cam, skp, terms, 20);
+  }
+  bool all = true;
+  for (int c = 1; c < nc; c++) {
+    double dt = (cal.T(c) - wt[c]).norm(), da = AngleDeg(cal.R(c), wr[c]);
+    CHECK(cal.Known(c) && dt < 0.01 && da < 0.5,
+          "static calibration: camera %d within 1 cm / 0.5 deg (%.4f m, %.3f deg, "
+          "residual %.4f m)", c, dt, da, cal.Residual(c));
+    all = all && cal.Known(c);
+  }
+  CHECK(all && cal.JointsUsed(2) > 100, "camera 2 chained through camera 1 (%d joints)",
+        cal.JointsUsed(2));
+}
+
+// A depth image of a plane n . x = d seen by a camera at the origin.
+static void RenderPlane(const intrinsics &k, const Vector3f &n, float d,
+                        std::vector<uint16_t> *depth) {
+  depth->assign(k.width * k.height, 0);
+  for (int v = 0; v < k.height; v++)
+    for (int u = 0; u < k.width; u++) {
+      float ray[3];
+      camera_unproject(&k, static_cast<float>(u), static_cast<float>(v), 1.0f, ray);
+      Vector3f r(ray[0], ray[1], ray[2]);
+      float den = n.dot(r);
+      if (std::fabs(den) < 1e-6f) continue;
+      float z = d / den;
+      if (z > 0.4f && z < 8.0f) (*depth)[v * k.width + u] = static_cast<uint16_t>(z * 1000.0f + 0.5f);
+    }
+}
+
+static void TestNormals() {
+  intrinsics k = kinect_v1_intrinsics(320, 240);
+  // A plane through (0, 0, 2.5) tilted 30 degrees about y, facing the camera.
+  Vector3f n_true = Eigen::AngleAxisf(static_cast<float>(M_PI / 6), Vector3f::UnitY()) *
+                    Vector3f(0, 0, -1);
+  Vector3f x(0.0f, 0.0f, 2.5f);
+  std::vector<uint16_t> depth;
+  RenderPlane(k, n_true, n_true.dot(x), &depth);
+  camera_frame f{};
+  f.k = k;
+  f.depth = depth.data();
+  DepthView v;
+  v.f = &f;
+  v.r.setIdentity();
+  v.t.setZero();
+  v.rt.setIdentity();
+  NormalParams p;
+  NormalFit fit;
+  bool ok = FitNormal(&v, 1, x, p, &fit);
+  float ang = std::acos(std::min(1.0f, fit.n.dot(n_true))) * 180.0f / static_cast<float>(M_PI);
+  CHECK(ok && ang < 2.0f, "plane fit: normal within 2 deg of the true one (%.2f deg, %d points)",
+        ang, fit.points);
+  CHECK(ok && fit.n.dot(-x.normalized()) > 0.0f, "normal oriented toward the viewer");
+  // The joint 8 cm behind the surface (inside the body) still finds it.
+  Vector3f behind = x + 0.08f * x.normalized();
+  ok = FitNormal(&v, 1, behind, p, &fit);
+  ang = std::acos(std::min(1.0f, fit.n.dot(n_true))) * 180.0f / static_cast<float>(M_PI);
+  CHECK(ok && ang < 3.0f, "joint 8 cm behind the surface: normal within 3 deg (%.2f)", ang);
+  // Nothing within the radius: no fit.
+  ok = FitNormal(&v, 1, Vector3f(0, 0, 4.0f), p, &fit);
+  CHECK(!ok, "no points in the ball: no normal");
+  // FitPlane on explicit points of the plane z = 1 (normal toward +z viewer).
+  std::vector<float> pts;
+  for (int i = 0; i < 50; i++) {
+    pts.push_back(static_cast<float>(Gauss(0.1)));
+    pts.push_back(static_cast<float>(Gauss(0.1)));
+    pts.push_back(1.0f);
+  }
+  Vector3f np;
+  ok = FitPlane(pts.data(), 50, Vector3f(0, 0, 5), &np);
+  CHECK(ok && np.z() > 0.999f, "FitPlane: z = 1 plane, normal +z toward the viewer");
+}
+
+static void TestSelect() {
+  Vector3f n(0, 0, 1);
+  CHECK(OrientationTerm(n, Vector3f(0, 0, 1)) == 1.0f,
+        "Eq. 2 orientation term: 1 when n points at the camera");
+  CHECK(std::fabs(OrientationTerm(n, Vector3f(0, std::sin(1.0472f), std::cos(1.0472f))) - 0.5f) < 1e-3f,
+        "Eq. 2 orientation term: 0.5 at 60 deg");
+  CHECK(OrientationTerm(n, Vector3f(0, 0, -1)) == 0.0f,
+        "Eq. 2 orientation term: 0 facing away");
+  JointTerms t{1, 1, 1, 1, 4};
+  CHECK(Eq2(t, 0.7f) == 4.7f, "Eq. 2 = R + O + D + B + orientation");
+
+  SelectParams p;
+  SelectState st;
+  st.Reset();
+  Candidate c[2] = {{0, JOINT_TRACKED, 4.5f, Vector3f(0, 0, 0)},
+                    {1, JOINT_TRACKED, 4.6f, Vector3f(0.01f, 0, 0)}};
+  unified_joint out;
+  SelectJoint(p, 3, c, 2, &st, &out);
+  CHECK(out.camera == 1 && out.score == 4.6f && out.pos[0] == 0.01f,
+        "selection takes the best Eq. 2 score, carries camera and score");
+  p.hysteresis = 0.2f;
+  c[0].score = 4.7f;
+  SelectJoint(p, 3, c, 2, &st, &out);
+  CHECK(out.camera == 1, "hysteresis keeps the previous camera within the margin");
+  c[0].score = 5.0f;
+  SelectJoint(p, 3, c, 2, &st, &out);
+  CHECK(out.camera == 0, "hysteresis lets a clearly better camera win");
+  SelectJoint(p, 3, c, 0, &st, &out);
+  CHECK(out.camera == -1 && out.state == JOINT_NOT_TRACKED && out.score == 0.0f,
+        "no candidate: not tracked, camera -1");
+  p.hysteresis = 0;
+  p.blend = 1;
+  c[0] = {0, JOINT_TRACKED, 4.5f, Vector3f(0, 0, 0)};
+  c[1] = {1, JOINT_TRACKED, 4.5f, Vector3f(0.02f, 0, 0)};
+  SelectJoint(p, 4, c, 2, &st, &out);
+  CHECK(std::fabs(out.pos[0] - 0.01f) < 1e-6f, "blend: equal scores average (%g)", out.pos[0]);
+}
+
+static void TestFront() {
+  FrontParams p;  // gap 8, keep 70 deg, away 100 deg
+  FrontTrack t;
+  t.Reset();
+  CHECK(FrontDecide(&t, 1, false, 0, -1, 0, p) == 1, "face found: front");
+  int kept = 0;
+  for (int i = 1; i <= 10; i++) kept += FrontDecide(&t, 0, true, 0.9f, -1, i, p);
+  CHECK(kept == 8, "a gap is bridged for gap_max (8) frames then dropped (%d)", kept);
+  t.Reset();
+  FrontDecide(&t, 1, true, 0.9f, -1, 0, p);
+  CHECK(FrontDecide(&t, 0, true, 0.1f, -1, 1, p) == 0,
+        "no face and the root normal 84 deg away: not bridged");
+  t.Reset();
+  FrontDecide(&t, 1, true, 0.9f, -1, 0, p);
+  CHECK(FrontDecide(&t, 0, true, 0.9f, 0, 1, p) == 0,
+        "look-ahead: a gap with no face coming back is not bridged");
+  t.Reset();
+  FrontDecide(&t, 1, true, 0.9f, -1, 0, p);
+  CHECK(FrontDecide(&t, 0, true, 0.9f, 1, 1, p) == 1,
+        "look-ahead: a gap with the face coming back is bridged");
+  t.Reset();
+  CHECK(FrontDecide(&t, 1, true, -0.8f, -1, 0, p) == 0,
+        "a 'face' on a camera the body turned away from is a false positive");
+
+  // Cross-view consistency: actor faces +z (between cameras at +-45 deg);
+  // cameras at 135/225 deg report reflections of that forward.
+  Vector3f F(0, 0, 1);
+  Vector3f fwd[4];
+  uint8_t has[4] = {1, 1, 1, 1}, front[4] = {};
+  const float az[4] = {45, -45, 135, -135};
+  for (int c = 0; c < 4; c++) {
+    float a = az[c] * static_cast<float>(M_PI) / 180.0f;
+    Vector3f d(std::sin(a), 0, std::cos(a));
+    float cs = F.dot(d);
+    fwd[c] = cs >= 0 ? F : (F - 2 * cs * d).normalized();  // mirrored: reflected
+  }
+  Vector3f agreed;
+  CrossViewFront(fwd, has, 4, nullptr, front, &agreed);
+  CHECK(front[0] && front[1] && !front[2] && !front[3] && agreed.dot(F) > 0.99f,
+        "cross-view: the two faced cameras agree, the mirrored ones are back");
+}
+
+int main() {
+  rng.seed(test_seed());
+  TestScore();
+  TestCalib();
+  TestNormals();
+  TestSelect();
+  TestFront();
+  return test_done();
+}

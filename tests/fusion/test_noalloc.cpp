@@ -1,0 +1,116 @@
+// test_noalloc.cpp - scoring, calibration, normals and selection make zero
+// heap allocations per frameset. malloc/calloc/realloc/free are interposed
+// in this program (which catches calls from shared libraries too), armed
+// after a warm-up; fusion runs on the simulator's framesets with face
+// detection off (static and moving calibration). Face detection's OpenCV
+// allocations are then counted and printed separately, not asserted zero.
+#include <dlfcn.h>
+#include <malloc.h>
+
+#include <atomic>
+#include <cstring>
+
+#include "drivers/sim/sim.h"
+#include "fusion/fusion.h"
+#include "tests/harness.h"
+
+extern "C" void *__libc_malloc(size_t);
+extern "C" void *__libc_calloc(size_t, size_t);
+extern "C" void *__libc_realloc(void *, size_t);
+extern "C" void *__libc_memalign(size_t, size_t);
+
+static std::atomic<long> g_allocs{0};
+static std::atomic<int> g_armed{0};
+
+extern "C" void *malloc(size_t n) {
+  if (g_armed.load(std::memory_order_relaxed)) g_allocs++;
+  return __libc_malloc(n);
+}
+extern "C" void *calloc(size_t a, size_t b) {
+  if (g_armed.load(std::memory_order_relaxed)) g_allocs++;
+  return __libc_calloc(a, b);
+}
+extern "C" void *realloc(void *p, size_t n) {
+  if (g_armed.load(std::memory_order_relaxed)) g_allocs++;
+  return __libc_realloc(p, n);
+}
+extern "C" int posix_memalign(void **p, size_t a, size_t n) {
+  if (g_armed.load(std::memory_order_relaxed)) g_allocs++;
+  *p = __libc_memalign(a, n);
+  return *p ? 0 : 12;
+}
+
+static long Run(const char *fopts_calib, int face, int frames, int colour) {
+  sim_options so;
+  sim_options_default(&so);
+  so.width = 320;
+  so.height = 240;
+  so.render_colour = colour;
+  const char *build = getenv("BUILD");
+  snprintf(so.face_image, sizeof(so.face_image), "%s/share/face.ppm",
+           build ? build : "build");
+  char err[256], why[256];
+  sim *sm = sim_create(&so, err, sizeof(err));
+  if (!sm) {
+    printf("# %s\n", err);
+    return -1;
+  }
+  fusion_config fc;
+  fusion_config_default(&fc, 4, 20);
+  fusion_config_set(&fc, "calibration", fopts_calib, why, sizeof(why));
+  fc.face_detection = face;
+  fc.blend = 1;
+  fc.hysteresis = 0.3f;
+  fc.smoothing = 0.3f;
+  fusion *fu = fusion_create(&fc, err, sizeof(err));
+  if (!fu) {
+    printf("# %s\n", err);
+    sim_destroy(sm);
+    return -1;
+  }
+  frameset *fs = new frameset();
+  skeleton truth;
+  pose p;
+  for (int c = 0; c < 4; c++) {
+    sim_extrinsics(sm, c, &p);
+    if (c == 0 || std::strcmp(fopts_calib, "moving")) fusion_set_extrinsics(fu, c, &p);
+  }
+  unified_skeleton u;
+  for (int i = 0; i < 60; i++) {  // warm-up: learning the bones, first solves
+    sim_next(sm, fs, &truth);
+    fusion_step(fu, fs, &u);
+  }
+  long total = 0;
+  for (int i = 0; i < frames; i++) {
+    sim_next(sm, fs, &truth);  // the simulator is not under test
+    g_allocs = 0;
+    g_armed = 1;
+    fusion_step(fu, fs, &u);
+    g_armed = 0;
+    total += g_allocs;
+  }
+  delete fs;
+  fusion_destroy(fu);
+  sim_destroy(sm);
+  return total;
+}
+
+int main() {
+  // The hook must see the allocations it is meant to see.
+  g_allocs = 0;
+  g_armed = 1;
+  void *volatile probe = malloc(16);
+  g_armed = 0;
+  free(probe);
+  CHECK(g_allocs == 1, "the malloc hook counts (%ld)", g_allocs.load());
+  long a = Run("static", 0, 1000, 0);
+  CHECK(a == 0, "static calibration: 0 heap allocations in 1000 framesets (%ld)", a);
+  long b = Run("moving", 0, 1000, 0);
+  CHECK(b == 0, "moving calibration (per-frame solves): 0 allocations in 1000 "
+        "framesets (%ld)", b);
+  long c = Run("static", 1, 30, 1);
+  printf("# face detection (OpenCV detectMultiScale, 4 cameras): %ld allocations in "
+         "30 framesets, %.1f per frameset\n", c, c / 30.0);
+  CHECK(c >= 0, "face detection run completed (its allocations are reported above)");
+  return test_done();
+}

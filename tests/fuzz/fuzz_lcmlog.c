@@ -1,0 +1,31 @@
+/*
+ * fuzz_lcmlog.c - the LCM log reader (drivers/lcmlog.c) on arbitrary
+ * files. Seeded with ../shared/bad-inputs and small valid logs.
+ */
+#include <stdio.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include "drivers/lcmlog.h"
+#include "fuzz.h"
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+	static int fd = -1;
+	char path[64], err[256];
+	struct lcmlog_event ev;
+	struct lcmlog *l;
+
+	if (fd < 0)
+		fd = memfd_create("fuzz_lcmlog", 0);
+	if (ftruncate(fd, 0) < 0 || pwrite(fd, data, size, 0) != (ssize_t)size)
+		return 0;
+	snprintf(path, sizeof(path), "/proc/self/fd/%d", fd);
+	l = lcmlog_open(path, 1 << 16, err, sizeof(err));
+	if (!l)
+		return 0;
+	while (lcmlog_next(l, &ev, err, sizeof(err)) == 1)
+		;
+	lcmlog_close(l);
+	return 0;
+}

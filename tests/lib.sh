@@ -1,0 +1,22 @@
+# lib.sh - the harness for shell tests (sourced). Same output as harness.h.
+passed=0
+failed=0
+BIN=${BIN:-build/bin}
+check() { # check "description" command...
+	local what=$1; shift
+	if "$@"; then echo "ok - $what"; passed=$((passed + 1));
+	else echo "FAIL - $what"; failed=$((failed + 1)); fi
+}
+skip() { echo "SKIP - $1"; echo "0 passed, 0 failed, 1 skipped"; exit 77; }
+done_testing() { echo "$passed passed, $failed failed"; [ "$failed" -eq 0 ]; }
+# Run "$@" with private loopback multicast (FACTS.md): a network namespace
+# of its own, lo up, a route for 224.0.0.0/4.
+in_netns() {
+	unshare -n sh -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec "$@"' sh "$@"
+}
+LCM_TEST_URL='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304'
+# ../shared/bad-inputs, wherever the checkout sits beside shared/
+for d in ../shared/bad-inputs ../../shared/bad-inputs /work/shared/bad-inputs; do
+	[ -d "$d" ] && { SHARED_BAD=$(cd "$d" && pwd); break; }
+done
+SHARED_BAD=${SHARED_BAD:-/nonexistent}

@@ -1,0 +1,114 @@
+/*
+ * malloc_count.c - an LD_PRELOAD shim that counts heap allocations.
+ *
+ * Counts malloc, calloc, realloc, posix_memalign, aligned_alloc, memalign
+ * and valloc calls made anywhere in the process (our code, OpenCV, FLANN,
+ * GLib inside LCM, every thread) while armed. -Wl,--wrap=malloc would only
+ * see calls from objects linked statically; the preload sees them all.
+ * The program under test finds the control functions with dlsym():
+ *   void malloc_count_arm(int on);  long malloc_count_get(void);
+ * With MALLOC_COUNT_TRACE=1 the first few armed allocations print a
+ * backtrace to stderr, to find who allocated.
+ */
+#include <execinfo.h>
+#include <stdatomic.h>
+#include <stddef.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+extern void *__libc_malloc(size_t);
+extern void *__libc_calloc(size_t, size_t);
+extern void *__libc_realloc(void *, size_t);
+extern void *__libc_memalign(size_t, size_t);
+extern void __libc_free(void *);
+
+void malloc_count_arm(int on);
+long malloc_count_get(void);
+
+static atomic_int armed;
+static atomic_long count;
+static atomic_int traced;
+static __thread int in_trace;
+
+void malloc_count_arm(int on)
+{
+	atomic_store(&armed, on);
+}
+
+long malloc_count_get(void)
+{
+	return atomic_load(&count);
+}
+
+static void note(void)
+{
+	const char *t;
+	void *frames[24];
+	int n;
+
+	if (!atomic_load(&armed) || in_trace)
+		return;
+	atomic_fetch_add(&count, 1);
+	t = getenv("MALLOC_COUNT_TRACE");
+	if (!t || *t != '1' || atomic_fetch_add(&traced, 1) >= 8)
+		return;
+	in_trace = 1;
+	n = backtrace(frames, 24);
+	write(2, "malloc_count: allocation while armed:\n", 38);
+	backtrace_symbols_fd(frames, n, 2);
+	in_trace = 0;
+}
+
+void *malloc(size_t n)
+{
+	note();
+	return __libc_malloc(n);
+}
+
+void *calloc(size_t a, size_t b)
+{
+	note();
+	return __libc_calloc(a, b);
+}
+
+void *realloc(void *p, size_t n)
+{
+	note();
+	return __libc_realloc(p, n);
+}
+
+void free(void *p)
+{
+	__libc_free(p);
+}
+
+void *memalign(size_t align, size_t n)
+{
+	note();
+	return __libc_memalign(align, n);
+}
+
+void *aligned_alloc(size_t align, size_t n)
+{
+	note();
+	return __libc_memalign(align, n);
+}
+
+void *valloc(size_t n)
+{
+	note();
+	return __libc_memalign((size_t)sysconf(_SC_PAGESIZE), n);
+}
+
+int posix_memalign(void **out, size_t align, size_t n)
+{
+	void *p;
+
+	note();
+	p = __libc_memalign(align, n);
+	if (!p)
+		return 12; /* ENOMEM */
+	*out = p;
+	return 0;
+}

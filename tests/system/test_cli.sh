@@ -1,0 +1,30 @@
+#!/bin/bash
+# test_cli.sh - mocapd's command line: --check-config, exit codes, errors
+# that name the file, line, key and value.
+cd "$(dirname "$0")/../.."
+. tests/lib.sh
+tmp=$(mktemp -d)
+out=$("$BIN/mocapd" --check-config --config etc/mocapd.conf 2>&1); rc=$?
+check "--check-config on the shipped config prints 'configuration OK'" \
+	[ "$rc" -eq 0 -a "$out" = "configuration OK" ]
+printf '[mocapd]\nsource = sim\nrealtime = perhaps\n' >"$tmp/bad.conf"
+out=$("$BIN/mocapd" --check-config --config "$tmp/bad.conf" 2>&1); rc=$?
+check "a bad config exits 2" [ "$rc" -eq 2 ]
+check "the error names file, line, key, value, expectation: $out" \
+	bash -c '[[ "$0" == *"bad.conf:3:"*"realtime = '"'"'perhaps'"'"'"*"expected yes or no"* ]]' "$out"
+out=$("$BIN/mocapd" --config "$tmp/bad.conf" --foreground 2>&1); rc=$?
+check "starting with a bad config exits 2 too" [ "$rc" -eq 2 ]
+out=$("$BIN/mocapd" --check-config --config "$tmp/missing.conf" 2>&1); rc=$?
+check "a missing --config file exits 2 naming it" \
+	bash -c '[ "$1" -eq 2 ] && [[ "$0" == *missing.conf* ]]' "$out" "$rc"
+out=$("$BIN/mocapd" --check-config --config etc/mocapd.conf --duration never 2>&1); rc=$?
+check "a bad --duration exits 2 naming the flag: $out" \
+	bash -c '[ "$1" -eq 2 ] && [[ "$0" == *"--duration"*never* ]]' "$out" "$rc"
+out=$("$BIN/mocapd" --check-config --config etc/mocapd.conf --source tape:x 2>&1); rc=$?
+check "an unknown source scheme exits 2: $out" [ "$rc" -eq 2 ]
+"$BIN/mocapd" --no-such-flag >/dev/null 2>&1; rc=$?
+check "an unknown flag exits 2" [ "$rc" -eq 2 ]
+"$BIN/mocapd" --help | grep -q -- '--check-config'
+check "--help lists the flags" [ "$?" -eq 0 ]
+rm -rf "$tmp"
+done_testing

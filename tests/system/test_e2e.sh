@@ -1,0 +1,33 @@
+#!/bin/bash
+# test_e2e.sh - mocapd and a separate subscriber process over real udpm
+# multicast in a private network namespace: skeletons at ~30 Hz, frame
+# numbers +1, utime monotonic, positions finite; SIGTERM ends mocapd with
+# exit 0.
+cd "$(dirname "$0")/../.."
+. tests/lib.sh
+if [ -z "${IN_NETNS:-}" ]; then
+	IN_NETNS=1 exec unshare -n bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec bash "$0"' "$0"
+fi
+URL=$LCM_TEST_URL
+out=$(mktemp); log=$(mktemp)
+"$BIN/mocapd" --foreground --source sim:walk --lcm-url "$URL" 2>"$log" &
+pid=$!
+sleep 1
+"$BIN/mocap-watch" --lcm-url "$URL" --duration 4 --summary --quiet >"$out"
+kill -TERM "$pid"
+wait "$pid"; rc=$?
+line=$(grep '^summary' "$out")
+echo "# $line"
+get() { echo "$line" | tr ' ' '\n' | sed -n "s/^$1=//p"; }
+check "subscriber received skeletons (>= 100 in 4 s)" [ "$(get received)" -ge 100 ]
+check "rate is ~30 Hz (27..33): $(get rate_hz)" \
+	awk -v r="$(get rate_hz)" 'BEGIN { exit !(r >= 27 && r <= 33) }'
+check "frame numbers increase by one (gaps: $(get frame_gaps))" [ "$(get frame_gaps)" -eq 0 ]
+check "utime is monotonic" [ "$(get nonmonotonic)" -eq 0 ]
+check "every position is finite" [ "$(get nonfinite)" -eq 0 ]
+check "no malformed messages" [ "$(get malformed)" -eq 0 ]
+check "SIGTERM ends mocapd with exit 0 (got $rc)" [ "$rc" -eq 0 ]
+check "mocapd logged with journald priorities" grep -q '^<6>mocapd: ' "$log"
+check "mocapd logged its clean stop" grep -q 'stopped:' "$log"
+rm -f "$out" "$log"
+done_testing

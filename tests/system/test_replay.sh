@@ -1,0 +1,78 @@
+#!/bin/bash
+# test_replay.sh - a log written by lcm-logger replays through the same
+# loop; ../shared/bad-inputs/ and a truncated log give a clear error
+# naming the file and byte offset, and never a crash.
+cd "$(dirname "$0")/../.."
+. tests/lib.sh
+if [ -z "${IN_NETNS:-}" ]; then
+	IN_NETNS=1 exec unshare -n bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec bash "$0"' "$0"
+fi
+URL=$LCM_TEST_URL
+tmp=$(mktemp -d)
+printf '[mocapd]\npublish_camera = yes\ncamera_images = yes\n[sim]\nwidth = 160\nheight = 120\n' >"$tmp/rec.conf"
+lcm-logger -q -f --lcm-url="$URL" "$tmp/take.lcmlog" &
+logger=$!
+sleep 0.5
+"$BIN/mocapd" --foreground --config "$tmp/rec.conf" --lcm-url "$URL" --duration 3 2>"$tmp/rec.log"
+rc=$?
+sleep 0.5
+kill -INT "$logger"; wait "$logger"
+check "mocapd ran 3 s while lcm-logger recorded (exit $rc)" [ "$rc" -eq 0 ]
+ncam=$(python3 - "$tmp/take.lcmlog" <<'PY' 2>/dev/null || echo 0
+import struct, sys
+n = 0
+with open(sys.argv[1], 'rb') as f:
+    while True:
+        h = f.read(28)
+        if len(h) < 28: break
+        _, _, _, cl, dl = struct.unpack('>IqqII', h)
+        ch = f.read(cl).decode(); f.read(dl)
+        n += ch == 'MOCAP_CAMERA'
+print(n)
+PY
+)
+check "the lcm-logger log holds camera frames ($ncam)" [ "$ncam" -ge 200 ]
+
+# Replay it as fast as possible, and count what comes out.
+"$BIN/mocap-watch" --lcm-url "$URL" --duration 6 --summary --quiet >"$tmp/watch" &
+watch=$!
+sleep 0.5
+"$BIN/mocapd" --foreground --source "replay:$tmp/take.lcmlog" --lcm-url "$URL" \
+	--as-fast-as-possible 2>"$tmp/replay.log"
+rc=$?
+wait "$watch"
+line=$(grep '^summary' "$tmp/watch")
+echo "# replay: $line"
+got=$(echo "$line" | tr ' ' '\n' | sed -n 's/^received=//p')
+check "replay of the lcm-logger log exits 0 (got $rc)" [ "$rc" -eq 0 ]
+check "replay publishes one unified skeleton per frameset (~$((ncam / 4)), got $got)" \
+	[ "${got:-0}" -ge $((ncam / 4 - 5)) ]
+check "replay says how many framesets it read" grep -q 'ended after' "$tmp/replay.log"
+
+# Real-time replay paces at the recorded speed (~3 s of take).
+start=$(date +%s.%N)
+"$BIN/mocapd" --foreground --source "replay:$tmp/take.lcmlog" --lcm-url "$URL" 2>/dev/null
+end=$(date +%s.%N)
+check "real-time replay takes about as long as the take (2..5 s)" \
+	awk -v s="$start" -v e="$end" 'BEGIN { d = e - s; exit !(d >= 2 && d <= 5) }'
+
+# Known-bad inputs and a truncated log.
+for bad in "$SHARED_BAD"/*.lcmlog; do
+	[ -f "$bad" ] || continue
+	"$BIN/mocapd" --foreground --source "replay:$bad" --lcm-url "$URL" 2>"$tmp/bad.log"
+	rc=$?
+	msg=$(grep -m1 -E 'byte offset|MOCAP_CAMERA' "$tmp/bad.log")
+	check "$(basename "$bad"): clear error, exit $rc (no crash): $msg" \
+		bash -c '[ "$0" -ge 1 ] && [ "$0" -lt 128 ] && [ -n "$1" ]' "$rc" "$msg"
+done
+size=$(stat -c %s "$tmp/take.lcmlog")
+head -c $((size - 777)) "$tmp/take.lcmlog" >"$tmp/cut.lcmlog"
+"$BIN/mocapd" --foreground --source "replay:$tmp/cut.lcmlog" --lcm-url "$URL" \
+	--as-fast-as-possible 2>"$tmp/cut.log"
+rc=$?
+msg=$(grep -m1 'byte offset' "$tmp/cut.log")
+check "a truncated log: frames before the cut replay, then a clear error (exit $rc): $msg" \
+	bash -c '[ "$0" -eq 1 ] && [[ "$1" == *cut.lcmlog*"cut short"* ]]' "$rc" "$msg"
+check "the frames before the cut were processed" grep -q 'stopped: [1-9]' "$tmp/cut.log"
+rm -rf "$tmp"
+done_testing

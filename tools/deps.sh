@@ -1,0 +1,31 @@
+#!/bin/sh
+# deps.sh - install the Debian packages mocapd needs that are missing, and
+# only those. Run as root (make deps). Python's LCM client comes from PyPI.
+set -e
+PKGS="build-essential pkg-config liblcm-dev liblcm-bin libglib2.0-dev
+libinih-dev libsystemd-dev libeigen3-dev libopencv-dev opencv-data opencv-doc
+libflann-dev liblz4-dev libgpiod-dev gpiod libusb-1.0-0-dev libfreenect-dev
+libfreenect-bin libopenni2-dev openni2-utils iproute2 util-linux systemd
+python3 python3-pip"
+missing=""
+for p in $PKGS; do
+	s=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)
+	case "$s" in *"install ok installed"*) ;; *) missing="$missing $p" ;; esac
+done
+if [ -n "$missing" ]; then
+	echo "deps: installing$missing"
+	if [ "$(id -u)" -ne 0 ]; then
+		echo "deps: missing packages and not root: run 'make deps' as root" >&2
+		exit 1
+	fi
+	apt-get update -qq
+	DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $missing
+else
+	echo "deps: all Debian packages present"
+fi
+# LCM's Python client (tests read recordings with its EventLog).
+if ! python3 -c 'import lcm' 2>/dev/null; then
+	echo "deps: pip install lcm"
+	python3 -m pip install -q lcm 2>/dev/null ||
+		python3 -m pip install -q --break-system-packages lcm
+fi

@@ -1,0 +1,393 @@
+/*
+ * mocapctl - talk to a running mocapd over LCM.
+ *
+ *   mocapctl status                 wait for one MOCAP_STATUS, print it
+ *   mocapctl take start|stop        ask for a take to start or stop
+ *                                   (trigger_t request on MOCAP_TRIGGER)
+ *                                   and wait for mocapd's trigger event
+ *   options: --lcm-url URL (default $LCM_DEFAULT_URL, else mocapd's
+ *            default), --timeout SECONDS (default 3)
+ *
+ * Exit status: 0 done, 1 no (valid) answer within the timeout, 2 usage.
+ *
+ * Everything received is untrusted: status_t carries strings, whose
+ * generated decoder mallocs whatever length the message claims and does
+ * not check it against the message (../shared/bad-inputs/README.md), so
+ * each message is walked and every length checked against its bound and
+ * the bytes left before the generated decoder sees it.
+ */
+#include <errno.h>
+#include <inttypes.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <lcm/lcm.h>
+
+#include "daemon/conf.h"
+#include "mocap_status_t.h"
+#include "mocap_trigger_t.h"
+
+#define CH_STATUS "MOCAP_STATUS"
+#define CH_TRIGGER "MOCAP_TRIGGER"
+
+/* Bounds on status_t strings (bytes including the NUL). */
+#define LAST_ERROR_MAX 128	/* camera_status_t.lcm: "At most 127 bytes" */
+#define TAKE_FILE_MAX 4096	/* a path */
+#define MESSAGE_MAX 4096
+#define STATUS_MAX_CAMERAS 8	/* status_t.cameras[8] */
+
+struct ctl {
+	int want;		/* what we wait for: 's' status, 't' trigger */
+	int action;		/* trigger action waited for */
+	int done;
+	int bad;		/* malformed messages seen */
+	mocap_trigger_t ev;	/* the confirming event */
+};
+
+static int64_t now_us(clockid_t c)
+{
+	struct timespec ts;
+
+	clock_gettime(c, &ts);
+	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+/* ---- validation of untrusted status_t bytes ---- */
+
+struct rd {
+	const uint8_t *p;
+	size_t len, pos;
+};
+
+static int skip(struct rd *r, size_t n)
+{
+	if (r->len - r->pos < n)
+		return -1;
+	r->pos += n;
+	return 0;
+}
+
+static int get_i8(struct rd *r, int8_t *v)
+{
+	if (r->len - r->pos < 1)
+		return -1;
+	*v = (int8_t)r->p[r->pos++];
+	return 0;
+}
+
+/* An LCM string: int32 length (with the NUL), bytes, NUL last. */
+static int check_string(struct rd *r, int32_t bound)
+{
+	const uint8_t *q = r->p + r->pos;
+	int32_t n;
+
+	if (r->len - r->pos < 4)
+		return -1;
+	n = (int32_t)((uint32_t)q[0] << 24 | (uint32_t)q[1] << 16 |
+		      (uint32_t)q[2] << 8 | q[3]);
+	r->pos += 4;
+	if (n < 1 || n > bound || r->len - r->pos < (size_t)n ||
+	    r->p[r->pos + (size_t)n - 1] != '\0')
+		return -1;
+	r->pos += (size_t)n;
+	return 0;
+}
+
+/*
+ * Walk an encoded status_t (lcm_types/status_t.lcm, field order) and
+ * check every length. Returns 0 if the generated decoder may see it.
+ */
+static int status_valid(const void *buf, size_t len, const char **why)
+{
+	struct rd r = { buf, len, 0 };
+	int8_t ncam;
+	int i;
+
+	*why = "truncated";
+	if (skip(&r, 8) || skip(&r, 5 * 8 + 2 * 4 + 8) || get_i8(&r, &ncam))
+		return -1;
+	if (ncam < 0 || ncam > STATUS_MAX_CAMERAS) {
+		*why = "ncameras out of 0..8";
+		return -1;
+	}
+	for (i = 0; i < STATUS_MAX_CAMERAS; i++) {
+		if (skip(&r, 1 + 1 + 4 + 8 + 8 + 8))
+			return -1;
+		if (check_string(&r, LAST_ERROR_MAX)) {
+			*why = "cameras[].last_error length";
+			return -1;
+		}
+	}
+	if (skip(&r, 1 + 4))
+		return -1;
+	if (check_string(&r, TAKE_FILE_MAX)) {
+		*why = "take_file length";
+		return -1;
+	}
+	if (skip(&r, 3 * 8))
+		return -1;
+	if (check_string(&r, MESSAGE_MAX)) {
+		*why = "message length";
+		return -1;
+	}
+	return 0;
+}
+
+/* ---- printing ---- */
+
+static void print_bytes(const char *label, int64_t b)
+{
+	static const char *const unit[] = { "B", "KiB", "MiB", "GiB", "TiB" };
+	double v = (double)b;
+	int u = 0;
+
+	if (b < 0) {
+		printf("%s unknown\n", label);
+		return;
+	}
+	while (v >= 1024 && u < 4) {
+		v /= 1024;
+		u++;
+	}
+	printf("%s %.1f %s (%" PRId64 " bytes)\n", label, v, unit[u], b);
+}
+
+static void print_status(const mocap_status_t *s)
+{
+	static const char *const cam_state[] = { "absent", "streaming", "lost" };
+	static const char *const take_state[] = { "idle", "recording",
+						  "ended on error" };
+	time_t t = (time_t)(s->utime / 1000000);
+	int64_t up = s->uptime_us / 1000000;
+	struct tm tm;
+	char when[32] = "?";
+	int i;
+
+	if (gmtime_r(&t, &tm))
+		strftime(when, sizeof(when), "%Y-%m-%d %H:%M:%SZ", &tm);
+	printf("mocapd status at %s, up %" PRId64 "h%02" PRId64 "m%02" PRId64 "s\n",
+	       when, up / 3600, up / 60 % 60, up % 60);
+	printf("  message:    %s\n", s->message);
+	printf("  framesets:  %" PRId64 " assembled, %" PRId64 " published, %"
+	       PRId64 " dropped, %" PRId64 " malformed inputs\n",
+	       s->framesets, s->published, s->dropped, s->malformed);
+	printf("  fusion:     p50 %.2f ms, p99 %.2f ms\n",
+	       (double)s->fusion_p50_ms, (double)s->fusion_p99_ms);
+	printf("  cameras:    %d\n", s->ncameras);
+	for (i = 0; i < s->ncameras; i++) {
+		const mocap_camera_status_t *c = &s->cameras[i];
+
+		printf("    camera %d: %s, %.1f fps, %" PRId64 " frames, %" PRId64
+		       " dropped, clock offset %+" PRId64 " us%s%s\n",
+		       c->camera,
+		       c->state >= 0 && c->state <= 2 ? cam_state[c->state] : "?",
+		       (double)c->fps, c->frames, c->dropped,
+		       c->clock_offset_us, c->last_error[0] ? ", last error: " : "",
+		       c->last_error);
+	}
+	printf("  take:       %s", s->take_state >= 0 && s->take_state <= 2 ?
+	       take_state[s->take_state] : "?");
+	if (s->take_number > 0)
+		printf(", take %d, %s", s->take_number,
+		       s->take_file[0] ? s->take_file : "(no file)");
+	printf("\n");
+	if (s->take_number > 0) {
+		print_bytes("  take size: ", s->take_bytes);
+		printf("  take drops: %" PRId64 "\n", s->take_dropped);
+	}
+	print_bytes("  disk free: ", s->disk_free_bytes);
+}
+
+/* ---- LCM handlers ---- */
+
+static void on_status(const lcm_recv_buf_t *rb, const char *channel,
+		      void *user)
+{
+	struct ctl *c = user;
+	mocap_status_t s;
+	const char *why = "too large";
+
+	if (c->want != 's' || c->done)
+		return;
+	if (rb->data_size > INT32_MAX ||
+	    status_valid(rb->data, rb->data_size, &why) < 0) {
+		fprintf(stderr, "mocapctl: malformed status_t on %s (%u bytes): "
+			"%s\n", channel, rb->data_size, why);
+		c->bad++;
+		return;
+	}
+	memset(&s, 0, sizeof(s));	/* cleanup frees only what decode set */
+	if (mocap_status_t_decode(rb->data, 0, (int)rb->data_size, &s) < 0) {
+		fprintf(stderr, "mocapctl: status_t on %s does not decode "
+			"(fingerprint or layout of another version?)\n",
+			channel);
+		c->bad++;
+	} else {
+		print_status(&s);
+		c->done = 1;
+	}
+	mocap_status_t_decode_cleanup(&s);
+}
+
+static void on_trigger(const lcm_recv_buf_t *rb, const char *channel,
+		       void *user)
+{
+	struct ctl *c = user;
+	mocap_trigger_t t;
+
+	if (c->want != 't' || c->done)
+		return;
+	memset(&t, 0, sizeof(t));
+	/* Fixed size: the generated decoder allocates nothing and checks
+	 * maxlen on every field. */
+	if (rb->data_size > INT32_MAX ||
+	    mocap_trigger_t_decode(rb->data, 0, (int)rb->data_size, &t) < 0) {
+		c->bad++;
+		mocap_trigger_t_decode_cleanup(&t);
+		return;
+	}
+	if (t.kind == MOCAP_TRIGGER_T_KIND_EVENT && t.action == c->action &&
+	    t.source == MOCAP_TRIGGER_T_SOURCE_CLI) {
+		c->ev = t;
+		c->done = 1;
+	}
+	mocap_trigger_t_decode_cleanup(&t);
+}
+
+/* Handle LCM until c->done or the deadline (CLOCK_MONOTONIC µs). */
+static int wait_for(lcm_t *lcm, struct ctl *c, int64_t deadline)
+{
+	struct pollfd pfd = { .fd = lcm_get_fileno(lcm), .events = POLLIN };
+
+	while (!c->done) {
+		int64_t left = deadline - now_us(CLOCK_MONOTONIC);
+		int rc;
+
+		if (left <= 0)
+			return -ETIMEDOUT;
+		rc = poll(&pfd, 1, (int)((left + 999) / 1000));
+		if (rc < 0 && errno != EINTR)
+			return -errno;
+		if (rc > 0 && lcm_handle(lcm) < 0)
+			return -EIO;
+	}
+	return 0;
+}
+
+static void usage(FILE *f)
+{
+	fprintf(f,
+		"usage: mocapctl [--lcm-url URL] [--timeout SECONDS] COMMAND\n"
+		"  status       wait for one MOCAP_STATUS message and print it\n"
+		"  take start   ask mocapd to start a take, wait for its event\n"
+		"  take stop    ask mocapd to stop the take, wait for its event\n"
+		"URL defaults to $LCM_DEFAULT_URL, else %s\n",
+		CONF_DEFAULT_URL);
+}
+
+int main(int argc, char **argv)
+{
+	const char *url = getenv("LCM_DEFAULT_URL");
+	const char *cmd = NULL, *sub = NULL;
+	double timeout = 3.0;
+	struct ctl c;
+	lcm_t *lcm;
+	int i, rc;
+
+	memset(&c, 0, sizeof(c));
+	for (i = 1; i < argc; i++) {
+		if (!strcmp(argv[i], "--lcm-url") && i + 1 < argc) {
+			url = argv[++i];
+		} else if (!strcmp(argv[i], "--timeout") && i + 1 < argc) {
+			char *end;
+
+			timeout = strtod(argv[++i], &end);
+			if (*end || !(timeout > 0 && timeout <= 3600)) {
+				fprintf(stderr, "mocapctl: --timeout '%s': "
+					"expected seconds in (0, 3600]\n",
+					argv[i]);
+				return 2;
+			}
+		} else if (!strcmp(argv[i], "-h") || !strcmp(argv[i], "--help")) {
+			usage(stdout);
+			return 0;
+		} else if (!cmd) {
+			cmd = argv[i];
+		} else if (!sub) {
+			sub = argv[i];
+		} else {
+			usage(stderr);
+			return 2;
+		}
+	}
+	if (cmd && !strcmp(cmd, "status") && !sub) {
+		c.want = 's';
+	} else if (cmd && !strcmp(cmd, "take") && sub &&
+		   (!strcmp(sub, "start") || !strcmp(sub, "stop"))) {
+		c.want = 't';
+		c.action = !strcmp(sub, "start") ? MOCAP_TRIGGER_T_ACTION_START :
+			   MOCAP_TRIGGER_T_ACTION_STOP;
+	} else {
+		if (cmd)
+			fprintf(stderr, "mocapctl: unknown command '%s%s%s'\n",
+				cmd, sub ? " " : "", sub ? sub : "");
+		usage(stderr);
+		return 2;
+	}
+	if (!url || !*url)
+		url = CONF_DEFAULT_URL;
+	lcm = lcm_create(url);
+	if (!lcm) {
+		fprintf(stderr, "mocapctl: cannot open LCM at '%s'\n", url);
+		return 1;
+	}
+	if (c.want == 's')
+		lcm_subscribe(lcm, CH_STATUS, on_status, &c);
+	else
+		lcm_subscribe(lcm, CH_TRIGGER, on_trigger, &c);
+
+	if (c.want == 't') {
+		mocap_trigger_t req;
+		uint8_t buf[64];
+		int n;
+
+		memset(&req, 0, sizeof(req));
+		req.utime = now_us(CLOCK_REALTIME);
+		req.kind = MOCAP_TRIGGER_T_KIND_REQUEST;
+		req.source = MOCAP_TRIGGER_T_SOURCE_CLI;
+		req.action = (int8_t)c.action;
+		n = mocap_trigger_t_encode(buf, 0, (int)sizeof(buf), &req);
+		if (n < 0 || lcm_publish(lcm, CH_TRIGGER, buf, (unsigned)n) < 0) {
+			fprintf(stderr, "mocapctl: cannot publish on %s at '%s'\n",
+				CH_TRIGGER, url);
+			lcm_destroy(lcm);
+			return 1;
+		}
+	}
+	rc = wait_for(lcm, &c, now_us(CLOCK_MONOTONIC) +
+		      (int64_t)(timeout * 1e6));
+	lcm_destroy(lcm);
+	if (rc == 0 && c.want == 't') {
+		printf("take %d %s (mocapd event at utime %" PRId64
+		       ", frameset %" PRId64 ")\n", c.ev.take,
+		       c.action == MOCAP_TRIGGER_T_ACTION_START ?
+		       "started" : "stopped", c.ev.utime, c.ev.frame);
+		return 0;
+	}
+	if (rc == 0)
+		return 0;
+	if (c.want == 's')
+		fprintf(stderr, "mocapctl: no %sstatus on %s at '%s' within "
+			"%.1f s: is mocapd running on that URL?\n",
+			c.bad ? "valid " : "", CH_STATUS, url, timeout);
+	else
+		fprintf(stderr, "mocapctl: mocapd did not confirm 'take %s' on "
+			"%s at '%s' within %.1f s (not running there, or "
+			"%s; see mocapctl status)\n", sub, CH_TRIGGER, url,
+			timeout, c.action == MOCAP_TRIGGER_T_ACTION_START ?
+			"a take is already recording" : "no take is recording");
+	return 1;
+}
