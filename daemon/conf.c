@@ -17,6 +17,7 @@
 
 #include "../drivers/source.h"
 #include "log.h"
+#include "trigger.h"
 
 struct parse {
 	struct conf *c;
@@ -179,6 +180,94 @@ static void main_key(struct parse *p, const char *k, const char *v)
 	}
 }
 
+/* Whether a GPIO line name is a number (an offset). */
+static int is_offset(const char *v, long *n)
+{
+	return parse_int(v, 0, 1023, n) == 0;
+}
+
+/* One key of [trigger]. */
+static void trigger_key(struct parse *p, const char *k, const char *v)
+{
+	struct conf *c = p->c;
+	long n;
+
+	c->trigger_enabled = 1;
+	if (!strcmp(k, "chip")) {
+		if (copy_str(c->trigger_chip, sizeof(c->trigger_chip), v) < 0
+		    || !*v)
+			set_err(p, "trigger", k, v, "expected a chip name, path, "
+				"label or number, or fifo:/path");
+	} else if (!strcmp(k, "line")) {
+		if (is_offset(v, &n)) {
+			c->trigger_offset = (int)n;
+			c->trigger_line[0] = '\0';
+		} else if (copy_str(c->trigger_line, sizeof(c->trigger_line),
+				    v) < 0 || !*v) {
+			set_err(p, "trigger", k, v, "expected a line offset "
+				"0..1023 or a line name");
+		}
+	} else if (!strcmp(k, "active_low")) {
+		if (parse_bool(v, &c->trigger_active_low) < 0)
+			set_err(p, "trigger", k, v, "expected yes or no");
+	} else if (!strcmp(k, "bias")) {
+		if (trigger_parse_bias(v, &c->trigger_bias) < 0)
+			set_err(p, "trigger", k, v, "expected as-is, disable, "
+				"pull-up or pull-down");
+	} else if (!strcmp(k, "edge")) {
+		if (trigger_parse_edge(v, &c->trigger_edge) < 0)
+			set_err(p, "trigger", k, v,
+				"expected rising, falling or both");
+	} else if (!strcmp(k, "action")) {
+		if (trigger_parse_action(v, &c->trigger_action) < 0 ||
+		    c->trigger_action == TRIGGER_ACTION_NONE)
+			set_err(p, "trigger", k, v,
+				"expected start, stop or toggle");
+	} else if (!strcmp(k, "debounce_ms")) {
+		if (parse_int(v, 0, 1000, &n) < 0)
+			set_err(p, "trigger", k, v, "expected milliseconds "
+				"between 0 and 1000");
+		else
+			c->trigger_debounce_ms = (int)n;
+	} else if (!strcmp(k, "tally_line")) {
+		if (copy_str(c->trigger_tally, sizeof(c->trigger_tally), v) < 0)
+			set_err(p, "trigger", k, v, "expected a line offset or "
+				"name");
+	} else {
+		set_err(p, "trigger", k, v, "unknown key in [trigger]");
+	}
+}
+
+/* One key of [recorder]. */
+static void recorder_key(struct parse *p, const char *k, const char *v)
+{
+	struct conf *c = p->c;
+	long n;
+
+	if (!strcmp(k, "queue_mb")) {
+		if (parse_int(v, 1, 4096, &n) < 0)
+			set_err(p, "recorder", k, v, "expected MiB between 1 "
+				"and 4096");
+		else
+			c->recorder_queue_mb = (int)n;
+	} else if (!strcmp(k, "fsync_ms")) {
+		if (parse_int(v, 10, 60000, &n) < 0)
+			set_err(p, "recorder", k, v, "expected milliseconds "
+				"between 10 and 60000");
+		else
+			c->recorder_fsync_ms = (int)n;
+	} else if (!strcmp(k, "compress")) {
+		if (!strcmp(v, "lz4"))
+			c->recorder_lz4 = 1;
+		else if (!strcmp(v, "none"))
+			c->recorder_lz4 = 0;
+		else
+			set_err(p, "recorder", k, v, "expected lz4 or none");
+	} else {
+		set_err(p, "recorder", k, v, "unknown key in [recorder]");
+	}
+}
+
 static int handler(void *user, const char *section, const char *key,
 		   const char *value)
 {
@@ -204,9 +293,14 @@ static int handler(void *user, const char *section, const char *key,
 				"unknown key in [fusion]");
 		else if (rc < 0)
 			set_err(p, section, key, value, "expected %s", why);
+	} else if (!strcmp(section, "trigger")) {
+		trigger_key(p, key, value);
+	} else if (!strcmp(section, "recorder")) {
+		recorder_key(p, key, value);
 	} else {
 		set_err(p, section, key, value, "unknown section [%s], "
-			"expected mocapd, sim or fusion", section);
+			"expected mocapd, sim, fusion, trigger or recorder",
+			section);
 	}
 	return p->failed ? 0 : 1;
 }
@@ -247,6 +341,13 @@ void conf_default(struct conf *c)
 	c->log_level = LOG_LEVEL_INFO;
 	c->sync_deadline_ms = 50.0;
 	c->publish_truth = 1;
+	snprintf(c->trigger_chip, sizeof(c->trigger_chip), "gpiochip0");
+	c->trigger_edge = TRIGGER_EDGE_RISING;
+	c->trigger_action = TRIGGER_ACTION_TOGGLE;
+	c->trigger_debounce_ms = 20;
+	c->recorder_queue_mb = 64;
+	c->recorder_fsync_ms = 1000;
+	c->recorder_lz4 = 1;
 	sim_options_default(&c->sim);
 	fusion_config_default(&c->fusion, c->sim.ncameras, c->layout);
 }

@@ -7,7 +7,8 @@
  * key, the value found and what was expected, in `err`.
  *
  * Sections: [mocapd] (this module), [sim] (drivers/sim/sim.h),
- * [fusion] (fusion/fusion.h), [trigger] and [recorder] (the appliance).
+ * [fusion] (fusion/fusion.h), [trigger] (a GPIO line, daemon/trigger.h)
+ * and [recorder] (takes, daemon/recorder.h).
  * The shipped, commented default is etc/mocapd.conf.
  */
 #ifndef MOCAP_CONF_H
@@ -41,6 +42,21 @@ struct conf {
 	char calibration_file[CONF_PATH_LEN];	/* stored extrinsics, "" */
 	char record_dir[CONF_PATH_LEN];	/* where takes go, "" = no recording */
 	int record_at_start;		/* start a take at launch */
+	/* [trigger]: a GPIO line (daemon/trigger.h); off unless configured */
+	int trigger_enabled;
+	char trigger_chip[CONF_PATH_LEN];
+	char trigger_line[64];		/* name, or "" to use the offset */
+	int trigger_offset;
+	int trigger_active_low;
+	int trigger_bias;		/* enum trigger_bias */
+	int trigger_edge;		/* enum trigger_edge */
+	int trigger_action;		/* enum trigger_action */
+	int trigger_debounce_ms;
+	char trigger_tally[64];		/* tally output line, "" = none */
+	/* [recorder] (daemon/recorder.h) */
+	int recorder_queue_mb;
+	int recorder_fsync_ms;
+	int recorder_lz4;		/* LZ4-compress images in takes */
 	struct sim_options sim;
 	struct fusion_config fusion;
 };

@@ -14,18 +14,20 @@
 
 struct lcm_out {
 	lcm_t *lcm;
-	int publish_camera, camera_images;
+	int publish_camera, camera_images, lz4;
 	lcm_out_tap_fn tap;
 	void *tap_ctx;
 	uint8_t skel_buf[SKELETON_MSG_SIZE];
 	uint8_t small_buf[SMALL_BUF];
 	uint8_t *camera_buf;
 	size_t camera_cap;
+	uint8_t *scratch;	/* LZ4 output, CAMERA_MSG_SCRATCH bytes */
 	int64_t published, errors;
 };
 
 struct lcm_out *lcm_out_open(const char *url, int publish_camera,
-			     int camera_images, char *err, size_t errlen)
+			     int camera_images, int lz4, char *err,
+			     size_t errlen)
 {
 	struct lcm_out *o = calloc(1, sizeof(*o));
 
@@ -37,8 +39,11 @@ struct lcm_out *lcm_out_open(const char *url, int publish_camera,
 	o->camera_images = camera_images;
 	o->camera_cap = camera_images ? CAMERA_MSG_MAX_SIZE : 4096;
 	o->camera_buf = malloc(o->camera_cap);
+	o->lz4 = camera_images && lz4;
+	if (o->lz4)
+		o->scratch = malloc(CAMERA_MSG_SCRATCH);
 	o->lcm = lcm_create(url);
-	if (!o->camera_buf || !o->lcm) {
+	if (!o->camera_buf || (o->lz4 && !o->scratch) || !o->lcm) {
 		snprintf(err, errlen, "lcm: cannot open '%s' (is multicast "
 			 "routed? see docs/operations.md)", url);
 		lcm_out_close(o);
@@ -54,6 +59,7 @@ void lcm_out_close(struct lcm_out *o)
 	if (o->lcm)
 		lcm_destroy(o->lcm);
 	free(o->camera_buf);
+	free(o->scratch);
 	free(o);
 }
 
@@ -112,7 +118,10 @@ int lcm_out_camera(struct lcm_out *o, const struct camera_frame *f)
 
 	if (!o->publish_camera && !o->tap)
 		return 0;
-	len = camera_msg_encode(f, flags, o->camera_buf, o->camera_cap);
+	if (o->lz4)
+		flags |= CAMERA_MSG_LZ4;
+	len = camera_msg_encode_packed(f, flags, o->scratch, CAMERA_MSG_SCRATCH,
+				       o->camera_buf, o->camera_cap);
 	return emit(o, CH_CAMERA, f->utime, o->camera_buf, len,
 		    o->publish_camera);
 }

@@ -40,11 +40,13 @@ struct lcm_out;
 
 /*
  * Open LCM at url. publish_camera: publish MOCAP_CAMERA frames;
- * camera_images: include depth and colour in camera frames.
- * Returns NULL with a message in err.
+ * camera_images: include depth and colour in camera frames (published
+ * and tapped); lz4: compress those images. Returns NULL with a message
+ * in err.
  */
 struct lcm_out *lcm_out_open(const char *url, int publish_camera,
-			     int camera_images, char *err, size_t errlen);
+			     int camera_images, int lz4, char *err,
+			     size_t errlen);
 void lcm_out_close(struct lcm_out *o);
 
 /* The lcm_t, for subscriptions and its fd (borrowed). */

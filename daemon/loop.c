@@ -21,11 +21,14 @@
 #include "lcm_out.h"
 #include "log.h"
 #include "notify.h"
+#include "recorder.h"
 #include "sync.h"
+#include "trigger.h"
 
 #define LAT_RING 64		/* latencies kept for the 1 Hz percentiles */
 #define STATUS_PERIOD_US 1000000
 #define READS_PER_TURN 64	/* bound the work between housekeeping */
+#define REQUESTS 8		/* MOCAP_TRIGGER requests kept per turn */
 
 struct loop {
 	struct conf conf;
@@ -34,6 +37,9 @@ struct loop {
 	struct lcm_out *out;
 	struct sync *sync;
 	struct notify *notify;
+	struct recorder *rec;	/* NULL without record_dir */
+	struct trigger *trig;	/* NULL without [trigger] */
+	int take_active;	/* we started a take that has not stopped */
 	int ncameras;
 	int64_t period_us;
 	int ended;		/* the source has no more frames */
@@ -51,9 +57,14 @@ struct loop {
 	/* status strings live here: status_t points into them */
 	char cam_error[MOCAP_MAX_CAMERAS][128];
 	char message[128];
-	char take_file[8];
+	char take_file[RECORDER_PATH_MAX];
 	mocap_status_t status;
 	mocap_calibration_t calib;
+	/* trigger requests heard on MOCAP_TRIGGER, handled in the loop */
+	struct { int action, source; int64_t utime; } req[REQUESTS];
+	int nreq;
+	int64_t malformed_requests;
+	struct recorder_status rst;
 };
 
 static int64_t mono_us(void)
@@ -86,6 +97,137 @@ static int seed_extrinsics(struct loop *l)
 			known++;
 	}
 	return known;
+}
+
+/*
+ * A message on MOCAP_TRIGGER: a request (from mocapctl or any client) is
+ * queued for the loop; our own events echo back and are ignored. Untrusted:
+ * trigger_t is fixed-size, so the generated decoder allocates nothing, and
+ * every field is checked before use.
+ */
+static void on_trigger_request(const lcm_recv_buf_t *rbuf,
+			       const char *channel, void *user)
+{
+	struct loop *l = user;
+	mocap_trigger_t t;
+
+	if (mocap_trigger_t_decode(rbuf->data, 0, (int)rbuf->data_size, &t) !=
+	    (int)rbuf->data_size) {
+		l->malformed_requests++;
+		return;
+	}
+	if (t.kind != MOCAP_TRIGGER_T_KIND_REQUEST)
+		return;
+	if (t.action < MOCAP_TRIGGER_T_ACTION_START ||
+	    t.action > MOCAP_TRIGGER_T_ACTION_TOGGLE ||
+	    t.source < MOCAP_TRIGGER_T_SOURCE_GPIO ||
+	    t.source > MOCAP_TRIGGER_T_SOURCE_SIGNAL) {
+		l->malformed_requests++;
+		return;
+	}
+	if (l->nreq >= REQUESTS) {
+		l->malformed_requests++;	/* a flood: dropped, counted */
+		return;
+	}
+	l->req[l->nreq].action = t.action;
+	l->req[l->nreq].source = t.source;
+	l->req[l->nreq].utime = t.utime;
+	l->nreq++;
+}
+
+/* Publish a trigger event (into the take too, while one is recording). */
+static void trigger_event(struct loop *l, int action, int source,
+			  int64_t utime, int take)
+{
+	mocap_trigger_t t;
+
+	memset(&t, 0, sizeof(t));
+	t.utime = utime ? utime : real_us();
+	t.kind = MOCAP_TRIGGER_T_KIND_EVENT;
+	t.source = (int8_t)source;
+	t.action = (int8_t)action;
+	t.take = take;
+	t.frame = l->stats.framesets ? l->fs.frame : 0;
+	lcm_out_trigger(l->out, &t);
+}
+
+/*
+ * Do what a trigger asks: start or stop a take. Every start and stop is a
+ * trigger event on MOCAP_TRIGGER and inside the take: the start event is
+ * the take's first message, the stop event its last.
+ */
+static void take_action(struct loop *l, int action, int source, int64_t utime)
+{
+	int a, take = 0;
+
+	if (!l->rec) {
+		if (source != MOCAP_TRIGGER_T_SOURCE_SIGNAL)
+			log_warnx("trigger: no record_dir configured, %s "
+				  "ignored", action == TRIGGER_ACTION_STOP
+						     ? "stop" : "start");
+		return;
+	}
+	a = trigger_resolve(action, recorder_recording(l->rec));
+	if (a == TRIGGER_ACTION_START) {
+		if (recorder_start(l->rec, utime ? utime : real_us(), &take) < 0) {
+			log_warnx("take: cannot start (writer busy)");
+			return;
+		}
+		l->take_active = 1;
+		lcm_out_set_tap(l->out, recorder_tap, l->rec);
+		trigger_event(l, a, source, utime, take);
+		if (l->trig)
+			trigger_set_tally(l->trig, 1);
+		log_info("take %d started", take);
+	} else if (a == TRIGGER_ACTION_STOP) {
+		recorder_status(l->rec, &l->rst);
+		trigger_event(l, a, source, utime, l->rst.take);
+		recorder_stop(l->rec);
+		lcm_out_set_tap(l->out, NULL, NULL);
+		l->take_active = 0;
+		if (l->trig)
+			trigger_set_tally(l->trig, 0);
+		log_info("take %d stopped", l->rst.take);
+	}
+}
+
+/* A take that ended by itself (full disk, I/O error) is stopped here. */
+static void take_check(struct loop *l)
+{
+	if (!l->take_active || recorder_recording(l->rec))
+		return;
+	recorder_status(l->rec, &l->rst);
+	if (l->rst.state != RECORDER_ERROR)
+		return;
+	log_err("take %d ended: %s", l->rst.take, l->rst.error);
+	lcm_out_set_tap(l->out, NULL, NULL);
+	trigger_event(l, TRIGGER_ACTION_STOP, MOCAP_TRIGGER_T_SOURCE_SIGNAL, 0,
+		      l->rst.take);
+	recorder_stop(l->rec);
+	l->take_active = 0;
+	if (l->trig)
+		trigger_set_tally(l->trig, 0);
+}
+
+/* Handle the trigger fd and the queued LCM requests. */
+static void triggers(struct loop *l)
+{
+	struct trigger_event ev[8];
+	int n;
+
+	lcm_handle_timeout(lcm_out_lcm(l->out), 0);
+	for (int i = 0; i < l->nreq; i++)
+		take_action(l, l->req[i].action, l->req[i].source,
+			    l->req[i].utime);
+	l->nreq = 0;
+	if (!l->trig)
+		return;
+	n = trigger_read(l->trig, ev, 8);
+	if (n < 0 && n != -EAGAIN)
+		log_warnx("trigger: %s", strerror(-n));
+	for (int i = 0; i < n; i++)
+		take_action(l, ev[i].action, MOCAP_TRIGGER_T_SOURCE_GPIO,
+			    ev[i].utime);
 }
 
 struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
@@ -124,9 +266,45 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 		goto fail;
 	}
 	l->out = lcm_out_open(c->lcm_url, c->publish_camera, c->camera_images,
-			      err, errlen);
+			      c->recorder_lz4, err, errlen);
 	if (!l->out)
 		goto fail;
+	if (c->record_dir[0]) {
+		struct recorder_config rc = { 0 };
+
+		rc.dir = c->record_dir;
+		rc.queue_bytes = (size_t)c->recorder_queue_mb << 20;
+		rc.fsync_ms = (unsigned)c->recorder_fsync_ms;
+		l->rec = recorder_open(&rc, err, errlen);
+		if (!l->rec)
+			goto fail;
+	}
+	if (c->trigger_enabled) {
+		struct trigger_config tc;
+
+		trigger_config_default(&tc);
+		tc.chip = c->trigger_chip;
+		tc.line = c->trigger_line[0] ? c->trigger_line : NULL;
+		tc.offset = c->trigger_offset;
+		tc.active_low = c->trigger_active_low;
+		tc.bias = c->trigger_bias;
+		tc.debounce_ms = c->trigger_debounce_ms;
+		if (c->trigger_tally[0]) {
+			char *end;
+			long off = strtol(c->trigger_tally, &end, 10);
+			if (*end == '\0' && end != c->trigger_tally)
+				tc.tally_offset = (int)off;
+			else
+				tc.tally_line = c->trigger_tally;
+		}
+		trigger_config_set_edges(&tc, c->trigger_edge,
+					 c->trigger_action);
+		l->trig = trigger_open(&tc, err, errlen);
+		if (!l->trig)
+			goto fail;
+		log_info("trigger: %s", trigger_describe(l->trig));
+	}
+	lcm_subscribe(lcm_out_lcm(l->out), CH_TRIGGER, on_trigger_request, l);
 	l->notify = notify_open();
 	if (!l->notify) {
 		snprintf(err, errlen, "notify: out of memory");
@@ -155,6 +333,8 @@ void loop_destroy(struct loop *l)
 	if (!l)
 		return;
 	notify_close(l->notify);
+	trigger_close(l->trig);
+	recorder_close(l->rec);	/* drains, syncs and closes a running take */
 	lcm_out_close(l->out);
 	sync_destroy(l->sync);
 	fusion_destroy(l->fusion);
@@ -305,8 +485,20 @@ static void publish_status(struct loop *l, int64_t now_mono)
 	}
 	s->take_state = 0;
 	s->disk_free_bytes = -1;
-	if (l->conf.record_dir[0] && statvfs(l->conf.record_dir, &vfs) == 0)
+	s->malformed += l->malformed_requests;
+	if (l->rec) {
+		recorder_status(l->rec, &l->rst);
+		s->take_state = (int8_t)l->rst.state;
+		s->take_number = l->rst.take;
+		snprintf(l->take_file, sizeof(l->take_file), "%s",
+			 l->rst.file);
+		s->take_bytes = l->rst.bytes;
+		s->take_dropped = l->rst.drops;
+		s->disk_free_bytes = l->rst.disk_free;
+	} else if (l->conf.record_dir[0] &&
+		   statvfs(l->conf.record_dir, &vfs) == 0) {
 		s->disk_free_bytes = (int64_t)vfs.f_bavail * (int64_t)vfs.f_frsize;
+	}
 	snprintf(l->message, sizeof(l->message), "streaming %d of %d cameras",
 		 streaming, l->ncameras);
 	lcm_out_status(l->out, s);
@@ -321,16 +513,20 @@ static int pump(struct loop *l, int64_t *budget)
 
 		if (rc == 0)
 			break;
-		if (rc == -ENODATA || rc < 0) {
+		if (rc < 0) {
+			const char *why = source_error(l->src);
+
 			l->ended = 1;
-			if (rc != -ENODATA || source_error(l->src)[0]) {
-				log_err("source %s: %s", l->conf.source,
-					source_error(l->src)[0]
-						? source_error(l->src)
-						: strerror(-rc));
-				return -EIO;
+			if (rc == -ENODATA) {
+				/* the end; a source may say why (cut short) */
+				if (why[0])
+					log_warnx("source %s: %s",
+						  l->conf.source, why);
+				break;
 			}
-			break;
+			log_err("source %s: %s", l->conf.source,
+				why[0] ? why : strerror(-rc));
+			return -EIO;
 		}
 		sync_push(l->sync, mono_us());
 		while ((!budget || *budget > 0) &&
@@ -382,13 +578,16 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 {
 	int64_t end = 0, now;
 	sigset_t unblocked;
-	struct pollfd pfd[2];
+	struct pollfd pfd[3];
 
 	sigemptyset(&unblocked);
 	if (!l->start_mono) {
 		l->start_mono = mono_us();
 		l->start_real = real_us();
 		l->next_status = l->start_mono;
+		if (l->conf.record_at_start)
+			take_action(l, TRIGGER_ACTION_START,
+				    MOCAP_TRIGGER_T_SOURCE_STARTUP, 0);
 	}
 	if (l->conf.duration_s > 0)
 		end = mono_us() + (int64_t)(l->conf.duration_s * 1e6);
@@ -404,8 +603,13 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 			log_info("signal %d: stopping", s);
 			break;
 		}
-		if (pump(l, NULL) < 0)
+		if (pump(l, NULL) < 0) {
+			take_action(l, TRIGGER_ACTION_STOP,
+				    MOCAP_TRIGGER_T_SOURCE_SIGNAL, 0);
 			return -EIO;
+		}
+		triggers(l);
+		take_check(l);
 		now = mono_us();
 		if (l->stats.published && !l->ready_sent) {
 			notify_ready(l->notify, "streaming");
@@ -444,6 +648,12 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 			pfd[nfd].fd = fd;
 			pfd[nfd++].events = POLLIN;
 		}
+		pfd[nfd].fd = lcm_get_fileno(lcm_out_lcm(l->out));
+		pfd[nfd++].events = POLLIN;
+		if (l->trig) {
+			pfd[nfd].fd = trigger_fd(l->trig);
+			pfd[nfd++].events = POLLIN;
+		}
 		struct timespec ts = { timeout_us / 1000000,
 				       (timeout_us % 1000000) * 1000 };
 		if (ppoll(pfd, (nfds_t)nfd, &ts, &unblocked) < 0 &&
@@ -452,6 +662,8 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 			return -errno;
 		}
 	}
+	/* Stop: the take gets its stop event and is flushed and closed. */
+	take_action(l, TRIGGER_ACTION_STOP, MOCAP_TRIGGER_T_SOURCE_SIGNAL, 0);
 	notify_stopping(l->notify);
 	return LOOP_STOPPED;
 }
@@ -463,10 +675,16 @@ int loop_reload(struct loop *l, const struct conf *c, char *err,
 	    strcmp(c->lcm_url, l->conf.lcm_url) ||
 	    c->sim.ncameras != l->conf.sim.ncameras ||
 	    c->sim.width != l->conf.sim.width ||
-	    c->sim.height != l->conf.sim.height || c->layout != l->conf.layout) {
-		snprintf(err, errlen, "%s: source, lcm_url, cameras, image size "
-			 "and layout need a restart; keeping the running "
-			 "configuration", c->path);
+	    c->sim.height != l->conf.sim.height || c->layout != l->conf.layout ||
+	    strcmp(c->record_dir, l->conf.record_dir) ||
+	    c->trigger_enabled != l->conf.trigger_enabled ||
+	    strcmp(c->trigger_chip, l->conf.trigger_chip) ||
+	    strcmp(c->trigger_line, l->conf.trigger_line) ||
+	    c->trigger_offset != l->conf.trigger_offset) {
+		snprintf(err, errlen, "%s: source, lcm_url, cameras, image size, "
+			 "layout, record_dir and the trigger line need a "
+			 "restart; keeping the running configuration",
+			 c->path);
 		return -EPERM;
 	}
 	notify_reloading(l->notify);

@@ -102,8 +102,40 @@ int skeleton_msg_encode_unified(const struct unified_skeleton *u,
 int camera_msg_encode(const struct camera_frame *f, int flags, uint8_t *buf,
 		      size_t cap)
 {
+	return camera_msg_encode_packed(f, flags & ~CAMERA_MSG_LZ4, NULL, 0,
+					buf, cap);
+}
+
+/*
+ * Compress n bytes of src into scratch at *used. Returns 1 if packed, 0 if
+ * it would not shrink (noise: keep it raw, which also keeps the encoded
+ * size within the raw bound), -ENOSPC.
+ */
+static int pack(const void *src, size_t n, uint8_t *scratch, size_t cap,
+		size_t *used, uint8_t **out, int32_t *size)
+{
+	int bound = LZ4_compressBound((int)n), z;
+
+	if (*used + (size_t)bound > cap)
+		return -ENOSPC;
+	z = LZ4_compress_default(src, (char *)scratch + *used, (int)n, bound);
+	if (z <= 0)
+		return -ENOSPC;
+	if ((size_t)z >= n)
+		return 0;
+	*out = scratch + *used;
+	*size = z;
+	*used += (size_t)z;
+	return 1;
+}
+
+int camera_msg_encode_packed(const struct camera_frame *f, int flags,
+			     uint8_t *scratch, size_t scratch_cap,
+			     uint8_t *buf, size_t cap)
+{
 	mocap_camera_frame_t m;
-	size_t pixels = (size_t)f->k.width * (size_t)f->k.height;
+	size_t pixels = (size_t)f->k.width * (size_t)f->k.height, used = 0;
+	int lz4 = (flags & CAMERA_MSG_LZ4) && scratch;
 	int len;
 
 	if (f->camera < 0 || f->camera >= MOCAP_MAX_CAMERAS ||
@@ -130,11 +162,27 @@ int camera_msg_encode(const struct camera_frame *f, int flags, uint8_t *buf,
 		m.depth_encoding = 1;
 		m.depth_size = (int32_t)(pixels * 2);
 		m.depth = unconst(f->depth);
+		if (lz4) {
+			int r = pack(f->depth, pixels * 2, scratch,
+				     scratch_cap, &used, &m.depth, &m.depth_size);
+			if (r < 0)
+				return r;
+			if (r)
+				m.depth_encoding = 2;
+		}
 	}
 	if ((flags & CAMERA_MSG_COLOUR) && f->colour) {
 		m.colour_encoding = 1;
 		m.colour_size = (int32_t)(pixels * 3);
 		m.colour = unconst(f->colour);
+		if (lz4) {
+			int r = pack(f->colour, pixels * 3, scratch,
+				     scratch_cap, &used, &m.colour, &m.colour_size);
+			if (r < 0)
+				return r;
+			if (r)
+				m.colour_encoding = 2;
+		}
 	}
 	if ((size_t)mocap_camera_frame_t_encoded_size(&m) > cap)
 		return -ENOSPC;

@@ -38,9 +38,15 @@ extern "C" {
 
 /* What to put in an encoded camera frame. */
 enum camera_msg_flags {
-	CAMERA_MSG_DEPTH = 1,	/* raw depth image */
-	CAMERA_MSG_COLOUR = 2,	/* raw colour image */
+	CAMERA_MSG_DEPTH = 1,	/* depth image */
+	CAMERA_MSG_COLOUR = 2,	/* colour image */
+	CAMERA_MSG_LZ4 = 4,	/* LZ4-compress the images (encoding 2) */
 };
+
+/* Scratch bytes camera_msg_encode_packed() needs for LZ4. */
+#define CAMERA_MSG_SCRATCH \
+	(CAMERA_MSG_MAX_DEPTH + CAMERA_MSG_MAX_COLOUR + \
+	 (CAMERA_MSG_MAX_DEPTH + CAMERA_MSG_MAX_COLOUR) / 255 + 64)
 
 /*
  * Encode a camera frame as camera_frame_t into buf (cap bytes). Images are
@@ -49,6 +55,15 @@ enum camera_msg_flags {
  */
 int camera_msg_encode(const struct camera_frame *f, int flags, uint8_t *buf,
 		      size_t cap);
+
+/*
+ * As camera_msg_encode(), and with CAMERA_MSG_LZ4 the images are
+ * compressed through `scratch` (CAMERA_MSG_SCRATCH bytes, caller-owned).
+ * LZ4 works on the stack: nothing allocates.
+ */
+int camera_msg_encode_packed(const struct camera_frame *f, int flags,
+			     uint8_t *scratch, size_t scratch_cap,
+			     uint8_t *buf, size_t cap);
 
 /*
  * Decode a camera_frame_t from untrusted bytes into out (its buffers are

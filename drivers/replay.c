@@ -271,7 +271,10 @@ static int replay_read(void *impl, struct frame_buf *out)
 		return replay_read(r, out);
 	}
 	r->ended = 1;
-	return rc == 0 ? -ENODATA : rc;
+	/* A record cut short is how a take ends after kill -9 or a power
+	 * cut: everything before it was whole, so it is the end, with the
+	 * reason kept in err. A corrupt record is an error. */
+	return rc == 0 || rc == -ENOMSG ? -ENODATA : rc;
 }
 
 static int replay_truth(void *impl, int64_t utime, struct skeleton *out)

@@ -14,10 +14,16 @@
 #include "sim/sim.h"
 
 extern const struct source_ops replay_source_ops;
+extern const struct source_ops lcm_source_ops;
+extern const struct source_ops fault_source_ops;
+extern const struct source_ops kinect_source_ops;
 
 static const struct source_ops *const providers[] = {
 	&sim_source_ops,
 	&replay_source_ops,
+	&lcm_source_ops,
+	&fault_source_ops,
+	&kinect_source_ops,
 };
 
 struct source {
@@ -64,7 +70,8 @@ struct source *source_open(const char *url, const struct source_options *opt,
 	ops = url ? lookup(url, &arg) : NULL;
 	if (!ops) {
 		snprintf(err, errlen, "source '%s': unknown scheme, expected "
-			 "sim[:SCENARIO] or replay:FILE", url ? url : "");
+			 "sim[:SCENARIO], replay:FILE, lcm[:URL][#OPTIONS], "
+			 "faulty:OPTIONS[;URL] or kinect:SERIAL[,SERIAL...]|*", url ? url : "");
 		return NULL;
 	}
 	s = calloc(1, sizeof(*s));

@@ -62,7 +62,8 @@ struct source_ops {
 	int (*fd)(void *impl);
 	/* CLOCK_MONOTONIC µs at which read() next has data; 0 = now; -1 = fd. */
 	int64_t (*next_due)(void *impl);
-	/* One frame into *out: 1 read, 0 nothing now, -ENODATA end, <0 error. */
+	/* One frame into *out: 1 read, 0 nothing now, -ENODATA end (error()
+	 * may then say why it ended early), other <0 an error. */
 	int (*read)(void *impl, struct frame_buf *out);
 	/* Ground truth (world frame) at capture time utime, or -ENOENT. */
 	int (*truth)(void *impl, int64_t utime, struct skeleton *out);

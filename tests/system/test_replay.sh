@@ -16,7 +16,11 @@ sleep 0.5
 "$BIN/mocapd" --foreground --config "$tmp/rec.conf" --lcm-url "$URL" --duration 3 2>"$tmp/rec.log"
 rc=$?
 sleep 0.5
-kill -INT "$logger"; wait "$logger"
+# lcm-logger 1.3.1 can hang in its exit path after SIGINT; SIGTERM ends it
+# at once. Give it 3 s all the same, then SIGKILL.
+kill -TERM "$logger"
+for _ in $(seq 30); do kill -0 "$logger" 2>/dev/null || break; sleep 0.1; done
+kill -9 "$logger" 2>/dev/null; wait "$logger" 2>/dev/null
 check "mocapd ran 3 s while lcm-logger recorded (exit $rc)" [ "$rc" -eq 0 ]
 ncam=$(python3 - "$tmp/take.lcmlog" <<'PY' 2>/dev/null || echo 0
 import struct, sys
@@ -71,8 +75,26 @@ head -c $((size - 777)) "$tmp/take.lcmlog" >"$tmp/cut.lcmlog"
 	--as-fast-as-possible 2>"$tmp/cut.log"
 rc=$?
 msg=$(grep -m1 'byte offset' "$tmp/cut.log")
-check "a truncated log: frames before the cut replay, then a clear error (exit $rc): $msg" \
-	bash -c '[ "$0" -eq 1 ] && [[ "$1" == *cut.lcmlog*"cut short"* ]]' "$rc" "$msg"
+check "a log cut short (as after kill -9) replays to its last whole event, then says where it was cut: $msg" \
+	bash -c '[ "$0" -eq 0 ] && [[ "$1" == "<4>"*cut.lcmlog*"byte offset"*"cut short"* ]]' "$rc" "$msg"
 check "the frames before the cut were processed" grep -q 'stopped: [1-9]' "$tmp/cut.log"
+# A record whose length fields lie in the middle of a log is an error.
+python3 - "$tmp/take.lcmlog" "$tmp/corrupt.lcmlog" <<'PY'
+import sys
+b = bytearray(open(sys.argv[1], 'rb').read())
+# find the 3rd record and make its data length huge
+off = 0
+for _ in range(2):
+    cl = int.from_bytes(b[off+20:off+24], 'big'); dl = int.from_bytes(b[off+24:off+28], 'big')
+    off += 28 + cl + dl
+b[off+24:off+28] = (0x7ffffff0).to_bytes(4, 'big')
+open(sys.argv[2], 'wb').write(b)
+PY
+"$BIN/mocapd" --foreground --source "replay:$tmp/corrupt.lcmlog" --lcm-url "$URL" \
+	--as-fast-as-possible 2>"$tmp/corrupt.log"
+rc=$?
+msg=$(grep -m1 'byte offset' "$tmp/corrupt.log")
+check "a lying length field mid-log is an error naming file and offset (exit $rc): $msg" \
+	bash -c '[ "$0" -eq 1 ] && [[ "$1" == *corrupt.lcmlog*"byte offset"*"data length"* ]]' "$rc" "$msg"
 rm -rf "$tmp"
 done_testing

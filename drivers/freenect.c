@@ -1,0 +1,743 @@
+/*
+ * freenect.c - Kinect v1 sensors through libfreenect (freenect.h).
+ *
+ * Callbacks run inside freenect_process_events_timeout(), in the thread
+ * that calls read(). A depth or colour callback marks the buffer libfreenect
+ * just filled as complete and registers the other buffer of the pair for
+ * the next frame; read() pairs a complete depth frame with the colour frame
+ * nearest in time (within half a period) and copies both out.
+ */
+#include "freenect.h"
+
+#include <dlfcn.h>
+#include <errno.h>
+#include <math.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/epoll.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <libfreenect.h>
+#include <libusb.h>
+
+#define W 640
+#define H 480
+#define LOST_PERIODS 3
+#define RETRY_US 1000000
+#define DRIFT_MAX 1e-3
+
+struct kinect_src;
+
+struct sensor {
+	struct kinect_src *src;
+	int camera;
+	char serial[KINECT_SERIAL_LEN];
+	freenect_device *dev;
+	uint16_t *depth[2];
+	uint8_t *video[2];
+	int dcur, vcur;		/* buffer registered with libfreenect */
+	int d_ready, v_ready;	/* index of a complete frame, -1 none */
+	uint32_t d_raw;
+	int64_t d_utime, v_utime, d_arrival;
+	struct kinect_tsmap dmap, vmap;
+	int64_t seq, last_mono, next_retry;
+	struct kinect_info info;
+};
+
+struct kinect_src {
+	freenect_context *ctx;
+	libusb_context *usb;
+	int fake;		/* fakenect: one device, 11-bit only, no fds */
+	int epfd;
+	int nsensors, next;
+	int want_images;
+	int registered;
+	freenect_frame_mode dmode, vmode;
+	uint16_t raw2mm[2048];
+	struct sensor s[KINECT_MAX_SENSORS];
+	int64_t period_us;
+	int ended;
+	int errors;		/* consecutive process_events failures */
+	char err[256];
+};
+
+/* libfreenect's log callback carries no user pointer: map ctx -> source. */
+static struct {
+	freenect_context *ctx[KINECT_MAX_SENSORS];
+	struct kinect_src *src[KINECT_MAX_SENSORS];
+} g_kinect;
+
+static int64_t mono_us(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+static int64_t real_us(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_REALTIME, &ts);
+	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+const char *kinect_no_skeleton_reason(void)
+{
+	return "Kinect v1 through libfreenect gives depth and colour only: no "
+	       "skeleton tracker for Kinect v1 exists on Linux (the Kinect SDK "
+	       "is Windows-only, NiTE2 is not packaged and this build has no "
+	       "NiTE2 support). Skeletons come from the simulator, or from a "
+	       "capture node publishing MOCAP_CAMERA (source lcm); see "
+	       "docs/sensors.md";
+}
+
+uint16_t kinect_raw_to_mm(uint16_t raw)
+{
+	double z;
+
+	if (raw >= FREENECT_DEPTH_RAW_NO_VALUE)
+		return 0;
+	z = 0.1236 * tan((double)raw / 2842.5 + 1.1863);
+	if (!(z >= 0.3 && z <= 10.0))
+		return 0;
+	return (uint16_t)lround(z * 1000.0);
+}
+
+void kinect_tsmap_init(struct kinect_tsmap *m)
+{
+	memset(m, 0, sizeof(*m));
+	m->slope = 1.0;
+}
+
+/* Least-squares slope of host on device time over the block minima. */
+static void fit_slope(struct kinect_tsmap *m)
+{
+	double sx = 0, sy = 0, sxx = 0, sxy = 0, x0, y0, den, b;
+	int n = m->nb;
+
+	if (n < 3)
+		return;
+	x0 = (double)m->bdev[0];	/* centred: the sums stay small */
+	y0 = (double)m->bhost[0];
+	for (int i = 0; i < n; i++) {
+		double x = (double)m->bdev[i] - x0, y = (double)m->bhost[i] - y0;
+
+		sx += x;
+		sy += y;
+		sxx += x * x;
+		sxy += x * y;
+	}
+	den = n * sxx - sx * sx;
+	if (!(den > 0))
+		return;
+	b = (n * sxy - sx * sy) / den;
+	if (b > 1 + DRIFT_MAX)
+		b = 1 + DRIFT_MAX;
+	if (b < 1 - DRIFT_MAX)
+		b = 1 - DRIFT_MAX;
+	m->slope = b;
+}
+
+int64_t kinect_tsmap_add(struct kinect_tsmap *m, uint32_t raw,
+			 int64_t host_us)
+{
+	int64_t dev;
+	double best, mx, my;
+	int last;
+
+	if (m->n == 0)
+		m->ext = raw;
+	else
+		m->ext += (uint32_t)(raw - m->last_raw);	/* wraps */
+	m->last_raw = raw;
+	dev = m->ext / KINECT_TICKS_PER_US;
+	/* block minima of host - dev: the lower envelope for the slope */
+	if (!m->inblock || host_us - dev < m->cur_host - m->cur_dev) {
+		m->cur_dev = dev;
+		m->cur_host = host_us;
+	}
+	if (++m->inblock == KINECT_TS_BLOCK) {
+		m->bdev[m->bhead] = m->cur_dev;
+		m->bhost[m->bhead] = m->cur_host;
+		m->bhead = (m->bhead + 1) % KINECT_TS_BLOCKS;
+		if (m->nb < KINECT_TS_BLOCKS)
+			m->nb++;
+		m->inblock = 0;
+		fit_slope(m);
+	}
+	m->dev[m->head] = dev;
+	m->host[m->head] = host_us;
+	last = m->head;
+	m->head = (m->head + 1) % KINECT_TS_WINDOW;
+	if (m->n < KINECT_TS_WINDOW)
+		m->n++;
+	mx = (double)m->dev[last];
+	my = (double)m->host[last];
+	best = 1e300;
+	for (int i = 0; i < m->n; i++) {
+		double o = ((double)m->host[i] - my) -
+			   m->slope * ((double)m->dev[i] - mx);
+
+		if (o < best)
+			best = o;
+	}
+	m->offset = (int64_t)llround(my + best - m->slope * mx);
+	return (int64_t)llround(my + best);
+}
+
+static struct kinect_src *src_of_ctx(freenect_context *ctx)
+{
+	for (int i = 0; i < KINECT_MAX_SENSORS; i++)
+		if (g_kinect.ctx[i] == ctx)
+			return g_kinect.src[i];
+	return NULL;
+}
+
+static void log_cb(freenect_context *ctx, freenect_loglevel level,
+		   const char *msg)
+{
+	struct kinect_src *k = src_of_ctx(ctx);
+	size_t n;
+
+	if (!k || level > FREENECT_LOG_WARNING)
+		return;
+	snprintf(k->err, sizeof(k->err), "libfreenect: %s", msg);
+	n = strlen(k->err);
+	while (n && (k->err[n - 1] == '\n' || k->err[n - 1] == '\r'))
+		k->err[--n] = '\0';
+}
+
+static struct sensor *sensor_of(freenect_device *dev)
+{
+	return freenect_get_user(dev);
+}
+
+static void depth_cb(freenect_device *dev, void *data, uint32_t ts)
+{
+	struct sensor *s = sensor_of(dev);
+	int64_t arrival = real_us();
+
+	if (!s)
+		return;
+	s->d_ready = s->dcur;
+	s->d_raw = ts;
+	s->d_arrival = mono_us();
+	s->d_utime = kinect_tsmap_add(&s->dmap, ts, arrival);
+	s->dcur ^= 1;
+	freenect_set_depth_buffer(dev, s->depth[s->dcur]);
+	s->last_mono = s->d_arrival;
+}
+
+static void video_cb(freenect_device *dev, void *data, uint32_t ts)
+{
+	struct sensor *s = sensor_of(dev);
+
+	if (!s)
+		return;
+	s->v_ready = s->vcur;
+	s->v_utime = kinect_tsmap_add(&s->vmap, ts, real_us());
+	s->vcur ^= 1;
+	freenect_set_video_buffer(dev, s->video[s->vcur]);
+}
+
+static void sensor_stop(struct sensor *s)
+{
+	if (!s->dev)
+		return;
+	freenect_stop_depth(s->dev);
+	freenect_stop_video(s->dev);
+	freenect_close_device(s->dev);
+	s->dev = NULL;
+	s->info.open = 0;
+}
+
+/* Open (or reopen) a sensor by serial and start both streams. */
+static int sensor_start(struct kinect_src *k, struct sensor *s, char *err,
+			size_t errlen)
+{
+	int rc;
+
+	rc = freenect_open_device_by_camera_serial(k->ctx, &s->dev, s->serial);
+	if (rc < 0 || !s->dev) {
+		s->dev = NULL;
+		snprintf(err, errlen, "kinect: camera %d: no Kinect with serial "
+			 "'%s' (freenect_open_device_by_camera_serial: %d)",
+			 s->camera, s->serial, rc);
+		return -ENODEV;
+	}
+	freenect_set_user(s->dev, s);
+	s->dcur = s->vcur = 0;
+	s->d_ready = s->v_ready = -1;
+	kinect_tsmap_init(&s->dmap);
+	kinect_tsmap_init(&s->vmap);
+	if (freenect_set_depth_mode(s->dev, k->dmode) < 0 ||
+	    freenect_set_video_mode(s->dev, k->vmode) < 0) {
+		snprintf(err, errlen, "kinect: camera %d (%s): depth or video "
+			 "mode refused", s->camera, s->serial);
+		sensor_stop(s);
+		return -EIO;
+	}
+	freenect_set_depth_buffer(s->dev, s->depth[0]);
+	freenect_set_video_buffer(s->dev, s->video[0]);
+	freenect_set_depth_callback(s->dev, depth_cb);
+	freenect_set_video_callback(s->dev, video_cb);
+	if (freenect_start_depth(s->dev) < 0 ||
+	    (k->want_images && freenect_start_video(s->dev) < 0)) {
+		snprintf(err, errlen, "kinect: camera %d (%s): cannot start "
+			 "streams", s->camera, s->serial);
+		sensor_stop(s);
+		return -EIO;
+	}
+	s->info.open = 1;
+	s->info.lost = 0;
+	s->last_mono = mono_us();
+	return 0;
+}
+
+/* Pick the 640x480 modes; no REGISTERED mode (fakenect): 11-bit + table. */
+static int pick_modes(struct kinect_src *k, char *err, size_t errlen)
+{
+	int n = freenect_get_depth_mode_count(), have = 0, have11 = 0;
+	freenect_frame_mode m11 = { 0 };
+
+	for (int i = 0; i < n; i++) {
+		freenect_frame_mode m = freenect_get_depth_mode(i);
+
+		if (!m.is_valid || m.width != W || m.height != H)
+			continue;
+		if (m.depth_format == FREENECT_DEPTH_REGISTERED) {
+			k->dmode = m;
+			have = 1;
+		} else if (m.depth_format == FREENECT_DEPTH_11BIT) {
+			m11 = m;
+			have11 = 1;
+		}
+	}
+	k->registered = have;
+	if (!have && have11)
+		k->dmode = m11;
+	if (!have && !have11) {
+		snprintf(err, errlen, "kinect: libfreenect offers no 640x480 "
+			 "registered or 11-bit depth mode");
+		return -ENOTSUP;
+	}
+	n = freenect_get_video_mode_count();
+	for (int i = 0; i < n; i++) {
+		freenect_frame_mode m = freenect_get_video_mode(i);
+
+		if (m.is_valid && m.width == W && m.height == H &&
+		    m.video_format == FREENECT_VIDEO_RGB) {
+			k->vmode = m;
+			k->period_us = m.framerate > 0 ? 1000000 / m.framerate
+						       : 33333;
+			return 0;
+		}
+	}
+	snprintf(err, errlen, "kinect: libfreenect offers no 640x480 RGB mode");
+	return -ENOTSUP;
+}
+
+static void epoll_add(int fd, short events, void *user)
+{
+	struct kinect_src *k = user;
+	struct epoll_event ev = { 0 };
+
+	ev.events = (events & POLLIN ? EPOLLIN : 0) |
+		    (events & POLLOUT ? EPOLLOUT : 0);
+	ev.data.fd = fd;
+	epoll_ctl(k->epfd, EPOLL_CTL_ADD, fd, &ev);
+}
+
+static void epoll_del(int fd, void *user)
+{
+	struct kinect_src *k = user;
+
+	epoll_ctl(k->epfd, EPOLL_CTL_DEL, fd, NULL);
+}
+
+static void kinect_close(void *impl)
+{
+	struct kinect_src *k = impl;
+
+	if (!k)
+		return;
+	for (int i = 0; i < k->nsensors; i++)
+		sensor_stop(&k->s[i]);
+	if (k->ctx)
+		freenect_shutdown(k->ctx);
+	for (int i = 0; i < KINECT_MAX_SENSORS; i++) {
+		if (g_kinect.src[i] == k) {
+			g_kinect.src[i] = NULL;
+			g_kinect.ctx[i] = NULL;
+		}
+		free(k->s[i].depth[0]);
+		free(k->s[i].depth[1]);
+		free(k->s[i].video[0]);
+		free(k->s[i].video[1]);
+	}
+	if (k->usb) {
+		libusb_set_pollfd_notifiers(k->usb, NULL, NULL, NULL);
+		libusb_exit(k->usb);
+	}
+	if (k->epfd >= 0)
+		close(k->epfd);
+	free(k);
+}
+
+typedef int (*list_fn)(freenect_context *, struct freenect_device_attributes **);
+typedef void (*free_fn)(struct freenect_device_attributes *);
+
+/* "*": every sensor libfreenect lists (fakenect: its one device). */
+static int list_all(struct kinect_src *k, char *err, size_t errlen)
+{
+	list_fn list = (list_fn)dlsym(RTLD_DEFAULT,
+				      "freenect_list_device_attributes");
+	free_fn fr = (free_fn)dlsym(RTLD_DEFAULT,
+				    "freenect_free_device_attributes");
+	struct freenect_device_attributes *a = NULL, *p;
+
+	if (!list || !fr) {	/* fakenect 0.5.3 has no attribute list */
+		if (freenect_num_devices(k->ctx) > 0) {
+			snprintf(k->s[0].serial, KINECT_SERIAL_LEN, "fakenect");
+			k->nsensors = 1;
+		}
+	} else if (list(k->ctx, &a) >= 0) {
+		for (p = a; p && k->nsensors < KINECT_MAX_SENSORS; p = p->next)
+			snprintf(k->s[k->nsensors++].serial, KINECT_SERIAL_LEN,
+				 "%s", p->camera_serial ? p->camera_serial : "");
+		fr(a);
+	}
+	if (!k->nsensors) {
+		snprintf(err, errlen, "kinect:*: no Kinect v1 found (libusb "
+			 "sees no 045e:02ae / 045e:02bf camera)");
+		return -ENODEV;
+	}
+	return 0;
+}
+
+static int parse_serials(struct kinect_src *k, const char *arg, char *err,
+			 size_t errlen)
+{
+	const char *p = arg;
+
+	while (*p) {
+		const char *comma = strchr(p, ',');
+		size_t n = comma ? (size_t)(comma - p) : strlen(p);
+
+		if (n == 0 || n >= KINECT_SERIAL_LEN) {
+			snprintf(err, errlen, "kinect:%s: serial '%.*s', expected"
+				 " 1..%d characters", arg, (int)n, p,
+				 KINECT_SERIAL_LEN - 1);
+			return -EINVAL;
+		}
+		if (k->nsensors == KINECT_MAX_SENSORS) {
+			snprintf(err, errlen, "kinect:%s: more than %d serials, "
+				 "expected at most %d sensors per process", arg,
+				 KINECT_MAX_SENSORS, KINECT_MAX_SENSORS);
+			return -EINVAL;
+		}
+		memcpy(k->s[k->nsensors].serial, p, n);
+		k->s[k->nsensors++].serial[n] = '\0';
+		p += n + (comma ? 1 : 0);
+		if (comma && !*p) {
+			snprintf(err, errlen, "kinect:%s: empty serial after ','",
+				 arg);
+			return -EINVAL;
+		}
+	}
+	return 0;
+}
+
+static int kinect_open(void **impl, const char *arg,
+		       const struct source_options *opt, char *err,
+		       size_t errlen)
+{
+	struct kinect_src *k;
+	int rc;
+
+	if (!arg || !*arg) {
+		snprintf(err, errlen, "kinect: expected kinect:SERIAL[,SERIAL"
+			 "...] or kinect:*");
+		return -EINVAL;
+	}
+	k = calloc(1, sizeof(*k));
+	if (!k)
+		return -ENOMEM;
+	k->epfd = -1;
+	k->want_images = !opt || opt->want_images;
+	k->period_us = 33333;
+	if (strcmp(arg, "*") && (rc = parse_serials(k, arg, err, errlen)) < 0)
+		goto fail;
+	k->fake = dlsym(RTLD_DEFAULT, "freenect_list_device_attributes") == NULL;
+	if (k->fake && !getenv("FAKENECT_PATH")) {
+		snprintf(err, errlen, "kinect: libfreenect is fakenect but "
+			 "FAKENECT_PATH is not set");
+		rc = -EINVAL;
+		goto fail;
+	}
+	if (!k->fake) {
+		rc = libusb_init(&k->usb);
+		if (rc < 0) {
+			snprintf(err, errlen, "kinect: libusb_init: %s",
+				 libusb_strerror(rc));
+			k->usb = NULL;
+			rc = -EIO;
+			goto fail;
+		}
+	}
+	if (freenect_init(&k->ctx, k->usb) < 0 || !k->ctx) {
+		snprintf(err, errlen, "kinect: freenect_init failed");
+		k->ctx = NULL;
+		rc = -EIO;
+		goto fail;
+	}
+	for (int i = 0; i < KINECT_MAX_SENSORS; i++) {
+		if (!g_kinect.src[i]) {
+			g_kinect.src[i] = k;
+			g_kinect.ctx[i] = k->ctx;
+			break;
+		}
+	}
+	freenect_set_log_callback(k->ctx, log_cb);
+	freenect_set_log_level(k->ctx, FREENECT_LOG_WARNING);
+	freenect_select_subdevices(k->ctx, FREENECT_DEVICE_CAMERA);
+	if (!strcmp(arg, "*") && (rc = list_all(k, err, errlen)) < 0)
+		goto fail;
+	if (k->fake && k->nsensors > 1) {
+		snprintf(err, errlen, "kinect:%s: fakenect plays one device, "
+			 "expected one serial", arg);
+		rc = -EINVAL;
+		goto fail;
+	}
+	if ((rc = pick_modes(k, err, errlen)) < 0)
+		goto fail;
+	for (int i = 0; i < 2048; i++)
+		k->raw2mm[i] = kinect_raw_to_mm((uint16_t)i);
+	for (int i = 0; i < k->nsensors; i++) {
+		struct sensor *s = &k->s[i];
+
+		s->src = k;
+		s->camera = i;
+		snprintf(s->info.serial, sizeof(s->info.serial), "%s",
+			 s->serial);
+		for (int b = 0; b < 2; b++) {
+			s->depth[b] = malloc((size_t)W * H * 2);
+			s->video[b] = malloc((size_t)W * H * 3);
+			if (!s->depth[b] || !s->video[b]) {
+				snprintf(err, errlen, "kinect: out of memory");
+				rc = -ENOMEM;
+				goto fail;
+			}
+		}
+		if ((rc = sensor_start(k, s, err, errlen)) < 0)
+			goto fail;
+	}
+	if (k->usb) {
+		const struct libusb_pollfd **fds = libusb_get_pollfds(k->usb);
+
+		k->epfd = epoll_create1(EPOLL_CLOEXEC);
+		for (int i = 0; fds && fds[i]; i++)
+			epoll_add(fds[i]->fd, fds[i]->events, k);
+		libusb_free_pollfds(fds);
+		libusb_set_pollfd_notifiers(k->usb, epoll_add, epoll_del, k);
+	}
+	*impl = k;
+	return 0;
+fail:
+	kinect_close(k);
+	return rc;
+}
+
+static int kinect_ncameras(void *impl)
+{
+	return ((struct kinect_src *)impl)->nsensors;
+}
+
+static int64_t kinect_period(void *impl)
+{
+	return ((struct kinect_src *)impl)->period_us;
+}
+
+static int kinect_fd(void *impl)
+{
+	return ((struct kinect_src *)impl)->epfd;
+}
+
+static int ready(const struct kinect_src *k)
+{
+	for (int i = 0; i < k->nsensors; i++)
+		if (k->s[i].d_ready >= 0)
+			return 1;
+	return 0;
+}
+
+static int64_t kinect_next_due(void *impl)
+{
+	struct kinect_src *k = impl;
+
+	/* fakenect paces inside process_events; real hardware: the fd, and
+	 * a period's timeout for loss detection and reopen attempts */
+	if (k->fake || ready(k))
+		return 0;
+	return mono_us() + k->period_us;
+}
+
+/* Lost sensors: detect, close, and retry by serial once a second. */
+static void supervise(struct kinect_src *k, int64_t now)
+{
+	char e[256];
+
+	for (int i = 0; i < k->nsensors; i++) {
+		struct sensor *s = &k->s[i];
+
+		if (s->info.open &&
+		    now - s->last_mono > LOST_PERIODS * k->period_us) {
+			s->info.lost = 1;
+			snprintf(k->err, sizeof(k->err), "kinect: camera %d (%s)"
+				 " lost: no frame for %lld ms", i, s->serial,
+				 (long long)((now - s->last_mono) / 1000));
+			if (!k->fake) {
+				sensor_stop(s);
+				s->next_retry = now + RETRY_US;
+			}
+		}
+		if (!s->dev && !k->fake && now >= s->next_retry) {
+			if (sensor_start(k, s, e, sizeof(e)) == 0) {
+				s->info.reopens++;
+				snprintf(k->err, sizeof(k->err), "kinect: camera "
+					 "%d (%s) back", i, s->serial);
+			} else {
+				s->next_retry = now + RETRY_US;
+			}
+		}
+	}
+}
+
+/* Hand out sensor s's complete depth frame (+ colour if paired). */
+static int give(struct kinect_src *k, struct sensor *s, struct frame_buf *out)
+{
+	const uint16_t *d = s->depth[s->d_ready];
+	size_t pixels = (size_t)W * H;
+	int colour = 0;
+
+	memset(&out->f, 0, sizeof(out->f));
+	out->f.utime = s->d_utime;
+	out->f.sequence = s->seq++;
+	out->f.camera = s->camera;
+	out->f.k = kinect_v1_intrinsics(W, H);
+	out->f.skel.layout = SKELETON_LAYOUT_V1;	/* all NOT_TRACKED */
+	out->f.face = FACE_UNKNOWN;
+	if (k->want_images && out->depth_buf && out->depth_cap >= pixels) {
+		if (k->registered) {
+			memcpy(out->depth_buf, d, pixels * 2);
+		} else {
+			for (size_t i = 0; i < pixels; i++)
+				out->depth_buf[i] = k->raw2mm[d[i] & 2047];
+		}
+		out->f.depth = out->depth_buf;
+	}
+	if (k->want_images && s->v_ready >= 0 &&
+	    llabs(s->v_utime - s->d_utime) <= k->period_us / 2 &&
+	    out->colour_buf && out->colour_cap >= pixels * 3) {
+		memcpy(out->colour_buf, s->video[s->v_ready], pixels * 3);
+		out->f.colour = out->colour_buf;
+		s->v_ready = -1;
+		colour = 1;
+	}
+	if (!colour)
+		s->info.colourless++;
+	s->d_ready = -1;
+	s->info.frames++;
+	return 1;
+}
+
+/* A depth frame goes out once its colour partner came or cannot come. */
+static int can_give(const struct kinect_src *k, const struct sensor *s,
+		    int64_t now)
+{
+	if (s->d_ready < 0)
+		return 0;
+	if (!k->want_images)
+		return 1;
+	if (s->v_ready >= 0 && s->v_utime >= s->d_utime - k->period_us / 2)
+		return 1;
+	return now - s->d_arrival > k->period_us / 2;
+}
+
+static int kinect_read(void *impl, struct frame_buf *out)
+{
+	struct kinect_src *k = impl;
+	struct timeval tv = { 0, 0 };
+	int64_t now;
+	int rc;
+
+	if (k->ended)
+		return -ENODATA;
+	rc = freenect_process_events_timeout(k->ctx, &tv);
+	if (rc < 0) {
+		k->errors++;
+		if (k->fake && !ready(k)) {	/* the recording ended */
+			k->ended = 1;
+			return -ENODATA;
+		}
+		snprintf(k->err, sizeof(k->err), "kinect: "
+			 "freenect_process_events: %d (%s)", rc,
+			 libusb_strerror(rc));
+	} else {
+		k->errors = 0;
+	}
+	now = mono_us();
+	supervise(k, now);
+	for (int n = 0; n < k->nsensors; n++) {
+		struct sensor *s = &k->s[(k->next + n) % k->nsensors];
+
+		if (can_give(k, s, now)) {
+			k->next = (s->camera + 1) % k->nsensors;
+			return give(k, s, out);
+		}
+	}
+	return 0;
+}
+
+static int64_t kinect_malformed(void *impl)
+{
+	return 0;
+}
+
+static const char *kinect_error(void *impl)
+{
+	return ((struct kinect_src *)impl)->err;
+}
+
+int kinect_info(void *impl, int camera, struct kinect_info *out)
+{
+	struct kinect_src *k = impl;
+	struct sensor *s;
+
+	if (camera < 0 || camera >= k->nsensors)
+		return -EINVAL;
+	s = &k->s[camera];
+	*out = s->info;
+	out->registered = k->registered;
+	out->drift_ppm = (s->dmap.slope - 1.0) * 1e6;
+	out->offset_us = s->dmap.offset;
+	return 0;
+}
+
+const struct source_ops kinect_source_ops = {
+	.scheme = "kinect",
+	.open = kinect_open,
+	.close = kinect_close,
+	.ncameras = kinect_ncameras,
+	.period_us = kinect_period,
+	.fd = kinect_fd,
+	.next_due = kinect_next_due,
+	.read = kinect_read,
+	.malformed = kinect_malformed,
+	.error = kinect_error,
+};

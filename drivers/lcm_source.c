@@ -1,0 +1,514 @@
+/*
+ * lcm_source.c - camera frames from capture nodes over LCM (lcm_source.h).
+ *
+ * The subscription handler gets LCM's raw bytes and decodes them with
+ * camera_msg_decode() into a spare slot of a preallocated ring; only a frame
+ * that passes every check becomes part of the ring. read() runs LCM's
+ * dispatch without blocking and copies the oldest frame out.
+ */
+#include "lcm_source.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <lcm/lcm.h>
+
+#include "camera_msg.h"
+
+/* Messages dispatched per read() at most, so one read stays short. */
+#define HANDLE_PER_READ 32
+
+struct offset_ring {
+	int64_t v[LCM_SOURCE_OFFSET_WINDOW];
+	int n, head;
+};
+
+struct lcm_source {
+	struct lcm_source_options o;
+	lcm_t *lcm;
+	lcm_subscription_t *sub;
+	struct frame_buf *slot;	/* o.ring + 1: one is always free */
+	int nslots, head, count;
+	struct lcm_source_stats st;
+	struct offset_ring off[MOCAP_MAX_CAMERAS];
+	int64_t last_arrival[MOCAP_MAX_CAMERAS];
+	char err[256];
+};
+
+static const char *const reason_names[LCM_DROP_NREASONS] = {
+	"malformed", "non-finite", "unknown camera", "stale", "future",
+	"wrong layout", "ring overflow",
+};
+
+const char *lcm_drop_reason_name(int reason)
+{
+	if (reason < 0 || reason >= LCM_DROP_NREASONS)
+		return "?";
+	return reason_names[reason];
+}
+
+void lcm_source_options_default(struct lcm_source_options *o)
+{
+	memset(o, 0, sizeof(*o));
+	snprintf(o->channel, sizeof(o->channel), "MOCAP_CAMERA");
+	o->cameras = 4;
+	o->fps = 30.0;
+	o->stale_us = 500000;
+	o->future_us = 100000;
+	o->layout = 0;
+	o->ring = 16;
+}
+
+static int bad(char *why, size_t whylen, const char *key, const char *value,
+	       const char *expected)
+{
+	snprintf(why, whylen, "lcm source: %s = '%s', expected %s", key, value,
+		 expected);
+	return -EINVAL;
+}
+
+static int to_long(const char *value, long lo, long hi, long *out)
+{
+	char *end;
+	long v;
+
+	errno = 0;
+	v = strtol(value, &end, 10);
+	if (errno || end == value || *end || v < lo || v > hi)
+		return -1;
+	*out = v;
+	return 0;
+}
+
+int lcm_source_options_set(struct lcm_source_options *o, const char *key,
+			   const char *value, char *why, size_t whylen)
+{
+	long v;
+
+	if (!strcmp(key, "cameras")) {
+		if (to_long(value, 1, MOCAP_MAX_CAMERAS, &v) < 0)
+			return bad(why, whylen, key, value, "an integer 1..8");
+		o->cameras = (int)v;
+	} else if (!strcmp(key, "fps")) {
+		char *end;
+		double d = strtod(value, &end);
+
+		if (end == value || *end || !(d >= 1.0 && d <= 240.0))
+			return bad(why, whylen, key, value,
+				   "a number 1..240");
+		o->fps = d;
+	} else if (!strcmp(key, "stale_ms") || !strcmp(key, "future_ms")) {
+		if (to_long(value, 1, 3600000, &v) < 0)
+			return bad(why, whylen, key, value,
+				   "milliseconds 1..3600000");
+		*(key[0] == 's' ? &o->stale_us : &o->future_us) =
+			(int64_t)v * 1000;
+	} else if (!strcmp(key, "layout")) {
+		if (to_long(value, 0, 25, &v) < 0 ||
+		    (v != 0 && v != 20 && v != 25))
+			return bad(why, whylen, key, value,
+				   "0 (any), 20 or 25");
+		o->layout = (int)v;
+	} else if (!strcmp(key, "ring")) {
+		if (to_long(value, 2, LCM_SOURCE_MAX_RING, &v) < 0)
+			return bad(why, whylen, key, value, "an integer 2..64");
+		o->ring = (int)v;
+	} else if (!strcmp(key, "channel")) {
+		if (!value[0] || strlen(value) >= sizeof(o->channel))
+			return bad(why, whylen, key, value,
+				   "a channel name of 1..63 characters");
+		snprintf(o->channel, sizeof(o->channel), "%s", value);
+	} else if (!strcmp(key, "url")) {
+		if (strlen(value) >= sizeof(o->url))
+			return bad(why, whylen, key, value,
+				   "an LCM URL shorter than 256 bytes");
+		snprintf(o->url, sizeof(o->url), "%s", value);
+	} else {
+		snprintf(why, whylen, "lcm source: unknown key '%s', expected "
+			 "cameras, fps, stale_ms, future_ms, layout, ring, "
+			 "channel or url", key);
+		return -ENOENT;
+	}
+	return 0;
+}
+
+int lcm_source_options_parse(struct lcm_source_options *o, const char *arg,
+			     char *why, size_t whylen)
+{
+	const char *hash = strchr(arg, '#');
+	size_t n = hash ? (size_t)(hash - arg) : strlen(arg);
+	char frag[512], *save = NULL, *kv;
+
+	lcm_source_options_default(o);
+	if (n >= sizeof(o->url)) {
+		snprintf(why, whylen, "lcm source: URL of %zu bytes, expected "
+			 "< %zu", n, sizeof(o->url));
+		return -EINVAL;
+	}
+	memcpy(o->url, arg, n);
+	o->url[n] = '\0';
+	if (!hash)
+		return 0;
+	if (strlen(hash + 1) >= sizeof(frag)) {
+		snprintf(why, whylen, "lcm source: options after '#' too long");
+		return -EINVAL;
+	}
+	snprintf(frag, sizeof(frag), "%s", hash + 1);
+	for (kv = strtok_r(frag, ",", &save); kv; kv = strtok_r(NULL, ",", &save)) {
+		char *eq = strchr(kv, '=');
+
+		if (!eq) {
+			snprintf(why, whylen, "lcm source: '%s', expected "
+				 "KEY=VALUE", kv);
+			return -EINVAL;
+		}
+		*eq = '\0';
+		if (lcm_source_options_set(o, kv, eq + 1, why, whylen) < 0)
+			return -EINVAL;
+	}
+	return 0;
+}
+
+/* Camera id a message claims (byte after fingerprint, utime, sequence). */
+static int claimed_camera(const uint8_t *b, size_t len)
+{
+	if (len < 25 || (int8_t)b[24] < 0 || b[24] >= MOCAP_MAX_CAMERAS)
+		return MOCAP_MAX_CAMERAS;
+	return b[24];
+}
+
+/* A big-endian float of the wire format at offset off. */
+static float be_float(const uint8_t *b, size_t off)
+{
+	uint32_t u = (uint32_t)b[off] << 24 | (uint32_t)b[off + 1] << 16 |
+		     (uint32_t)b[off + 2] << 8 | b[off + 3];
+	float f;
+
+	memcpy(&f, &u, sizeof(f));
+	return f;
+}
+
+static int malformed_reason(const uint8_t *b, size_t len, const char *why)
+{
+	if (strstr(why, "not finite"))
+		return LCM_DROP_NONFINITE;
+	/* intrinsics fx, fy, cx, cy follow the camera byte */
+	if (len >= 41)
+		for (int k = 0; k < 4; k++)
+			if (!isfinite(be_float(b, 25 + 4 * (size_t)k)))
+				return LCM_DROP_NONFINITE;
+	return LCM_DROP_MALFORMED;
+}
+
+static void drop(struct lcm_source *s, int camera, int reason,
+		 const char *why)
+{
+	s->st.drops[camera][reason]++;
+	s->st.dropped++;
+	snprintf(s->st.last_why, sizeof(s->st.last_why), "camera %d: %s: %s",
+		 camera == MOCAP_MAX_CAMERAS ? -1 : camera,
+		 reason_names[reason], why);
+}
+
+static void offset_add(struct offset_ring *r, int64_t v)
+{
+	r->v[r->head] = v;
+	r->head = (r->head + 1) % LCM_SOURCE_OFFSET_WINDOW;
+	if (r->n < LCM_SOURCE_OFFSET_WINDOW)
+		r->n++;
+}
+
+void lcm_source_inject(struct lcm_source *s, const void *data, size_t len,
+		       int64_t recv_utime)
+{
+	const uint8_t *b = data;
+	struct frame_buf *fb = &s->slot[(s->head + s->count) % s->nslots];
+	char why[200];
+	int c, rc;
+
+	s->st.received++;
+	why[0] = '\0';
+	rc = camera_msg_decode(b, len, fb, why, sizeof(why));
+	if (rc < 0) {
+		c = claimed_camera(b, len);
+		drop(s, c, rc == -ENOSPC ? LCM_DROP_MALFORMED
+					 : malformed_reason(b, len, why),
+		     rc == -ENOSPC ? "images larger than the buffers" : why);
+		return;
+	}
+	c = fb->f.camera;
+	if (c >= s->o.cameras) {
+		snprintf(why, sizeof(why), "camera = %d, expected 0..%d", c,
+			 s->o.cameras - 1);
+		drop(s, c, LCM_DROP_CAMERA, why);
+		return;
+	}
+	/* The offset is estimated before the window check, so a sender whose
+	 * clock is off shows by how much even while all its frames drop. */
+	offset_add(&s->off[c], recv_utime - fb->f.utime);
+	if (recv_utime - fb->f.utime > s->o.stale_us) {
+		snprintf(why, sizeof(why), "utime %lld is %lld ms behind the "
+			 "host clock, expected at most %lld ms",
+			 (long long)fb->f.utime,
+			 (long long)((recv_utime - fb->f.utime) / 1000),
+			 (long long)(s->o.stale_us / 1000));
+		drop(s, c, LCM_DROP_STALE, why);
+		return;
+	}
+	if (fb->f.utime - recv_utime > s->o.future_us) {
+		snprintf(why, sizeof(why), "utime %lld is %lld ms ahead of the "
+			 "host clock, expected at most %lld ms",
+			 (long long)fb->f.utime,
+			 (long long)((fb->f.utime - recv_utime) / 1000),
+			 (long long)(s->o.future_us / 1000));
+		drop(s, c, LCM_DROP_FUTURE, why);
+		return;
+	}
+	if (s->o.layout && fb->f.skel.layout != s->o.layout) {
+		snprintf(why, sizeof(why), "layout = %d, expected %d",
+			 fb->f.skel.layout, s->o.layout);
+		drop(s, c, LCM_DROP_LAYOUT, why);
+		return;
+	}
+	if (s->count == s->o.ring) {	/* the oldest goes, as in sync.c */
+		int oc = s->slot[s->head].f.camera;
+
+		drop(s, oc, LCM_DROP_OVERFLOW, "reader too slow");
+		s->head = (s->head + 1) % s->nslots;
+		s->count--;
+	}
+	s->count++;
+	s->st.accepted++;
+	s->last_arrival[c] = recv_utime;
+}
+
+static void handler(const lcm_recv_buf_t *rbuf, const char *channel,
+		    void *user)
+{
+	lcm_source_inject(user, rbuf->data, rbuf->data_size, rbuf->recv_utime);
+}
+
+void lcm_source_close(struct lcm_source *s)
+{
+	if (!s)
+		return;
+	if (s->lcm) {
+		if (s->sub)
+			lcm_unsubscribe(s->lcm, s->sub);
+		lcm_destroy(s->lcm);
+	}
+	for (int i = 0; s->slot && i < s->nslots; i++) {
+		free(s->slot[i].depth_buf);
+		free(s->slot[i].colour_buf);
+	}
+	free(s->slot);
+	free(s);
+}
+
+struct lcm_source *lcm_source_open(const struct lcm_source_options *o,
+				   int want_images, char *err, size_t errlen)
+{
+	struct lcm_source *s = calloc(1, sizeof(*s));
+	size_t pixels = (size_t)MOCAP_MAX_WIDTH * MOCAP_MAX_HEIGHT;
+
+	if (!s) {
+		snprintf(err, errlen, "lcm source: out of memory");
+		return NULL;
+	}
+	s->o = *o;
+	s->nslots = o->ring + 1;
+	s->slot = calloc((size_t)s->nslots, sizeof(*s->slot));
+	if (!s->slot)
+		goto nomem;
+	for (int i = 0; want_images && i < s->nslots; i++) {
+		s->slot[i].depth_cap = pixels;
+		s->slot[i].colour_cap = pixels * 3;
+		s->slot[i].depth_buf = malloc(pixels * 2);
+		s->slot[i].colour_buf = malloc(pixels * 3);
+		if (!s->slot[i].depth_buf || !s->slot[i].colour_buf)
+			goto nomem;
+	}
+	s->lcm = lcm_create(o->url[0] ? o->url : NULL);
+	if (!s->lcm) {
+		snprintf(err, errlen, "lcm source: cannot create LCM for URL "
+			 "'%s', expected a valid LCM provider URL "
+			 "(udpm://, memq://, file://)",
+			 o->url[0] ? o->url : "(default)");
+		lcm_source_close(s);
+		return NULL;
+	}
+	s->sub = lcm_subscribe(s->lcm, o->channel, handler, s);
+	if (!s->sub) {
+		snprintf(err, errlen, "lcm source: cannot subscribe to '%s'",
+			 o->channel);
+		lcm_source_close(s);
+		return NULL;
+	}
+	return s;
+nomem:
+	snprintf(err, errlen, "lcm source: out of memory for %d frame buffers",
+		 o->ring + 1);
+	lcm_source_close(s);
+	return NULL;
+}
+
+int lcm_source_fileno(struct lcm_source *s)
+{
+	return lcm_get_fileno(s->lcm);
+}
+
+int lcm_source_read(struct lcm_source *s, struct frame_buf *out)
+{
+	const struct frame_buf *in;
+	size_t pixels;
+
+	for (int i = 0; i < HANDLE_PER_READ; i++)
+		if (lcm_handle_timeout(s->lcm, 0) <= 0)
+			break;
+	if (!s->count)
+		return 0;
+	in = &s->slot[s->head];
+	s->head = (s->head + 1) % s->nslots;
+	s->count--;
+	pixels = (size_t)in->f.k.width * (size_t)in->f.k.height;
+	out->f = in->f;
+	out->f.depth = NULL;
+	out->f.colour = NULL;
+	if (in->f.depth) {
+		if (!out->depth_buf || out->depth_cap < pixels)
+			return -ENOSPC;
+		memcpy(out->depth_buf, in->f.depth, pixels * 2);
+		out->f.depth = out->depth_buf;
+	}
+	if (in->f.colour) {
+		if (!out->colour_buf || out->colour_cap < pixels * 3)
+			return -ENOSPC;
+		memcpy(out->colour_buf, in->f.colour, pixels * 3);
+		out->f.colour = out->colour_buf;
+	}
+	return 1;
+}
+
+void lcm_source_get_stats(const struct lcm_source *s,
+			  struct lcm_source_stats *out)
+{
+	*out = s->st;
+}
+
+int lcm_source_clock_offset(const struct lcm_source *s, int camera,
+			    int64_t *offset_us, int *samples)
+{
+	const struct offset_ring *r;
+	int64_t v[LCM_SOURCE_OFFSET_WINDOW];
+	int n;
+
+	if (camera < 0 || camera >= MOCAP_MAX_CAMERAS)
+		return -EINVAL;
+	r = &s->off[camera];
+	n = r->n;
+	if (!n)
+		return -ENOENT;
+	/* insertion sort of at most 64 values: status runs at 1 Hz */
+	for (int i = 0; i < n; i++) {
+		int64_t x = r->v[i];
+		int k = i;
+
+		for (; k > 0 && v[k - 1] > x; k--)
+			v[k] = v[k - 1];
+		v[k] = x;
+	}
+	*offset_us = v[n / LCM_SOURCE_OFFSET_REJECT];
+	if (samples)
+		*samples = n;
+	return 0;
+}
+
+int64_t lcm_source_last_arrival(const struct lcm_source *s, int camera)
+{
+	if (camera < 0 || camera >= MOCAP_MAX_CAMERAS)
+		return 0;
+	return s->last_arrival[camera];
+}
+
+/* The provider. */
+
+static int op_open(void **impl, const char *arg,
+		   const struct source_options *opt, char *err, size_t errlen)
+{
+	struct lcm_source_options o;
+	struct lcm_source *s;
+
+	if (lcm_source_options_parse(&o, arg ? arg : "", err, errlen) < 0)
+		return -EINVAL;
+	s = lcm_source_open(&o, !opt || opt->want_images, err, errlen);
+	if (!s)
+		return -EINVAL;
+	*impl = s;
+	return 0;
+}
+
+static void op_close(void *impl)
+{
+	lcm_source_close(impl);
+}
+
+static int op_ncameras(void *impl)
+{
+	return ((struct lcm_source *)impl)->o.cameras;
+}
+
+static int64_t op_period(void *impl)
+{
+	return (int64_t)(1e6 / ((struct lcm_source *)impl)->o.fps + 0.5);
+}
+
+static int op_fd(void *impl)
+{
+	return lcm_source_fileno(impl);
+}
+
+static int64_t op_next_due(void *impl)
+{
+	return ((struct lcm_source *)impl)->count ? 0 : -1;
+}
+
+static int op_read(void *impl, struct frame_buf *out)
+{
+	int rc = lcm_source_read(impl, out);
+
+	/* a frame too big for the caller is a drop, not an end of stream */
+	if (rc == -ENOSPC) {
+		struct lcm_source *s = impl;
+
+		drop(s, out->f.camera, LCM_DROP_MALFORMED,
+		     "images larger than the reader's buffers");
+		return 0;
+	}
+	return rc;
+}
+
+static int64_t op_malformed(void *impl)
+{
+	return ((struct lcm_source *)impl)->st.dropped;
+}
+
+static const char *op_error(void *impl)
+{
+	return ((struct lcm_source *)impl)->err;
+}
+
+const struct source_ops lcm_source_ops = {
+	.scheme = "lcm",
+	.open = op_open,
+	.close = op_close,
+	.ncameras = op_ncameras,
+	.period_us = op_period,
+	.fd = op_fd,
+	.next_due = op_next_due,
+	.read = op_read,
+	.malformed = op_malformed,
+	.error = op_error,
+};

@@ -1,0 +1,277 @@
+/*
+ * test_freenect.c - the "kinect" source (drivers/freenect.c).
+ *
+ * 1. With the real libfreenect (no USB bus here): URL errors, kinect:* and
+ *    an unknown serial fail with clear messages; the timestamp map on
+ *    synthetic data with a known drift, offset and random delays.
+ * 2. Through fakenect (libfreenect-bin): the test writes a fakenect
+ *    recording (INDEX.txt + d-*.pgm raw 11-bit depth + r-*.ppm RGB, the
+ *    format of libfreenect's fakenect/record.c) of a synthetic scene with
+ *    known depths, a frame number in each image and a device counter that
+ *    wraps, re-executes itself with LD_LIBRARY_PATH pointing at fakenect's
+ *    libfreenect and FAKENECT_PATH at the recording, and reads it through
+ *    source_open("kinect:SERIAL"): 640x480 frames, depth in mm against the
+ *    scene, colour paired with the depth of the same frame, increasing
+ *    capture times 33 ms apart, no skeleton.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "drivers/freenect.h"
+#include "drivers/source.h"
+#include "tests/harness.h"
+
+#define W 640
+#define H 480
+#define NFRAMES 45
+#define FAKENECT_LIB "/usr/lib/x86_64-linux-gnu/fakenect"
+/* device counter start: wraps 2^32 after 10 frames */
+#define TICK0 (4294967296ull - 10ull * 2000000ull + 12345ull)
+
+static uint16_t raw_for_mm(double mm)
+{
+	return (uint16_t)lround((atan(mm / 1000.0 / 0.1236) - 1.1863) * 2842.5);
+}
+
+/* Scene: left half 1.0 m, right half 2.5 m, a 40x40 hole, (0,0) = frame. */
+static uint16_t scene_raw(int x, int y, int frame)
+{
+	if (x == 0 && y == 0)
+		return (uint16_t)(500 + frame);
+	if (x >= 300 && x < 340 && y >= 220 && y < 260)
+		return 2047;
+	return raw_for_mm(x < W / 2 ? 1000.0 : 2500.0);
+}
+
+static int write_recording(const char *dir)
+{
+	static uint16_t d[W * H];
+	static uint8_t c[W * H * 3];
+	char path[512];
+	FILE *idx, *f;
+
+	snprintf(path, sizeof(path), "%s/INDEX.txt", dir);
+	idx = fopen(path, "w");
+	if (!idx)
+		return -1;
+	for (int i = 0; i < NFRAMES; i++) {
+		double t = 1000.0 + i / 30.0;
+		uint32_t ts = (uint32_t)(TICK0 + (uint64_t)i * 2000000u);
+		char name[128];
+
+		for (int y = 0; y < H; y++)
+			for (int x = 0; x < W; x++)
+				d[y * W + x] = scene_raw(x, y, i);
+		snprintf(name, sizeof(name), "d-%f-%u.pgm", t, ts);
+		snprintf(path, sizeof(path), "%s/%s", dir, name);
+		f = fopen(path, "wb");
+		fprintf(f, "P5 %d %d 65535\n", W, H);
+		fwrite(d, 2, W * H, f);	/* raw buffer, as record.c dumps it */
+		fclose(f);
+		fprintf(idx, "%s\n", name);
+		for (int k = 0; k < W * H; k++) {
+			c[3 * k] = (uint8_t)i;
+			c[3 * k + 1] = (uint8_t)(k % 251);
+			c[3 * k + 2] = 77;
+		}
+		snprintf(name, sizeof(name), "r-%f-%u.ppm", t + 0.004,
+			 ts + 240000u);
+		snprintf(path, sizeof(path), "%s/%s", dir, name);
+		f = fopen(path, "wb");
+		fprintf(f, "P6 %d %d 255\n", W, H);
+		fwrite(c, 3, W * H, f);
+		fclose(f);
+		fprintf(idx, "%s\n", name);
+	}
+	fclose(idx);
+	return 0;
+}
+
+static void test_real_library(void)
+{
+	char err[512];
+	struct source *s;
+
+	s = source_open("kinect", NULL, err, sizeof(err));
+	CHECK(!s && strstr(err, "kinect:SERIAL"), "bare 'kinect' rejected: %s",
+	      err);
+	s = source_open("kinect:A,B,C,D,E", NULL, err, sizeof(err));
+	CHECK(!s && strstr(err, "at most 4"), "five serials rejected: %s", err);
+	s = source_open("kinect:A00366,", NULL, err, sizeof(err));
+	CHECK(!s && strstr(err, "empty serial"), "trailing comma rejected: %s",
+	      err);
+	s = source_open("kinect:*", NULL, err, sizeof(err));
+	CHECK(!s && (strstr(err, "no Kinect") || strstr(err, "libusb")),
+	      "kinect:* with no USB bus: clear error: %s", err);
+	source_close(s);
+	s = source_open("kinect:A00366A00922043A", NULL, err, sizeof(err));
+	CHECK(!s && (strstr(err, "A00366A00922043A") || strstr(err, "libusb")),
+	      "unknown serial: error names it: %s", err);
+	source_close(s);
+	CHECK(strstr(kinect_no_skeleton_reason(), "no skeleton tracker") != NULL,
+	      "the no-skeleton reason is stated: %.60s...",
+	      kinect_no_skeleton_reason());
+}
+
+static void test_raw_to_mm(void)
+{
+	int ok = 1;
+
+	for (double mm = 500; mm <= 8000; mm += 250) {
+		uint16_t r = raw_for_mm(mm), got = kinect_raw_to_mm(r);
+		/* one raw step at z is about z^2 / (0.1236 * 2842.5) m */
+		double step = mm * mm / 1000.0 / (0.1236 * 2842.5) + 1.0;
+
+		ok &= fabs(got - mm) <= step;
+	}
+	CHECK(ok, "raw disparity -> mm inverts the fit within one raw step, "
+	      "0.5..8 m");
+	CHECK(kinect_raw_to_mm(2047) == 0 && kinect_raw_to_mm(1200) == 0,
+	      "no reading (2047) and beyond range give 0");
+}
+
+static void test_tsmap(uint64_t seed)
+{
+	struct kinect_tsmap m;
+	int64_t host0 = 1767225600000000LL, offset = 123456;
+	double drift = 80e-6;	/* the sensor's crystal runs 80 ppm slow */
+	double max_err = 0;
+	uint32_t raw = 4294967296u - 30u * 2000000u;	/* wraps after 30 */
+
+	srand((unsigned)seed);
+	kinect_tsmap_init(&m);
+	for (int i = 0; i < 1800; i++) {
+		double dev_us = i * 33333.333;
+		double true_host = host0 + offset + dev_us * (1 + drift);
+		int64_t delay = 1000 + rand() % 8000;	/* USB + scheduling */
+		int64_t t = kinect_tsmap_add(&m, raw, (int64_t)true_host + delay);
+
+		if (i >= 300) {
+			double e = fabs((double)t - (true_host + 1000));
+			if (e > max_err)
+				max_err = e;
+		}
+		raw += 2000000u;	/* 33.3 ms of 60 MHz ticks */
+	}
+	CHECK(max_err < 1500, "after 10 s, mapped capture times within 1.5 ms of "
+	      "truth + the least delay, despite 1..9 ms random delays (max %.0f us)",
+	      max_err);
+	CHECK(fabs((m.slope - 1 - drift) * 1e6) < 20, "drift estimated %.1f "
+	      "ppm over a minute, true 80 ppm", (m.slope - 1) * 1e6);
+}
+
+static int run_fakenect(const char *dir)
+{
+	struct source_options so = { .want_images = 1 };
+	struct frame_buf fb = { 0 };
+	char err[512];
+	struct source *s;
+	int n = 0, rc, paired = 0, sizes = 1, depth_ok = 1, mono = 1;
+	int skel_ok = 1, order = 1, gaps = 1;
+	int64_t prev = 0, prev_seq = -1;
+	double dmin = 1e9, dmax = 0;
+
+	fb.depth_cap = W * H;
+	fb.colour_cap = W * H * 3;
+	fb.depth_buf = malloc(fb.depth_cap * 2);
+	fb.colour_buf = malloc(fb.colour_cap);
+	s = source_open("kinect:A00366A00922043A", &so, err, sizeof(err));
+	CHECK(s != NULL, "kinect source opens on fakenect (%s)",
+	      s ? "ok" : err);
+	if (!s)
+		return 1;
+	CHECK(source_ncameras(s) == 1 && source_period_us(s) == 33333,
+	      "one camera at 30 fps");
+	while ((rc = source_read(s, &fb)) >= 0) {
+		const struct camera_frame *f = &fb.f;
+		int frame;
+
+		if (rc == 0)
+			continue;
+		n++;
+		sizes &= f->k.width == W && f->k.height == H && f->depth &&
+			 f->camera == 0;
+		if (!f->depth)
+			continue;
+		/* the frame number in depth (0,0) and colour (0,0) */
+		frame = -1;
+		for (int i = 0; i < NFRAMES; i++)
+			if (f->depth[0] == kinect_raw_to_mm((uint16_t)(500 + i)))
+				frame = i;
+		if (f->colour && f->colour[0] == frame)
+			paired++;
+		order &= frame > prev_seq;
+		prev_seq = frame;
+		depth_ok &= abs(f->depth[240 * W + 100] - 1000) <= 5 &&
+			    abs(f->depth[240 * W + 500] - 2500) <= 25 &&
+			    f->depth[240 * W + 320] == 0;
+		if (prev) {
+			double d = (double)(f->utime - prev);
+
+			mono &= f->utime > prev;
+			if (d < dmin)
+				dmin = d;
+			if (d > dmax)
+				dmax = d;
+		}
+		prev = f->utime;
+		for (int j = 0; j < 20; j++)
+			skel_ok &= f->skel.joint[j].state == JOINT_NOT_TRACKED;
+		skel_ok &= f->skel.layout == 20;
+	}
+	gaps = dmin >= 30000 && dmax <= 37000;
+	CHECK(rc == -ENODATA, "the end of the recording ends the stream "
+	      "(%d: %s)", rc, source_error(s));
+	CHECK(n >= NFRAMES - 2, "%d of %d frames came through the source "
+	      "interface", n, NFRAMES);
+	CHECK(sizes, "each is 640x480, camera 0, with depth");
+	CHECK(depth_ok, "depth in mm: 1000 mm and 2500 mm halves within one "
+	      "raw step, the hole 0");
+	CHECK(paired >= n - 2, "colour paired with the depth of the same "
+	      "frame in %d of %d", paired, n);
+	CHECK(order, "frames in recorded order");
+	CHECK(mono && gaps, "capture times increase, %.1f..%.1f ms apart (the "
+	      "device counter, wrapping once, mapped to host time)",
+	      dmin / 1000, dmax / 1000);
+	CHECK(skel_ok, "no skeleton: layout 20, every joint NOT_TRACKED");
+	source_close(s);
+	free(fb.depth_buf);
+	free(fb.colour_buf);
+	return test_done();
+}
+
+int main(int argc, char **argv)
+{
+	char dir[] = "/tmp/mocap-fakenect-XXXXXX";
+	char cmd[600];
+	int rc;
+
+	if (argc == 3 && !strcmp(argv[1], "--fakenect"))
+		return run_fakenect(argv[2]);
+	test_real_library();
+	test_raw_to_mm();
+	test_tsmap(test_seed());
+	if (access(FAKENECT_LIB "/libfreenect.so.0.5", R_OK) != 0) {
+		CHECK(0, "fakenect (libfreenect-bin) not installed");
+		return test_done();
+	}
+	if (!mkdtemp(dir) || write_recording(dir) < 0) {
+		CHECK(0, "write a fakenect recording in %s", dir);
+		return test_done();
+	}
+	CHECK(1, "wrote a %d-frame fakenect recording in %s", NFRAMES, dir);
+	fflush(stdout);
+	snprintf(cmd, sizeof(cmd), "LD_LIBRARY_PATH=%s FAKENECT_PATH=%s "
+		 "'%s' --fakenect %s", FAKENECT_LIB, dir, argv[0], dir);
+	rc = system(cmd);
+	CHECK(rc == 0, "the fakenect run passed (exit %d)", rc);
+	snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
+	if (system(cmd) != 0)
+		CHECK(0, "remove %s", dir);
+	return test_done();
+}
