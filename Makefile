@@ -69,7 +69,7 @@ SHIM := $(BUILD)/lib/malloc_count.so
 FACE := $(BUILD)/share/face.ppm
 
 .PHONY: all deps test demo bench asan fuzz install clean check
-all: $(BUILD)/bin/mocapd $(TOOLS) $(SHIM) $(FACE)
+all: $(BUILD)/bin/mocapd $(TOOLS) $(SHIM) $(FACE) $(BUILD)/py/.stamp
 
 deps:
 	@sh tools/deps.sh
@@ -80,6 +80,12 @@ $(GEN)/.stamp: $(LCM_TYPES)
 	$(LCM_GEN) -c --c-cpath $(GEN) --c-hpath $(GEN) $(LCM_TYPES)
 	@touch $@
 $(GEN_C): $(GEN)/.stamp
+# Python bindings, for the tests that read streams and takes as any other
+# LCM client would.
+$(BUILD)/py/.stamp: $(LCM_TYPES)
+	@mkdir -p $(BUILD)/py
+	$(LCM_GEN) -p --ppath $(BUILD)/py $(LCM_TYPES)
+	@touch $@
 $(GEN)/%.o: $(GEN)/%.c
 	$(CC) $(CPPFLAGS) $(PKG_CFLAGS) -std=c11 $(OPT) -c $< -o $@
 

@@ -24,6 +24,7 @@ struct parse {
 	const char *name;
 	int line;
 	int failed;
+	int layout_set;		/* [mocapd] layout was given */
 	char *err;
 	size_t errlen;
 	/* reader state */
@@ -132,6 +133,7 @@ static void main_key(struct parse *p, const char *k, const char *v)
 				"25 (Kinect v2)");
 		else
 			c->layout = (int)n;
+		p->layout_set = 1;
 	} else if (!strcmp(k, "realtime")) {
 		if (parse_bool(v, &c->realtime) < 0)
 			set_err(p, "mocapd", k, v, "expected yes or no");
@@ -368,7 +370,15 @@ static int run(struct parse *p, struct conf *c)
 			 p->line);
 		return -EINVAL;
 	}
-	c->sim.layout = c->layout;
+	/* [mocapd] layout is the rig's; [sim] layout alone sets it too. */
+	if (!p->layout_set)
+		c->layout = c->sim.layout;
+	if (c->sim.layout != c->layout) {
+		snprintf(p->err, p->errlen, "%s: [sim] layout = %d but [mocapd] "
+			 "layout = %d: expected the same joint layout",
+			 p->name, c->sim.layout, c->layout);
+		return -EINVAL;
+	}
 	c->fusion.layout = c->layout;
 	c->fusion.ncameras = c->sim.ncameras;
 	return conf_check(c, p->err, p->errlen);

@@ -199,7 +199,7 @@ static void take_check(struct loop *l)
 	recorder_status(l->rec, &l->rst);
 	if (l->rst.state != RECORDER_ERROR)
 		return;
-	log_err("take %d ended: %s", l->rst.take, l->rst.error);
+	log_err("take %d: %s", l->rst.take, l->rst.error);
 	lcm_out_set_tap(l->out, NULL, NULL);
 	trigger_event(l, TRIGGER_ACTION_STOP, MOCAP_TRIGGER_T_SOURCE_SIGNAL, 0,
 		      l->rst.take);

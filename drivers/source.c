@@ -17,6 +17,7 @@ extern const struct source_ops replay_source_ops;
 extern const struct source_ops lcm_source_ops;
 extern const struct source_ops fault_source_ops;
 extern const struct source_ops kinect_source_ops;
+extern const struct source_ops openni2_source_ops;
 
 static const struct source_ops *const providers[] = {
 	&sim_source_ops,
@@ -24,6 +25,7 @@ static const struct source_ops *const providers[] = {
 	&lcm_source_ops,
 	&fault_source_ops,
 	&kinect_source_ops,
+	&openni2_source_ops,
 };
 
 struct source {
@@ -71,7 +73,8 @@ struct source *source_open(const char *url, const struct source_options *opt,
 	if (!ops) {
 		snprintf(err, errlen, "source '%s': unknown scheme, expected "
 			 "sim[:SCENARIO], replay:FILE, lcm[:URL][#OPTIONS], "
-			 "faulty:OPTIONS[;URL] or kinect:SERIAL[,SERIAL...]|*", url ? url : "");
+			 "faulty:OPTIONS[;URL], kinect:SERIAL[,SERIAL...]|* or "
+			 "openni2:URI|FILE.oni", url ? url : "");
 		return NULL;
 	}
 	s = calloc(1, sizeof(*s));

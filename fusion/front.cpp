@@ -9,6 +9,7 @@
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wcast-qual"
 #pragma GCC diagnostic ignored "-Wshadow"
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/objdetect.hpp>
 #pragma GCC diagnostic pop
@@ -19,10 +20,12 @@ namespace mocap {
 struct FaceDetector::Impl {
   cv::CascadeClassifier frontal, profile;
   FaceParams p;
-  cv::Mat canvas;   // roi_px x roi_px RGB, the resampled search region
-  cv::Mat grey, mirror;
+  int side = 0;     // canvas side, pixels (FaceParams::roi_px)
+  cv::Mat canvas;   // side x side grey, the resampled search region
+  cv::Mat grey;     // the region in the colour image, grey
+  cv::Mat mirror;
   std::vector<cv::Rect> boxes;
-  cv::Mat full_grey;  // full-frame baseline only
+  cv::Mat full_grey, full_mirror;  // full-frame baseline only
 };
 
 FaceDetector::FaceDetector() : impl_(new Impl) {}
@@ -32,31 +35,37 @@ bool FaceDetector::Load(const char *dir, const FaceParams &p, char *err,
                         size_t errlen) {
   char path[512];
   impl_->p = p;
-  std::snprintf(path, sizeof(path), "%s/haarcascade_frontalface_default.xml",
-                dir);
+  std::snprintf(path, sizeof(path), "%s/%s", dir, p.frontal_file);
   if (!impl_->frontal.load(path)) {
     std::snprintf(err, errlen, "%s: cannot load the frontal face cascade "
                   "(expected opencv-data's haarcascades)", path);
     return false;
   }
-  std::snprintf(path, sizeof(path), "%s/haarcascade_profileface.xml", dir);
+  std::snprintf(path, sizeof(path), "%s/%s", dir, p.profile_file);
   if (!impl_->profile.load(path)) {
     std::snprintf(err, errlen, "%s: cannot load the profile face cascade "
                   "(expected opencv-data's haarcascades)", path);
     return false;
   }
-  impl_->canvas.create(p.roi_px, p.roi_px, CV_8UC3);
-  impl_->grey.create(p.roi_px, p.roi_px, CV_8UC1);
-  impl_->mirror.create(p.roi_px, p.roi_px, CV_8UC1);
+  // OpenCV's thread pool on regions this small costs more than the work
+  // (measured: 160 ms wall for 55 ms CPU per frameset with it on).
+  cv::setNumThreads(0);
+  impl_->side = p.roi_px();
+  impl_->canvas.create(impl_->side, impl_->side, CV_8UC1);
+  impl_->mirror.create(impl_->side, impl_->side, CV_8UC1);
+  // The region is square and clipped to the image: at most H x H.
+  impl_->grey.create(MOCAP_MAX_HEIGHT, MOCAP_MAX_HEIGHT, CV_8UC1);
   impl_->boxes.reserve(64);
   return true;
 }
 
-// Run one cascade; keep the best box whose width is within [lo, hi] px.
+// Run one cascade over faces lo..hi px wide; keep the best box whose width
+// is within [lo, hi] (the size sanity check).
 static bool RunCascade(cv::CascadeClassifier &c, const cv::Mat &img,
                        std::vector<cv::Rect> &boxes, const FaceParams &p,
                        float lo, float hi, cv::Rect *best, int *rejected) {
-  int minw = static_cast<int>(lo) > 20 ? static_cast<int>(lo) : 20;
+  int minw = static_cast<int>(lo);
+  if (minw < 20) minw = 20;
   int maxw = static_cast<int>(hi + 1.0f);
   if (maxw <= minw) maxw = minw + 1;
   boxes.clear();
@@ -82,47 +91,56 @@ int FaceDetector::DetectRoi(const camera_frame &f, const float head[3],
   float u, v;
   if (!f.colour || camera_project(&f.k, head, &u, &v) < 0) return FACE_NONE;
   const float z = head[2];
-  // Region around the head, sized from its depth: roi_m metres across.
-  float side = f.k.fx * p.roi_m / z;
+  if (!(z > 0.3f)) return FACE_NONE;
+  // Region around the head, sized from its depth: roi_m metres across,
+  // resampled to m.side pixels so that a face of face_m metres at the
+  // head's depth is face_px wide, whatever the distance or resolution.
+  const float side = f.k.fx * p.roi_m / z;  // image pixels
   if (side < 8.0f) return FACE_NONE;
-  const float scale = p.roi_px / side;  // canvas px per image px
-  float x0 = u - side * 0.5f, y0 = v - side * 0.5f;
-  cv::Rect want(static_cast<int>(std::floor(x0)), static_cast<int>(std::floor(y0)),
+  const float scale = static_cast<float>(m.side) / side;  // canvas / image
+  const float x0 = u - side * 0.5f, y0 = v - side * 0.5f;
+  cv::Rect want(static_cast<int>(std::floor(x0)),
+                static_cast<int>(std::floor(y0)),
                 static_cast<int>(side + 0.5f), static_cast<int>(side + 0.5f));
-  cv::Rect img_r(0, 0, f.k.width, f.k.height);
-  cv::Rect have = want & img_r;
+  cv::Rect have = want & cv::Rect(0, 0, f.k.width, f.k.height);
   if (have.width < 4 || have.height < 4) return FACE_NONE;
-  cv::Mat colour(f.k.height, f.k.width, CV_8UC3,
-                 const_cast<uint8_t *>(f.colour));
-  m.canvas.setTo(cv::Scalar(128, 128, 128));
   cv::Rect dst(static_cast<int>((have.x - want.x) * scale),
                static_cast<int>((have.y - want.y) * scale),
-               static_cast<int>(have.width * scale),
-               static_cast<int>(have.height * scale));
-  dst &= cv::Rect(0, 0, p.roi_px, p.roi_px);
+               static_cast<int>(have.width * scale + 0.5f),
+               static_cast<int>(have.height * scale + 0.5f));
+  dst &= cv::Rect(0, 0, m.side, m.side);
   if (dst.width < 4 || dst.height < 4) return FACE_NONE;
+  cv::Mat colour(f.k.height, f.k.width, CV_8UC3,
+                 const_cast<uint8_t *>(f.colour));
+  // Grey first, at the image's own size, into a buffer sized at Load.
+  if (have.width > m.grey.cols || have.height > m.grey.rows) return FACE_NONE;
+  cv::Mat g = m.grey(cv::Rect(0, 0, have.width, have.height));
+  cv::cvtColor(colour(have), g, cv::COLOR_RGB2GRAY);
+  m.canvas.setTo(cv::Scalar(128));
   cv::Mat sub = m.canvas(dst);
-  cv::resize(colour(have), sub, sub.size(), 0, 0, cv::INTER_AREA);
-  cv::cvtColor(m.canvas, m.grey, cv::COLOR_RGB2GRAY);
-  cv::equalizeHist(m.grey, m.grey);
-  // Size check: a face of face_m metres at the head's depth.
+  cv::resize(g, sub, sub.size(), 0, 0, cv::INTER_LINEAR);
+  cv::equalizeHist(m.canvas, m.canvas);
+  // Sanity check: a face of face_m metres at the head's depth; boxes much
+  // smaller or larger are not this head's face.
   const float expect = p.face_m * f.k.fx / z * scale;
   const float lo = p.size_lo * expect, hi = p.size_hi * expect;
   cv::Rect best;
   int kind = FACE_NONE;
   bool mirrored = false;
   hit->cascades = 1;
-  if (RunCascade(m.frontal, m.grey, m.boxes, p, lo, hi, &best, &hit->rejected)) {
+  if (RunCascade(m.frontal, m.canvas, m.boxes, p, lo, hi, &best,
+                 &hit->rejected)) {
     kind = FACE_FRONTAL;
   } else {
+    // Frontal first; the profile model only when it fails.
     hit->cascades++;
-    if (RunCascade(m.profile, m.grey, m.boxes, p, lo, hi, &best,
+    if (RunCascade(m.profile, m.canvas, m.boxes, p, lo, hi, &best,
                    &hit->rejected)) {
       kind = FACE_PROFILE;
     } else {
       // The profile model looks one way: mirror for the other direction.
       hit->cascades++;
-      cv::flip(m.grey, m.mirror, 1);
+      cv::flip(m.canvas, m.mirror, 1);
       if (RunCascade(m.profile, m.mirror, m.boxes, p, lo, hi, &best,
                      &hit->rejected)) {
         kind = FACE_PROFILE;
@@ -131,7 +149,7 @@ int FaceDetector::DetectRoi(const camera_frame &f, const float head[3],
     }
   }
   if (kind == FACE_NONE) return FACE_NONE;
-  float bx = mirrored ? p.roi_px - best.x - best.width : best.x;
+  float bx = mirrored ? m.side - best.x - best.width : best.x;
   hit->kind = kind;
   hit->x = want.x + bx / scale;
   hit->y = want.y + best.y / scale;
@@ -158,7 +176,7 @@ int FaceDetector::DetectFull(const camera_frame &f, const float *head,
   }
   cv::Rect best;
   int kind = FACE_NONE;
-  cv::Mat mirror;
+  cv::Mat &mirror = m.full_mirror;
   hit->cascades = 3;  // the paper's pipeline runs both models every frame
   bool fr = RunCascade(m.frontal, m.full_grey, m.boxes, p, lo, hi, &best,
                        &hit->rejected);

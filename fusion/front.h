@@ -7,7 +7,8 @@
 // mirror (the profile model knows one direction only), searched in a region
 // around the head joint projected into the colour image and sized from the
 // head's depth, resampled to a fixed size so every call costs about the
-// same (full frames cost 200 ms, FACTS.md).
+// same (full frames cost 200 ms, FACTS.md). The profile cascades run only
+// when the frontal one finds nothing.
 //
 // The Discussion's sanity checks live in FrontTrack:
 //  - a face whose size is implausible for the head's depth is discarded;
@@ -20,10 +21,12 @@
 // Beyond the paper, CrossViewFront judges cameras without colour from the
 // left/right consistency of their skeletons in the world.
 //
-// FaceDetector::Load allocates (OpenCV models, fixed-size image buffers);
-// Detect* call OpenCV's detectMultiScale, which allocates on every call
-// (measured in tests/fusion/test_noalloc.cpp and docs/fusion.md). Nothing
-// else here allocates. Internal C++ header.
+// FaceDetector::Load allocates (OpenCV models, fixed-size image buffers) and
+// turns OpenCV's own thread pool off (cv::setNumThreads(0)): on 2 shared
+// cores its workers cost 3x the wall time of the work for regions this
+// small. Detect* call OpenCV's detectMultiScale, which allocates on every
+// call (measured in tests/fusion/test_noalloc.cpp and docs/fusion.md).
+// Nothing else here allocates. Internal C++ header.
 #ifndef MOCAP_FUSION_FRONT_H
 #define MOCAP_FUSION_FRONT_H
 
@@ -43,13 +46,27 @@ struct FaceHit {
   int cascades;      // cascade runs spent
 };
 
+// Sizes measured on the simulator's face (docs/fusion.md, "Face test"): the
+// cascades' boxes are 0.75-0.9 x 16 cm, i.e. about 13 cm for a face of an
+// adult; the search region is a bit wider than a head, and is resampled so
+// that an expected face is face_px wide, well above the cascades' 20-24 px
+// windows (smaller faces are missed) but small enough that one cascade run
+// costs about 1 ms (the cost grows with the square of the region's side).
 struct FaceParams {
-  float face_m = 0.16f;    // physical face width the size check expects
-  float size_lo = 0.55f;   // accepted width: [lo, hi] x the expected width
-  float size_hi = 1.8f;
-  float roi_m = 0.50f;     // side of the search region around the head
-  int roi_px = 112;        // the region is resampled to roi_px x roi_px
+  float face_m = 0.13f;    // width of a face box the size check expects
+  float size_lo = 0.70f;   // accepted width: [lo, hi] x the expected width
+  float size_hi = 1.50f;   // (also the cascades' min/max search size)
+  float roi_m = 0.22f;     // side of the search region around the head
+  int face_px = 40;        // an expected face becomes face_px wide
   int min_neighbors = 3;
+  // The frontal model: haarcascade_frontalface_alt2 finds the simulator's
+  // (and messi5's) face at 40 px in 98 % of frontal views where
+  // haarcascade_frontalface_default finds 2 % (measured, docs/fusion.md).
+  const char *frontal_file = "haarcascade_frontalface_alt2.xml";
+  const char *profile_file = "haarcascade_profileface.xml";
+  int roi_px() const {
+    return static_cast<int>(roi_m / face_m * static_cast<float>(face_px) + 0.5f);
+  }
 };
 
 class FaceDetector {
