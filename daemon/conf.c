@@ -110,8 +110,8 @@ static void main_key(struct parse *p, const char *k, const char *v)
 	if (!strcmp(k, "source")) {
 		if (copy_str(c->source, sizeof(c->source), v) < 0 ||
 		    !source_known(v))
-			set_err(p, "mocapd", k, v, "expected sim[:SCENARIO] "
-				"or replay:FILE");
+			set_err(p, "mocapd", k, v, "expected %s",
+				SOURCE_SCHEMES);
 	} else if (!strcmp(k, "lcm_url")) {
 		if (copy_str(c->lcm_url, sizeof(c->lcm_url), v) < 0 ||
 		    !strstr(v, "://"))
@@ -127,6 +127,25 @@ static void main_key(struct parse *p, const char *k, const char *v)
 		else
 			set_err(p, "mocapd", k, v,
 				"expected all, capture or fuse");
+	} else if (!strcmp(k, "capture_cameras")) {
+		unsigned mask = 0;
+		char buf[128], *tok, *save;
+
+		if (copy_str(buf, sizeof(buf), v) < 0)
+			buf[0] = '\0';
+		for (tok = strtok_r(buf, ", ", &save); tok;
+		     tok = strtok_r(NULL, ", ", &save)) {
+			if (parse_int(tok, 0, MOCAP_MAX_CAMERAS - 1, &n) < 0) {
+				mask = 0;
+				break;
+			}
+			mask |= 1u << n;
+		}
+		if (!mask)
+			set_err(p, "mocapd", k, v, "expected camera ids 0..%d, "
+				"comma-separated", MOCAP_MAX_CAMERAS - 1);
+		else
+			c->capture_mask = mask;
 	} else if (!strcmp(k, "layout")) {
 		if (parse_int(v, 20, 25, &n) < 0 || (n != 20 && n != 25))
 			set_err(p, "mocapd", k, v, "expected 20 (Kinect v1) or "
@@ -337,6 +356,7 @@ void conf_default(struct conf *c)
 	snprintf(c->source, sizeof(c->source), "sim");
 	snprintf(c->lcm_url, sizeof(c->lcm_url), "%s", CONF_DEFAULT_URL);
 	c->role = ROLE_ALL;
+	c->capture_mask = (1u << MOCAP_MAX_CAMERAS) - 1;
 	c->layout = SKELETON_LAYOUT_V1;
 	c->realtime = 1;
 	c->replay_speed = 1.0;
@@ -417,7 +437,7 @@ int conf_check(const struct conf *c, char *err, size_t errlen)
 
 	if (!source_known(c->source)) {
 		snprintf(err, errlen, "%s: [mocapd] source = '%s': expected "
-			 "sim[:SCENARIO] or replay:FILE", file, c->source);
+			 "%s", file, c->source, SOURCE_SCHEMES);
 		return -EINVAL;
 	}
 	if (sim_options_check(&c->sim, why, sizeof(why)) < 0) {

@@ -30,6 +30,7 @@ struct conf {
 	char source[CONF_PATH_LEN];	/* source URL: sim, sim:box, replay:F */
 	char lcm_url[CONF_PATH_LEN];
 	int role;			/* enum conf_role */
+	unsigned capture_mask;		/* cameras this node handles (bit c) */
 	int layout;			/* 20 or 25 */
 	int realtime;			/* pace the source at capture rate */
 	double replay_speed;

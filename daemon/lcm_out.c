@@ -14,7 +14,8 @@
 
 struct lcm_out {
 	lcm_t *lcm;
-	int publish_camera, camera_images, lz4;
+	int publish_camera;
+	int camera_flags;	/* CAMERA_MSG_* for camera frames */
 	lcm_out_tap_fn tap;
 	void *tap_ctx;
 	uint8_t skel_buf[SKELETON_MSG_SIZE];
@@ -25,25 +26,30 @@ struct lcm_out {
 	int64_t published, errors;
 };
 
-struct lcm_out *lcm_out_open(const char *url, int publish_camera,
-			     int camera_images, int lz4, char *err,
+struct lcm_out *lcm_out_open(const char *url, int flags, char *err,
 			     size_t errlen)
 {
 	struct lcm_out *o = calloc(1, sizeof(*o));
+	int images = flags & LCM_OUT_IMAGES;
 
 	if (!o) {
 		snprintf(err, errlen, "lcm: out of memory");
 		return NULL;
 	}
-	o->publish_camera = publish_camera;
-	o->camera_images = camera_images;
-	o->camera_cap = camera_images ? CAMERA_MSG_MAX_SIZE : 4096;
+	o->publish_camera = !!(flags & LCM_OUT_PUBLISH_CAMERA);
+	if (images)
+		o->camera_flags = CAMERA_MSG_DEPTH | CAMERA_MSG_COLOUR |
+				  ((flags & LCM_OUT_LZ4) ? CAMERA_MSG_LZ4 : 0);
+	else if (flags & LCM_OUT_PATCHES)
+		o->camera_flags = CAMERA_MSG_PATCHES;
+	o->camera_cap = images ? CAMERA_MSG_MAX_SIZE
+			       : 4096 + 2 * CAMERA_MSG_MAX_PATCHES;
 	o->camera_buf = malloc(o->camera_cap);
-	o->lz4 = camera_images && lz4;
-	if (o->lz4)
+	if (o->camera_flags & (CAMERA_MSG_LZ4 | CAMERA_MSG_PATCHES))
 		o->scratch = malloc(CAMERA_MSG_SCRATCH);
 	o->lcm = lcm_create(url);
-	if (!o->camera_buf || (o->lz4 && !o->scratch) || !o->lcm) {
+	if (!o->camera_buf || (o->camera_flags && !images && !o->scratch) ||
+	    ((o->camera_flags & CAMERA_MSG_LZ4) && !o->scratch) || !o->lcm) {
 		snprintf(err, errlen, "lcm: cannot open '%s' (is multicast "
 			 "routed? see docs/operations.md)", url);
 		lcm_out_close(o);
@@ -113,14 +119,12 @@ int lcm_out_truth(struct lcm_out *o, const struct skeleton *s, int64_t utime,
 
 int lcm_out_camera(struct lcm_out *o, const struct camera_frame *f)
 {
-	int flags = o->camera_images ? CAMERA_MSG_DEPTH | CAMERA_MSG_COLOUR : 0;
 	int len;
 
 	if (!o->publish_camera && !o->tap)
 		return 0;
-	if (o->lz4)
-		flags |= CAMERA_MSG_LZ4;
-	len = camera_msg_encode_packed(f, flags, o->scratch, CAMERA_MSG_SCRATCH,
+	len = camera_msg_encode_packed(f, o->camera_flags, o->scratch,
+				       o->scratch ? CAMERA_MSG_SCRATCH : 0,
 				       o->camera_buf, o->camera_cap);
 	return emit(o, CH_CAMERA, f->utime, o->camera_buf, len,
 		    o->publish_camera);

@@ -38,14 +38,19 @@ typedef void (*lcm_out_tap_fn)(void *ctx, const char *channel,
 
 struct lcm_out;
 
+/* What lcm_out_open() is to do with camera frames. */
+enum lcm_out_flags {
+	LCM_OUT_PUBLISH_CAMERA = 1,	/* publish MOCAP_CAMERA frames */
+	LCM_OUT_IMAGES = 2,		/* with depth and colour images */
+	LCM_OUT_LZ4 = 4,		/* LZ4-compressed */
+	LCM_OUT_PATCHES = 8,		/* with depth patches at the joints */
+};
+
 /*
- * Open LCM at url. publish_camera: publish MOCAP_CAMERA frames;
- * camera_images: include depth and colour in camera frames (published
- * and tapped); lz4: compress those images. Returns NULL with a message
- * in err.
+ * Open LCM at url; flags (enum lcm_out_flags) say what camera frames carry
+ * (published, and tapped into takes). Returns NULL with a message in err.
  */
-struct lcm_out *lcm_out_open(const char *url, int publish_camera,
-			     int camera_images, int lz4, char *err,
+struct lcm_out *lcm_out_open(const char *url, int flags, char *err,
 			     size_t errlen);
 void lcm_out_close(struct lcm_out *o);
 

@@ -15,6 +15,7 @@
 #include <string.h>
 #include <sys/statvfs.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "../drivers/source.h"
 #include "../fusion/fusion.h"
@@ -65,6 +66,7 @@ struct loop {
 	int nreq;
 	int64_t malformed_requests;
 	struct recorder_status rst;
+	struct source_camera_status cst;
 };
 
 static int64_t mono_us(void)
@@ -236,6 +238,7 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 	struct source_options so = { 0 };
 	struct fusion_config fc;
 	size_t pixels = (size_t)MOCAP_MAX_WIDTH * MOCAP_MAX_HEIGHT;
+	char url[2 * CONF_PATH_LEN + 8];
 
 	if (!l) {
 		snprintf(err, errlen, "out of memory");
@@ -246,7 +249,14 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 	so.realtime = c->realtime;
 	so.speed = c->replay_speed;
 	so.want_images = 1;
-	l->src = source_open(c->source, &so, err, errlen);
+	/* "lcm" alone listens where this node publishes: [mocapd] lcm_url. */
+	if (!strcmp(c->source, "lcm") || !strncmp(c->source, "lcm#", 4)) {
+		snprintf(url, sizeof(url), "lcm:%s%s", c->lcm_url,
+			 c->source + 3);
+		l->src = source_open(url, &so, err, errlen);
+	} else {
+		l->src = source_open(c->source, &so, err, errlen);
+	}
 	if (!l->src)
 		goto fail;
 	l->ncameras = source_ncameras(l->src);
@@ -265,8 +275,13 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 			 "%d cameras", l->ncameras);
 		goto fail;
 	}
-	l->out = lcm_out_open(c->lcm_url, c->publish_camera, c->camera_images,
-			      c->recorder_lz4, err, errlen);
+	l->out = lcm_out_open(c->lcm_url,
+			      (c->publish_camera || c->role == ROLE_CAPTURE
+				       ? LCM_OUT_PUBLISH_CAMERA : 0) |
+			      (c->camera_images ? LCM_OUT_IMAGES
+						: LCM_OUT_PATCHES) |
+			      (c->recorder_lz4 ? LCM_OUT_LZ4 : 0),
+			      err, errlen);
 	if (!l->out)
 		goto fail;
 	if (c->record_dir[0]) {
@@ -310,9 +325,16 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 		snprintf(err, errlen, "notify: out of memory");
 		goto fail;
 	}
-	if (seed_extrinsics(l) < l->ncameras)
+	if (c->calibration_file[0] && access(c->calibration_file, R_OK) == 0) {
+		/* a stored calibration wins: it is this rig's */
+		if (fusion_load_calibration(l->fusion, c->calibration_file, err,
+					    errlen) < 0)
+			goto fail;
+		log_info("extrinsics from %s", c->calibration_file);
+	} else if (seed_extrinsics(l) < l->ncameras) {
 		log_info("source knows no extrinsics for some cameras: fusion "
 			 "calibrates them from skeletons");
+	}
 	l->status.cameras[0].last_error = l->cam_error[0];
 	for (int i = 0; i < 8; i++)
 		l->status.cameras[i].last_error =
@@ -330,8 +352,16 @@ fail:
 
 void loop_destroy(struct loop *l)
 {
+	char err[256];
+
 	if (!l)
 		return;
+	/* Keep what was calibrated (or refined) for the next start. */
+	if (l->fusion && l->conf.calibration_file[0] &&
+	    l->conf.role != ROLE_CAPTURE &&
+	    fusion_save_calibration(l->fusion, l->conf.calibration_file, err,
+				    sizeof(err)) < 0)
+		log_warnx("calibration not saved: %s", err);
 	notify_close(l->notify);
 	trigger_close(l->trig);
 	recorder_close(l->rec);	/* drains, syncs and closes a running take */
@@ -387,8 +417,15 @@ static void process(struct loop *l, const struct frameset *fs)
 
 	l->stats.framesets++;
 	for (int c = 0; c < fs->ncameras; c++)
-		if (fs->present[c])
+		if (fs->present[c] && (l->conf.capture_mask & (1u << c)))
 			lcm_out_camera(l->out, &fs->cam[c]);
+	if (l->conf.role == ROLE_CAPTURE) {
+		/* a capture node only sends its cameras to the fusion node */
+		l->stats.published++;
+		notify_progress(l->notify);
+		note_latency(l, mono_us() - t0);
+		return;
+	}
 	if (l->conf.publish_truth &&
 	    source_truth(l->src, fs->utime, &l->truth) == 0)
 		lcm_out_truth(l->out, &l->truth, fs->utime, fs->frame);
@@ -468,11 +505,17 @@ static void publish_status(struct loop *l, int64_t now_mono)
 		mocap_camera_status_t *cs = &s->cameras[c];
 
 		sync_camera_stats(l->sync, c, &st);
+		source_get_camera_status(l->src, c, &l->cst);
 		cs->camera = (int8_t)c;
+		cs->clock_offset_us = l->cst.have_offset ? l->cst.clock_offset_us
+							 : 0;
+		snprintf(l->cam_error[c], sizeof(l->cam_error[c]), "%s",
+			 l->cst.error);
 		cs->fps = (float)(st.frames - l->last_frames[c]);
 		l->last_frames[c] = st.frames;
 		cs->frames = st.frames;
-		cs->dropped = st.late + st.overflow + st.missing;
+		cs->dropped = st.late + st.overflow + st.missing +
+			      l->cst.dropped;
 		/* lost: nothing for 3 frame periods */
 		if (!st.last_mono)
 			cs->state = 0;

@@ -99,6 +99,49 @@ int skeleton_msg_encode_unified(const struct unified_skeleton *u,
 	return mocap_skeleton_t_encode(buf, 0, (int)cap, &m);
 }
 
+/* Pixel at the centre of joint j's patch (shared by encoder and decoder),
+ * or -1 when the joint does not project in front of the camera. */
+static int patch_centre(const struct intrinsics *k, const struct skeleton *s,
+			int j, int *u, int *v)
+{
+	float fu, fv;
+
+	if (j >= s->layout || s->joint[j].state == JOINT_NOT_TRACKED ||
+	    camera_project(k, s->joint[j].pos, &fu, &fv) < 0 ||
+	    !(fu > -1e6f && fu < 1e6f && fv > -1e6f && fv < 1e6f))
+		return -1;
+	*u = (int)lrintf(fu);
+	*v = (int)lrintf(fv);
+	return 0;
+}
+
+/* Cut the patches of radius r around every joint (0 outside the image). */
+static void cut_patches(const struct camera_frame *f, int r, int16_t *out)
+{
+	int side = 2 * r + 1;
+
+	memset(out, 0, sizeof(int16_t) * (size_t)(SKELETON_MAX_JOINTS * side *
+						    side));
+	for (int j = 0; j < SKELETON_MAX_JOINTS; j++) {
+		int16_t *p = out + j * side * side;
+		int u0, v0;
+
+		if (patch_centre(&f->k, &f->skel, j, &u0, &v0) < 0)
+			continue;
+		for (int dv = -r; dv <= r; dv++) {
+			int v = v0 + dv;
+			if (v < 0 || v >= f->k.height)
+				continue;
+			for (int du = -r; du <= r; du++) {
+				int u = u0 + du;
+				if (u >= 0 && u < f->k.width)
+					p[(dv + r) * side + du + r] = (int16_t)
+						f->depth[v * f->k.width + u];
+			}
+		}
+	}
+}
+
 int camera_msg_encode(const struct camera_frame *f, int flags, uint8_t *buf,
 		      size_t cap)
 {
@@ -183,6 +226,20 @@ int camera_msg_encode_packed(const struct camera_frame *f, int flags,
 			if (r)
 				m.colour_encoding = 2;
 		}
+	}
+	if ((flags & CAMERA_MSG_PATCHES) && f->depth && scratch) {
+		int r = CAMERA_MSG_PATCH_RADIUS, side = 2 * r + 1;
+		size_t n = (size_t)(SKELETON_MAX_JOINTS * side * side);
+
+		/* int16 alignment within the scratch */
+		used = (used + 1) & ~(size_t)1;
+		if (used + n * 2 > scratch_cap)
+			return -ENOSPC;
+		m.patch_radius = (int8_t)r;
+		m.patch_count = (int32_t)n;
+		m.patch_depth = (int16_t *)(void *)(scratch + used);
+		cut_patches(f, r, m.patch_depth);
+		used += n * 2;
 	}
 	if ((size_t)mocap_camera_frame_t_encoded_size(&m) > cap)
 		return -ENOSPC;
@@ -362,6 +419,35 @@ static int read_image(struct cursor *c, const char *name, size_t raw,
 	return 0;
 }
 
+/* Depth image from patches at the cursor: 0 (no reading) elsewhere. */
+static void paint_patches(struct cursor *c, int r, uint16_t *depth,
+			  const struct camera_frame *f)
+{
+	int side = 2 * r + 1;
+
+	memset(depth, 0, sizeof(uint16_t) * (size_t)f->k.width *
+				 (size_t)f->k.height);
+	for (int j = 0; j < SKELETON_MAX_JOINTS; j++) {
+		int u0, v0;
+
+		if (patch_centre(&f->k, &f->skel, j, &u0, &v0) < 0) {
+			c->pos += side * side * 2;
+			continue;
+		}
+		for (int dv = -r; dv <= r; dv++) {
+			for (int du = -r; du <= r; du++) {
+				int16_t d = 0;
+				int u = u0 + du, v = v0 + dv;
+
+				CUR_READ(c, int16_t, &d);
+				if (u >= 0 && u < f->k.width && v >= 0 &&
+				    v < f->k.height && d > 0)
+					depth[v * f->k.width + u] = (uint16_t)d;
+			}
+		}
+	}
+}
+
 int camera_msg_decode(const uint8_t *buf, size_t len, struct frame_buf *out,
 		      char *why, size_t whylen)
 {
@@ -445,5 +531,11 @@ int camera_msg_decode(const uint8_t *buf, size_t len, struct frame_buf *out,
 	if ((int64_t)patches * 2 != (int64_t)(c.len - c.pos))
 		return fail(why, whylen, "patch_depth: %d bytes remain, "
 			    "expected %d", c.len - c.pos, patches * 2);
+	if (patches && !f->depth && out->depth_buf) {
+		if (out->depth_cap < pixels)
+			return -ENOSPC;
+		paint_patches(&c, radius, out->depth_buf, f);
+		f->depth = out->depth_buf;
+	}
 	return 0;
 }

@@ -41,12 +41,17 @@ enum camera_msg_flags {
 	CAMERA_MSG_DEPTH = 1,	/* depth image */
 	CAMERA_MSG_COLOUR = 2,	/* colour image */
 	CAMERA_MSG_LZ4 = 4,	/* LZ4-compress the images (encoding 2) */
+	CAMERA_MSG_PATCHES = 8,	/* depth patches around each joint */
 };
+
+/* Radius of the depth patches a capture node sends (15 x 15 pixels). */
+#define CAMERA_MSG_PATCH_RADIUS 7
 
 /* Scratch bytes camera_msg_encode_packed() needs for LZ4. */
 #define CAMERA_MSG_SCRATCH \
 	(CAMERA_MSG_MAX_DEPTH + CAMERA_MSG_MAX_COLOUR + \
-	 (CAMERA_MSG_MAX_DEPTH + CAMERA_MSG_MAX_COLOUR) / 255 + 64)
+	 (CAMERA_MSG_MAX_DEPTH + CAMERA_MSG_MAX_COLOUR) / 255 + 64 + \
+	 2 * CAMERA_MSG_MAX_PATCHES)
 
 /*
  * Encode a camera frame as camera_frame_t into buf (cap bytes). Images are
@@ -57,9 +62,13 @@ int camera_msg_encode(const struct camera_frame *f, int flags, uint8_t *buf,
 		      size_t cap);
 
 /*
- * As camera_msg_encode(), and with CAMERA_MSG_LZ4 the images are
- * compressed through `scratch` (CAMERA_MSG_SCRATCH bytes, caller-owned).
- * LZ4 works on the stack: nothing allocates.
+ * As camera_msg_encode(), and through `scratch` (CAMERA_MSG_SCRATCH bytes,
+ * caller-owned): with CAMERA_MSG_LZ4 the images are compressed (LZ4 works
+ * on the stack: nothing allocates); with CAMERA_MSG_PATCHES the depth
+ * patches of radius CAMERA_MSG_PATCH_RADIUS around each joint's projection
+ * are cut from the depth image (the bounded depth summary a capture node
+ * sends instead of whole images). A decoder that gets patches but no depth
+ * image paints them into a depth image that is 0 (no reading) elsewhere.
  */
 int camera_msg_encode_packed(const struct camera_frame *f, int flags,
 			     uint8_t *scratch, size_t scratch_cap,

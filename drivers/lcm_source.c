@@ -500,6 +500,22 @@ static const char *op_error(void *impl)
 	return ((struct lcm_source *)impl)->err;
 }
 
+static int op_camera_status(void *impl, int camera,
+			    struct source_camera_status *out)
+{
+	struct lcm_source *s = impl;
+	int64_t off;
+	int n;
+
+	if (lcm_source_clock_offset(s, camera, &off, &n) == 0) {
+		out->have_offset = 1;
+		out->clock_offset_us = off;
+	}
+	for (int r = 0; r < LCM_DROP_NREASONS; r++)
+		out->dropped += s->st.drops[camera][r];
+	return 0;
+}
+
 const struct source_ops lcm_source_ops = {
 	.scheme = "lcm",
 	.open = op_open,
@@ -511,4 +527,5 @@ const struct source_ops lcm_source_ops = {
 	.read = op_read,
 	.malformed = op_malformed,
 	.error = op_error,
+	.camera_status = op_camera_status,
 };

@@ -35,13 +35,14 @@ struct source {
 
 static const struct source_ops *lookup(const char *url, const char **arg)
 {
-	const char *colon = strchr(url, ':');
-	size_t n = colon ? (size_t)(colon - url) : strlen(url);
+	/* the scheme ends at ':' (its argument follows) or '#' (options) */
+	size_t n = strcspn(url, ":#");
+	const char *colon = url[n] == ':' ? url + n : NULL;
 
 	for (size_t i = 0; i < sizeof(providers) / sizeof(providers[0]); i++) {
 		if (strlen(providers[i]->scheme) == n &&
 		    strncmp(providers[i]->scheme, url, n) == 0) {
-			*arg = colon ? colon + 1 : "";
+			*arg = colon ? colon + 1 : url + n;
 			return providers[i];
 		}
 	}
@@ -72,9 +73,7 @@ struct source *source_open(const char *url, const struct source_options *opt,
 	ops = url ? lookup(url, &arg) : NULL;
 	if (!ops) {
 		snprintf(err, errlen, "source '%s': unknown scheme, expected "
-			 "sim[:SCENARIO], replay:FILE, lcm[:URL][#OPTIONS], "
-			 "faulty:OPTIONS[;URL], kinect:SERIAL[,SERIAL...]|* or "
-			 "openni2:URI|FILE.oni", url ? url : "");
+			 "%s", url ? url : "", SOURCE_SCHEMES);
 		return NULL;
 	}
 	s = calloc(1, sizeof(*s));
@@ -153,4 +152,14 @@ const char *source_error(struct source *s)
 	const char *e = s->ops->error ? s->ops->error(s->impl) : NULL;
 
 	return e ? e : "";
+}
+
+int source_get_camera_status(struct source *s, int camera,
+			 struct source_camera_status *out)
+{
+	memset(out, 0, sizeof(*out));
+	if (camera < 0 || camera >= MOCAP_MAX_CAMERAS)
+		return -EINVAL;
+	return s->ops->camera_status
+		       ? s->ops->camera_status(s->impl, camera, out) : 0;
 }

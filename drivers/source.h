@@ -26,6 +26,12 @@ extern "C" {
 
 struct sim_options;
 
+/* The URLs this build knows, for error messages. */
+#define SOURCE_SCHEMES                                                      \
+	"sim[:SCENARIO], replay:FILE, lcm[:URL][#OPTIONS], "              \
+	"faulty:OPTIONS[;URL], kinect:SERIAL[,SERIAL...]|* or "            \
+	"openni2:URI|FILE.oni"
+
 /*
  * A caller-owned frame buffer. The caller allocates depth_buf and colour_buf
  * once at start-up (capacities in samples and bytes); read() fills `f` and
@@ -48,6 +54,14 @@ struct source_options {
 	int want_images;		/* 0: skeletons only, skip images */
 };
 
+/* What a source knows of one of its cameras, for status. */
+struct source_camera_status {
+	int have_offset;		/* clock_offset_us is an estimate */
+	int64_t clock_offset_us;	/* arrival minus sender time, µs */
+	int64_t dropped;		/* frames the source dropped */
+	char error[128];		/* last problem, "" if none */
+};
+
 struct source_ops {
 	const char *scheme;
 	/* Open with the URL's argument (after "scheme:", "" if none). */
@@ -63,7 +77,8 @@ struct source_ops {
 	/* CLOCK_MONOTONIC µs at which read() next has data; 0 = now; -1 = fd. */
 	int64_t (*next_due)(void *impl);
 	/* One frame into *out: 1 read, 0 nothing now, -ENODATA end (error()
-	 * may then say why it ended early), other <0 an error. */
+	 * may then say why it ended early), other <0 a fatal error that ends
+	 * the stream. Transient faults return 0 and say why in error(). */
 	int (*read)(void *impl, struct frame_buf *out);
 	/* Ground truth (world frame) at capture time utime, or -ENOENT. */
 	int (*truth)(void *impl, int64_t utime, struct skeleton *out);
@@ -73,6 +88,9 @@ struct source_ops {
 	int64_t (*malformed)(void *impl);
 	/* Why the stream ended or failed ("" if it did not); may be NULL. */
 	const char *(*error)(void *impl);
+	/* Per-camera status (clock offset of remote senders...); may be NULL. */
+	int (*camera_status)(void *impl, int camera,
+			     struct source_camera_status *out);
 };
 
 struct source;
@@ -96,6 +114,9 @@ int source_extrinsics(struct source *s, int camera, struct pose *out);
 int64_t source_malformed(struct source *s);
 const char *source_scheme(const struct source *s);
 const char *source_error(struct source *s);	/* never NULL */
+/* 0 with *out filled (zeroed when the source knows nothing), -EINVAL. */
+int source_get_camera_status(struct source *s, int camera,
+			 struct source_camera_status *out);
 
 /* 1 if url names a scheme this build knows. Never fails. */
 int source_known(const char *url);

@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <algorithm>
 #include <limits>
 
 #include <Eigen/Geometry>
@@ -85,12 +86,66 @@ bool Evaluator::Init(int layout, int ncams, const float *ideal,
   for (int b = 0; b < lay_->nbones; b++) {
     ideal_[b] = ideal ? ideal[b] : 0.0f;
     half_[b] = HalfWidth(lay_->bones[b].name);
+    size_d_[b].clear();
   }
+  sized_ = o.size_frames <= 0;
+  size_seen_ = 0;
   for (int s = 0; s <= ncams_; s++) {
     bone_[s].assign(lay_->nbones, BoneAcc());
     joint_[s].assign(lay_->njoints, JointAcc());
   }
   return true;
+}
+
+// Box sizing from data: each cloud point near the skeleton is given to the
+// bone whose axis segment is nearest, and its distance from that axis
+// recorded; the size_pct percentile of a bone's distances is its limb's
+// thickness as the depth images see it.
+void Evaluator::SizeSample(const skeleton &s, const float *cloud, int n) {
+  const int nb = lay_->nbones;
+  Eigen::Vector3f a[SKELETON_MAX_BONES], d[SKELETON_MAX_BONES];
+  float len2[SKELETON_MAX_BONES];
+  bool ok[SKELETON_MAX_BONES];
+  for (int b = 0; b < nb; b++) {
+    int pa = lay_->bones[b].parent, ch = lay_->bones[b].child;
+    ok[b] = s.joint[pa].state != JOINT_NOT_TRACKED &&
+            s.joint[ch].state != JOINT_NOT_TRACKED;
+    a[b] = Eigen::Vector3f(s.joint[pa].pos[0], s.joint[pa].pos[1], s.joint[pa].pos[2]);
+    Eigen::Vector3f q(s.joint[ch].pos[0], s.joint[ch].pos[1], s.joint[ch].pos[2]);
+    d[b] = q - a[b];
+    len2[b] = d[b].squaredNorm();
+    if (!(len2[b] > 1e-6f)) ok[b] = false;
+  }
+  const int stride = o_.cloud_stride < 1 ? 1 : o_.cloud_stride;
+  for (int i = 0; i < n; i += stride) {
+    Eigen::Vector3f p(cloud[3 * i], cloud[3 * i + 1], cloud[3 * i + 2]);
+    int best = -1;
+    float bd = 0.25f;  // farther than this from every bone: not the body
+    for (int b = 0; b < nb; b++) {
+      if (!ok[b]) continue;
+      float t = (p - a[b]).dot(d[b]) / len2[b];
+      if (t < 0.0f || t > 1.0f) continue;  // beside the segment only
+      float dist = (p - a[b] - t * d[b]).norm();
+      if (dist < bd) {
+        bd = dist;
+        best = b;
+      }
+    }
+    if (best >= 0) size_d_[best].push_back(bd);
+  }
+}
+
+void Evaluator::SizeFinish() {
+  for (int b = 0; b < lay_->nbones; b++) {
+    std::vector<float> &v = size_d_[b];
+    if (v.size() < 20) continue;  // too few points: keep the adult radius
+    size_t k = static_cast<size_t>(o_.size_pct * (v.size() - 1));
+    std::nth_element(v.begin(), v.begin() + k, v.end());
+    float h = v[k];
+    half_[b] = h < 0.03f ? 0.03f : h > 0.20f ? 0.20f : h;
+    std::vector<float>().swap(v);
+  }
+  sized_ = true;
 }
 
 double Evaluator::Xi(const skeleton &s, const float *cloud, int n) const {
@@ -203,9 +258,14 @@ void Evaluator::Add(const EvalFrame &f) {
         front_ok_[c] += f.judged_front[c];
       }
     }
-  // Bounding-box overlap.
+  // Bounding-box overlap, once the boxes are sized (the first size_frames
+  // framesets with a cloud size them from the unified skeleton).
   float xu = kNaN, xr = kNaN;
-  if (f.cloud && f.npoints > 0 && ideal_set_) {
+  if (!sized_ && f.cloud && f.npoints > 0) {
+    SizeSample(uni, f.cloud, f.npoints);
+    if (++size_seen_ >= o_.size_frames) SizeFinish();
+  }
+  if (sized_ && f.cloud && f.npoints > 0 && ideal_set_) {
     xu = static_cast<float>(Xi(uni, f.cloud, f.npoints));
     double sum = 0.0;
     int n = 0;
@@ -223,7 +283,7 @@ void Evaluator::Add(const EvalFrame &f) {
     for (int c = 0; c < ncams_; c++) xi_cam_[c].push_back(kNaN);
   }
   float xt = kNaN;
-  if (f.have_truth && f.cloud && f.npoints > 0 && ideal_set_)
+  if (sized_ && f.have_truth && f.cloud && f.npoints > 0 && ideal_set_)
     xt = static_cast<float>(Xi(f.truth, f.cloud, f.npoints));
   xi_uni_.push_back(xu);
   xi_front_.push_back(xr);

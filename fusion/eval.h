@@ -45,6 +45,14 @@ struct EvalOptions {
   float front_deg = 80.0f;  // facing below this: the camera should be front
   float back_deg = 100.0f;  // facing above this: it should be back
   int cloud_stride = 1;     // use every n-th cloud point for xi
+  // Boxes (the paper sizes them by hand at the first frame): from the data
+  // of the first size_frames framesets with a cloud, each bone's box
+  // half-width is the size_pct percentile of the distances from the bone's
+  // axis of the cloud points nearest that bone (the limb's thickness as
+  // the depth sees it), clamped to [0.03, 0.20] m. size_frames = 0: fixed
+  // adult segment radii by bone name.
+  int size_frames = 10;
+  float size_pct = 0.90f;
 };
 
 class Evaluator {
@@ -97,12 +105,20 @@ class Evaluator {
     long n = 0, n_front = 0;
   };
   double Xi(const skeleton &s, const float *cloud, int n) const;
+  void SizeSample(const skeleton &s, const float *cloud, int n);
+  void SizeFinish();
   const skeleton_layout *lay_ = nullptr;
   int ncams_ = 0;
   EvalOptions o_;
   bool ideal_given_ = false, ideal_set_ = false;
   float ideal_[SKELETON_MAX_BONES] = {};
   float half_[SKELETON_MAX_BONES] = {};   // box half-widths
+  bool sized_ = false;
+  int size_seen_ = 0;
+  std::vector<float> size_d_[SKELETON_MAX_BONES];  // axis distances
+ public:
+  float BoxHalf(int b) const { return half_[b]; }
+ private:
   int frames_ = 0;
   std::vector<BoneAcc> bone_[MOCAP_MAX_CAMERAS + 1];
   std::vector<JointAcc> joint_[MOCAP_MAX_CAMERAS + 1];

@@ -220,6 +220,18 @@ int FrontDecide(FrontTrack *t, int evidence, bool root_ok, float root_dot,
     // frame".
     front = t->front && t->gap < p.gap_max && ahead != 0 &&
             (!root_ok || root_dot > p.keep_cos);
+  } else if (evidence == -2) {
+    // Not searched this frame (the detector's budget went elsewhere):
+    // nothing new from the face test, and not a miss either (the gap counts
+    // searches that found nothing). Keep the decision while the root normal
+    // agrees, and take a camera the body squarely faces (within 45 deg)
+    // until the detector's next look at it says otherwise.
+    if (root_ok)
+      front = (t->front && root_dot > p.keep_cos) || root_dot > p.enter_cos;
+    else
+      front = t->front;
+    t->front = front;
+    return front;
   } else {
     // No evidence (no colour, no hint): the root normal alone.
     front = root_ok ? root_dot > p.keep_cos : t->front;

@@ -93,6 +93,7 @@ struct FrontParams {
   int gap_max = 8;          // frames of missing face bridged
   float keep_cos = 0.34f;   // bridge only while n_root . v > this (70 deg)
   float away_cos = -0.17f;  // n_root . v below this (100 deg): not front
+  float enter_cos = 0.707f; // no new evidence: front if n_root . v > this
 };
 
 // Per camera memory of the front decision.
@@ -107,8 +108,9 @@ struct FrontTrack {
   }
 };
 
-// One frame's decision for one camera. evidence: 1 face found, 0 none,
-// -1 no evidence at all. root_ok: root_dot is n_root(t-1) . v_c (unit view
+// One frame's decision for one camera. evidence: 1 face found, 0 searched
+// and none found, -2 not searched this frame (the detector's budget went to
+// other cameras), -1 no evidence at all (no colour, no hint). root_ok: root_dot is n_root(t-1) . v_c (unit view
 // vector from the root joint to camera c). ahead: -1 live (look-back only),
 // else 1 if a face is found within the look-ahead frames, 0 if not: a gap is
 // then bridged only when the face comes back ("we look at the frames before

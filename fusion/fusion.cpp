@@ -102,6 +102,7 @@ struct fusion {
   Vector3f root_n;
   Vector3f root_pos;
   bool root_ok;
+  int root_age;          // framesets since root_n was measured
   Vector3f fwd;
   bool fwd_ok;
   int rotate_next;
@@ -137,7 +138,9 @@ extern "C" void fusion_config_default(fusion_config *c, int ncameras,
   c->blend = 0;
   c->smoothing = 0.0f;
   c->normal_radius_m = 0.15f;
-  c->face_rotate = 0;
+  c->face_rotate = 1;
+  c->face_budget = 4;
+  c->inferred_bones = 1;
   c->blend_margin = 0.5f;
   c->calib_min_score = 2.0f;
   c->timing = 0;
@@ -218,6 +221,9 @@ extern "C" int fusion_config_set(fusion_config *c, const char *key,
       {"normals", &c->normals, 0, 1, "0 or 1"},
       {"blend", &c->blend, 0, 1, "0 or 1"},
       {"face_rotate", &c->face_rotate, 0, 1, "0 or 1"},
+      {"inferred_bones", &c->inferred_bones, 0, 1, "0 or 1"},
+      {"face_budget", &c->face_budget, 3, 60,
+       "cascade runs per frameset, 3 to 60"},
       {"timing", &c->timing, 0, 1, "0 or 1"},
   };
   for (const IntKey &k : ikeys) {
@@ -292,6 +298,7 @@ extern "C" int fusion_config_set(fusion_config *c, const char *key,
                 "unknown [fusion] key \"%s\" (known: sigma, rho, still_m, "
                 "occlusion_m, learn_frames, ideal_bones, face_detection, "
                 "cascade_dir, face_lookahead, face_gap_max, face_rotate, "
+                "face_budget, inferred_bones, "
                 "face_keep_deg, calibration, reference_camera, "
                 "calib_min_score, normals, normal_radius_m, hysteresis, "
                 "blend, blend_margin, smoothing, timing)",
@@ -401,6 +408,7 @@ extern "C" fusion *fusion_create(const fusion_config *c, char *err,
       std::calloc(static_cast<size_t>(f->learn_cap) * SKELETON_MAX_BONES,
                   sizeof(float)));
   f->root_ok = f->fwd_ok = false;
+  f->root_age = 0;
   f->root_n.setZero();
   f->root_pos.setZero();
   f->fwd.setZero();
@@ -515,52 +523,91 @@ int ValidateFrameset(const fusion *f, const frameset *fs) {
 }
 
 // Step 5, first half: the face test's evidence for each camera of fs.
+//
+// face_rotate = 0 runs the cascades on every camera with colour. With
+// face_rotate = 1 (the default) a frameset spends at most face_budget
+// cascade runs (each camera costs 1 when the frontal cascade finds the
+// face, 3 when both profile directions are tried too), on the cameras in
+// order of need: frames since their last detection, times 4 when the
+// previous frame's root normal puts the camera in the uncertain band
+// (45-135 deg from the body's facing) where a turn changes the decision.
+// A camera not searched this frameset has no new evidence (value -2 once it
+// has been searched before): FrontDecide then keeps its decision only while
+// the root normal agrees, so a stale face never overrides the root-normal
+// checks.
 void GatherEvidence(fusion *f, const frameset *fs, Evidence *ev) {
   const int n = f->cfg.ncameras;
-  int rotate_cam = -1;
-  if (f->det && f->cfg.face_rotate) {
-    // One camera per frameset in turn, among those with colour.
-    for (int i = 0; i < n; i++) {
-      int c = (f->rotate_next + i) % n;
-      if (fs->present[c] && fs->cam[c].colour) {
-        rotate_cam = c;
-        f->rotate_next = (c + 1) % n;
-        break;
-      }
-    }
-  }
+  uint8_t searched[MOCAP_MAX_CAMERAS] = {};
   for (int c = 0; c < n; c++) {
     ev[c] = Evidence{-1, FACE_UNKNOWN, 0};
     if (!fs->present[c]) continue;
     const camera_frame &cf = fs->cam[c];
-    Cam &k = f->cam[c];
     if (f->det && cf.colour) {
-      if (f->cfg.face_rotate && c != rotate_cam) {
-        // Not this camera's turn: its last detection, while it is recent.
-        if (k.last_face_frame >= 0 && fs->frame - k.last_face_frame <= n) {
-          ev[c].value = k.last_face_value;
-          ev[c].face = k.last_face_kind;
-        }
-        continue;
-      }
-      const joint_sample &head = cf.skel.joint[f->lay->head];
-      FaceHit hit;
-      int kind = FACE_NONE;
-      if (head.state != JOINT_NOT_TRACKED)
-        kind = f->det->DetectRoi(cf, head.pos, &hit);
-      else
-        hit.cascades = 0;
-      ev[c].value = kind != FACE_NONE;
-      ev[c].face = kind;
-      ev[c].cascades = hit.cascades;
-      k.last_face_value = ev[c].value;
-      k.last_face_kind = kind;
-      k.last_face_frame = fs->frame;
+      // No new evidence unless searched below.
+      if (f->cam[c].last_face_frame >= 0) ev[c] = Evidence{-2, FACE_NONE, 0};
     } else if (cf.face != FACE_UNKNOWN) {
       // A decision made at a capture node (or the source's own hint).
       ev[c].value = cf.face > 0;
       ev[c].face = cf.face;
     }
+  }
+  if (!f->det) return;
+  auto detect = [&](int c) {
+    const camera_frame &cf = fs->cam[c];
+    Cam &k = f->cam[c];
+    const joint_sample &head = cf.skel.joint[f->lay->head];
+    FaceHit hit;
+    int kind = FACE_NONE;
+    hit.cascades = 0;
+    if (head.state != JOINT_NOT_TRACKED)
+      kind = f->det->DetectRoi(cf, head.pos, &hit);
+    ev[c].value = kind != FACE_NONE;
+    ev[c].face = kind;
+    ev[c].cascades = hit.cascades;
+    k.last_face_value = ev[c].value;
+    k.last_face_kind = kind;
+    k.last_face_frame = fs->frame;
+    searched[c] = 1;
+    return hit.cascades;
+  };
+  if (!f->cfg.face_rotate) {
+    for (int c = 0; c < n; c++)
+      if (fs->present[c] && fs->cam[c].colour) detect(c);
+    return;
+  }
+  float need[MOCAP_MAX_CAMERAS];
+  for (int c = 0; c < n; c++) {
+    need[c] = -1.0f;
+    if (!fs->present[c] || !fs->cam[c].colour) continue;
+    const Cam &k = f->cam[c];
+    float age = k.last_face_frame < 0
+                    ? 1e6f
+                    : static_cast<float>(fs->frame - k.last_face_frame);
+    bool uncertain = false;
+    if (f->root_ok && f->calib.Known(c)) {
+      Vector3f v = f->calib.T(c).cast<float>() - f->root_pos;
+      v.y() = 0.0f;
+      float vn = v.norm();
+      if (vn > 1e-3f) uncertain = std::fabs(f->root_n.dot(v / vn)) < 0.707f;
+    }
+    // Ties (the first framesets) go round the rig.
+    need[c] = age * (uncertain ? 4.0f : 1.0f) +
+              0.01f * static_cast<float>((c + n - f->rotate_next) % n == 0);
+  }
+  // A camera never searched is searched now, budget or not (start-up, or
+  // a camera that joins): until then its decision has nothing to go on.
+  int spent = 0;
+  for (int c = 0; c < n; c++)
+    if (need[c] >= 0.0f && f->cam[c].last_face_frame < 0) spent += detect(c);
+  for (;;) {
+    int best = -1;
+    for (int c = 0; c < n; c++)
+      if (need[c] >= 0.0f && !searched[c] && (best < 0 || need[c] > need[best]))
+        best = c;
+    // Start a camera only if its worst case (3 runs) fits the budget.
+    if (best < 0 || spent + 3 > f->cfg.face_budget) break;
+    spent += detect(best);
+    f->rotate_next = (best + 1) % n;
   }
 }
 
@@ -658,14 +705,14 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   for (int c = 0; c < n; c++) {
     if (posed[c])
       has_fwd[c] = SkeletonForward(lay, f->cam[c].world, fs->cam[c].skel, &fwd[c]);
-    if (fs->present[c] && e[c].value < 0) need_cross = true;
+    if (fs->present[c] && e[c].value == -1) need_cross = true;
   }
   Vector3f agreed = f->fwd;
   if (need_cross) {
     CrossViewFront(fwd, has_fwd, n, f->fwd_ok ? &f->fwd : nullptr, xfront,
                    &agreed);
     for (int c = 0; c < n; c++)
-      if (fs->present[c] && e[c].value < 0 && has_fwd[c]) e[c].value = xfront[c];
+      if (fs->present[c] && e[c].value == -1 && has_fwd[c]) e[c].value = xfront[c];
   }
   for (int c = 0; c < n; c++) {
     if (!fs->present[c]) continue;
@@ -712,11 +759,30 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   }
   clk->Lap(&tm, FUSION_STAGE_CALIB);
 
-  // If the face test found nobody, fall back on cross-view consistency for
-  // this frameset rather than publish nothing (front tracks untouched).
+  // If the face test found nobody, fall back for this frameset (front
+  // tracks untouched): on the cameras the previous frame's root normal
+  // faces within 45 deg ("it is unlikely that the actor was rotated by 90
+  // degrees in a single frame"). Cross-view consistency only when there is
+  // no face evidence at all (no colour, no hints): measured on the turn
+  // scenario, it picks two mirrored cameras when the one faced camera drops
+  // a frame, and a wrong unified frame then misleads the root normal. With
+  // face evidence and no camera left, the frameset publishes no joints.
+  bool face_evidence = false;
+  for (int c = 0; c < n; c++)
+    if (fs->present[c] && ev[c].value != -1) face_evidence = true;
   int nfront = 0;
   for (int c = 0; c < n; c++) nfront += front[c] && posed[c];
-  if (nfront == 0) {
+  if (nfront == 0 && f->root_ok) {
+    for (int c = 0; c < n; c++) {
+      if (!posed[c]) continue;
+      Vector3f v = f->calib.T(c).cast<float>() - f->root_pos;
+      v.y() = 0.0f;
+      float vn = v.norm();
+      front[c] = vn > 1e-3f && f->root_n.dot(v / vn) > f->fp.enter_cos;
+      nfront += front[c];
+    }
+  }
+  if (nfront == 0 && !face_evidence) {
     for (int c = 0; c < n; c++)
       if (posed[c])
         has_fwd[c] = SkeletonForward(lay, f->cam[c].world, fs->cam[c].skel,
@@ -788,6 +854,32 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
     std::memset(&out->joint[j], 0, sizeof(out->joint[j]));
     out->joint[j].camera = -1;
   }
+  // Beyond the paper: a joint the Kinect only INFERRED ("calculated from
+  // other joints", R = 0.5) is an estimate that drifts; where its parent is
+  // TRACKED (or an INFERRED joint so placed) it is moved along the bone to
+  // the ideal length (the B term's lengths), keeping the direction the
+  // camera reported. Bones in the
+  // layout's table run from the root outward, so a parent is final before
+  // its children. MPJPE (ground truth) is the independent check of this
+  // step; docs/fusion.md has the figures with and without it.
+  if (f->cfg.inferred_bones && f->ideal_known) {
+    // anchored[j]: j is TRACKED, or INFERRED and already put at its length
+    // from an anchored parent (a chain of inferred joints follows it).
+    uint8_t anchored[SKELETON_MAX_JOINTS] = {};
+    for (int j = 0; j < nj; j++) anchored[j] = out->joint[j].state == JOINT_TRACKED;
+    for (int b = 0; b < lay->nbones; b++) {
+      unified_joint &pj = out->joint[lay->bones[b].parent];
+      unified_joint &cj = out->joint[lay->bones[b].child];
+      if (!anchored[lay->bones[b].parent] || cj.state != JOINT_INFERRED) continue;
+      anchored[lay->bones[b].child] = 1;
+      Vector3f pp(pj.pos[0], pj.pos[1], pj.pos[2]);
+      Vector3f d = Vector3f(cj.pos[0], cj.pos[1], cj.pos[2]) - pp;
+      float len = d.norm();
+      if (!(len > 1e-3f)) continue;
+      Vector3f q = pp + d * (f->ideal[b] / len);
+      for (int k = 0; k < 3; k++) cj.pos[k] = q[k];
+    }
+  }
 
   // The body's facing for the next frameset's front decision: the root
   // joint's normal in the unified cloud, checked against (and, failing a
@@ -804,8 +896,12 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   bool sf_ok = SkeletonForward(lay, uw, us, &sf);
   const int root = lay->root;
   bool have_root = out->joint[root].camera >= 0;
-  f->root_ok = false;
+  // Without a root joint this frameset the last root normal stands in, for
+  // a few framesets (a dropped frame of the only front camera).
+  if (!have_root && f->root_ok && ++f->root_age > 3) f->root_ok = false;
   if (have_root) {
+    f->root_ok = false;
+    f->root_age = 0;
     f->root_pos = uw[root];
     NormalFit fit;
     if (f->cfg.normals && nviews > 0 &&

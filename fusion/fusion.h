@@ -62,12 +62,16 @@ struct fusion_config {
 	float smoothing;	/* temporal filter strength 0..1, 0 = off */
 	/* Added by the fusion issue (defaults from fusion_config_default). */
 	float normal_radius_m;	/* neighbourhood ball of the plane fit */
-	int face_rotate;	/* 1: detect on one camera per frameset in turn */
+	int face_rotate;	/* 1: a cascade budget per frameset, cameras
+				   in order of need; 0: every camera */
 	float blend_margin;	/* score margin of cameras blended */
 	float calib_min_score;	/* Eq. 1 score a joint needs for calibration */
 	int timing;		/* 1: time each stage (fusion_last_timing) */
 	float face_keep_deg;	/* bridge a face gap while the root normal is
 				   within this angle of the camera */
+	int face_budget;	/* face_rotate: cascade runs per frameset */
+	int inferred_bones;	/* 1: INFERRED joints with a TRACKED parent
+				   are put at the ideal bone length */
 };
 
 /* Fill *c with the paper's defaults for `ncameras` and `layout`. */

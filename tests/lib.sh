@@ -20,3 +20,8 @@ for d in ../shared/bad-inputs ../../shared/bad-inputs /work/shared/bad-inputs; d
 	[ -d "$d" ] && { SHARED_BAD=$(cd "$d" && pwd); break; }
 done
 SHARED_BAD=${SHARED_BAD:-/nonexistent}
+# LCM's own tools from Debian (liblcm-bin), the release we link against:
+# pip's lcm puts wrappers of the same names earlier on PATH, and those pass
+# no signal on to the program they start.
+LCM_LOGGER=/usr/bin/lcm-logger
+LCM_LOGPLAYER=/usr/bin/lcm-logplayer

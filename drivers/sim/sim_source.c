@@ -74,6 +74,22 @@ static int src_open(void **impl, const char *arg,
 	}
 	p->realtime = opt ? opt->realtime : 0;
 	p->t0_mono = mono_us();
+	/*
+	 * A start_utime still ahead (or under a second behind) is a common
+	 * start instant: frame n is due when the wall clock reads start_utime
+	 * + n periods, so rigs split over several processes (capture nodes)
+	 * emit in lockstep, like a genlocked studio.
+	 */
+	if (o.start_utime) {
+		struct timespec ts;
+		int64_t ahead;
+
+		clock_gettime(CLOCK_REALTIME, &ts);
+		ahead = o.start_utime - ((int64_t)ts.tv_sec * 1000000 +
+					 ts.tv_nsec / 1000);
+		if (ahead > -1000000)
+			p->t0_mono += ahead;
+	}
 	*impl = p;
 	return 0;
 }

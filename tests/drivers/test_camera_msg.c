@@ -153,6 +153,49 @@ int main(void)
 	CHECK(camera_msg_encode(&f, 0, buf, sizeof(buf)) == -EINVAL,
 	      "encode refuses camera 9");
 
+	/* Depth patches: the bounded depth summary of a capture node. */
+	{
+		static uint8_t scratch[CAMERA_MSG_SCRATCH];
+		int r = CAMERA_MSG_PATCH_RADIUS, inside = 1, outside = 1;
+
+		make_frame(&f, &rng);
+		for (int j = 0; j < 20; j++) {	/* joints in front, in view */
+			f.skel.joint[j].pos[0] = 0.02f * (float)(j - 10);
+			f.skel.joint[j].pos[1] = 0.03f * (float)(j % 5 - 2);
+			f.skel.joint[j].pos[2] = 2.0f;
+			f.skel.joint[j].state = JOINT_TRACKED;
+		}
+		len = camera_msg_encode_packed(&f, CAMERA_MSG_PATCHES, scratch,
+					       sizeof(scratch), buf,
+					       sizeof(buf));
+		CHECK(len > 0 && len < 16000, "skeleton + 25 patches of "
+		      "15x15: %d bytes (raw depth alone: %d)", len, W * H * 2);
+		rc = decode(buf, (size_t)len, why, sizeof(why));
+		CHECK(rc == 0 && out.f.depth && !out.f.colour,
+		      "a frame with patches decodes to a depth image (%s)",
+		      rc ? why : "ok");
+		for (int v = 0; rc == 0 && v < H; v++) {
+			for (int u = 0; u < W; u++) {
+				int near = 0;
+				for (int j = 0; j < 20 && !near; j++) {
+					float fu = -1e9f, fv = -1e9f;
+					camera_project(&f.k, f.skel.joint[j].pos,
+						       &fu, &fv);
+					near = abs(u - (int)lrintf(fu)) <= r &&
+					       abs(v - (int)lrintf(fv)) <= r;
+				}
+				uint16_t d = out.f.depth[v * W + u];
+				if (near && d != depth[v * W + u])
+					inside = 0;
+				if (!near && d != 0)
+					outside = 0;
+			}
+		}
+		CHECK(inside, "inside every joint's 15x15 window the depth is "
+		      "the sensor's");
+		CHECK(outside, "outside them it is 0 (no reading)");
+	}
+
 	/* Unified skeleton: encode, generated decode, validated decode. */
 	struct unified_skeleton u;
 	memset(&u, 0, sizeof(u));

@@ -27,6 +27,8 @@ struct ScenarioResult {
 // opts: extra "key=value" pairs for the simulator, separated by spaces;
 // fopts: same for [fusion]. given_poses: 1 = all true extrinsics, 0 = only
 // the reference camera's (self-calibration).
+// width: 320 (x240) or 640 (x480; the real face detector needs it: at
+// 320x240 a face at 2.5 m is 14 px, below the cascades' 20-24 px windows).
 // face_hints: 1 = stand in for a working face detector at the capture node:
 // each frame's face hint is FRONTAL when the sim's truth says the actor
 // faces the camera within 75 degrees, with 10 % seeded misses (the paper's
@@ -35,15 +37,16 @@ static inline bool RunScenario(const char *scenario, int ncams, int frames,
                                uint64_t seed, const char *opts,
                                const char *fopts, int given_poses,
                                mocap::Evaluator *ev, ScenarioResult *res,
-                               fusion **keep = nullptr, int face_hints = 0) {
+                               fusion **keep = nullptr, int face_hints = 0,
+                               int width = 320) {
   uint64_t miss_rng = seed * 2654435761u + 1;
   sim_options so;
   sim_options_default(&so);
   char why[256];
   std::snprintf(so.scenario, sizeof(so.scenario), "%s", scenario);
   so.ncameras = ncams;
-  so.width = 320;
-  so.height = 240;
+  so.width = width;
+  so.height = width * 3 / 4;
   so.frames = frames;
   so.seed = seed;
   const char *build = std::getenv("BUILD");
@@ -92,9 +95,13 @@ static inline bool RunScenario(const char *scenario, int ncams, int frames,
     if (given_poses || c == fc.reference_camera)
       fusion_set_extrinsics(fu, c, &truth_pose[c]);
   mocap::Cloud cloud;
-  cloud.Init(static_cast<size_t>(ncams) * 320 * 240);
+  // The evaluation's cloud samples every cstride-th pixel: about 77 k
+  // points per camera whatever the resolution.
+  const int cstride = width >= 640 ? 2 : 1;
+  cloud.Init(static_cast<size_t>(ncams) * so.width * so.height);
   mocap::EvalOptions eo;
   eo.cloud_stride = 2;
+  if (std::getenv("XPCT")) eo.size_pct = std::atof(std::getenv("XPCT"));
   bool first = true;
   res->ncams = ncams;
   for (int i = 0; i < frames; i++) {
@@ -142,6 +149,9 @@ static inline bool RunScenario(const char *scenario, int ncams, int frames,
         f.cam[c] = fs->cam[c].skel;
         for (int j = 0; j < 20; j++)
           pose_apply(&truth_pose[c], fs->cam[c].skel.joint[j].pos, f.cam[c].joint[j].pos);
+      }
+      // The paper's unified cloud: the front cameras' depth in the world.
+      if (fs->present[c] && r.front && fs->cam[c].depth) {
         mocap::DepthView &v = views[nv++];
         v.f = &fs->cam[c];
         for (int a = 0; a < 3; a++) {
@@ -153,10 +163,17 @@ static inline bool RunScenario(const char *scenario, int ncams, int frames,
       }
     }
     for (int j = 0; j < 20; j++) res->uni_missing += u.joint[j].camera < 0;
-    const float *root = truth.joint[V1_HIP_CENTER].pos;
-    cloud.Build(views, nv, 1, 0.05f, root[0], root[2], 0.9f);
-    f.cloud = cloud.xyz();
-    f.npoints = static_cast<int>(cloud.size());
+    // The actor's points: above a floor cut (5 cm over the world's floor
+    // plane, y = 0) and within 1 m of the unified root's vertical axis (the
+    // room's walls and furniture left out); no truth involved.
+    f.cloud = nullptr;
+    f.npoints = 0;
+    if (u.joint[V1_HIP_CENTER].camera >= 0 && nv > 0) {
+      const float *root = u.joint[V1_HIP_CENTER].pos;
+      cloud.Build(views, nv, cstride, 0.05f, root[0], root[2], 1.0f);
+      f.cloud = cloud.xyz();
+      f.npoints = static_cast<int>(cloud.size());
+    }
     ev->Add(f);
     res->frames++;
   }

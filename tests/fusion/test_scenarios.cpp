@@ -9,24 +9,28 @@
 //  - back-facing cameras (the sim's mirrored skeletons) judged back in
 //    >= 98 % of their frames;
 //  - self-calibration from skeletons within 3 cm and 2 deg of the truth.
-// Images are 320x240 and colour is off: the face evidence comes as the
-// frames' face hints (scenario.h: the truth's facing with 10 % seeded
-// misses), because the real cascades do not find the simulator's rendered
-// face yet (see docs/fusion.md); the detector has its own test on a real
-// photograph. Bridging, the root-normal checks and everything after them
-// run as in production.
+// Every scenario runs the REAL face test end to end: the simulator renders
+// 640x480 colour with the real photograph on the head, fusion runs the
+// opencv-data Haar cascades in a head ROI (face_detection = 1, the default
+// cascade budget of 4 runs per frameset), and the decisions, bridging and
+// root-normal checks are production's. 640x480 because at 320x240 a face at
+// 2.5 m is 14 px, below the cascades' windows. face_gap_max = 30: the sim's
+// face is a flat photograph, which the profile cascade cannot find past
+// about 40 deg of yaw (docs/fusion.md), so gaps are longer than a real
+// profile's would be; the root normal still ends a gap at 70 deg.
 #include <cmath>
 
 #include "tests/fusion/scenario.h"
 #include "tests/harness.h"
 
-static const char *kFusion = "face_detection=0 blend=1 hysteresis=0.3 smoothing=0.3";
+static const char *kFusion =
+    "face_detection=1 face_gap_max=30 blend=1 hysteresis=0.3 smoothing=0.3";
 
 static void CheckScenario(const char *name, int ncams, uint64_t seed) {
   mocap::Evaluator ev;
   ScenarioResult r;
-  bool ok = RunScenario(name, ncams, 600, seed, "render_colour=0", kFusion, 1,
-                        &ev, &r, nullptr, 1);
+  bool ok = RunScenario(name, ncams, 600, seed, "render_colour=1", kFusion, 1,
+                        &ev, &r, nullptr, 0, 640);
   CHECK(ok, "%s: 600 framesets through sim and fusion (%s)", name, r.err);
   if (!ok) return;
   ev.Report(stdout);
@@ -97,6 +101,10 @@ static void CheckSelfCalibration(const char *name, int ncams, uint64_t seed) {
   ScenarioResult r;
   fusion *fu = nullptr;
   // Only camera 0's pose is given; the others come from the skeletons.
+  // Stand-in face evidence here (scenario.h: the truth's facing with 10 %
+  // seeded misses, labelled as such), at 320x240 without colour: what is
+  // tested is the calibration from skeletons, and the real detector's runs
+  // above already cover the face test.
   bool ok = RunScenario(name, ncams, 600, seed, "render_colour=0",
                         "face_detection=0 calibration=static", 0, &ev, &r, &fu, 1);
   CHECK(ok && fu, "%s self-calibration run (%s)", name, r.err);

@@ -49,7 +49,7 @@ check "the take holds ~1.7 s of unified skeletons ($(val "$s" count_MOCAP_SKELET
 check "its frames are contiguous" [ "$(val "$s" frames_contiguous)" -eq 1 ]
 check "it holds camera frames of all 4 cameras" [ "$(val "$s" cameras)" -eq 4 ]
 check "it holds ground truth" [ "$(val "$s" count_MOCAP_TRUTH)" -ge 30 ]
-check "lcm-logplayer reads the take" bash -c "timeout 10 lcm-logplayer --lcm-url='udpm://239.255.76.67:7668?ttl=0' -s 100 '$take' >/dev/null 2>&1"
+check "lcm-logplayer reads the take" bash -c "timeout 10 $LCM_LOGPLAYER --lcm-url='udpm://239.255.76.67:7668?ttl=0' -s 100 '$take' >/dev/null 2>&1"
 
 # mocapctl: take start / take stop over LCM.
 out=$("$BIN/mocapctl" --lcm-url "$URL" take start 2>&1); rc=$?

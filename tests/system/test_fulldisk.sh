@@ -36,7 +36,7 @@ kill -TERM "$pid"; wait "$pid"; rc=$?
 check "the take ended on the full disk, logged: $(grep -m1 'take ended:' "$tmp/d.log")" \
 	grep -q 'take 1: take ended: .*No space left on device' "$tmp/d.log"
 check "status reports the take ended on an error" \
-	bash -c '[[ "$0" == *"ended on error"* || "$0" == *"take_state 2"* || "$0" == *"state 2"* ]]' "$status"
+	bash -c '[[ "$0" == *"take:       ended on error"* ]]' "$status"
 echo "$status" | sed 's/^/# /' | head -20
 check "the stream went on after the disk filled" bash -c '[[ "$0" == *received=[1-9]* ]]' "$watch"
 check "mocapd still stopped cleanly (exit $rc)" [ "$rc" -eq 0 ]

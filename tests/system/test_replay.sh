@@ -10,17 +10,13 @@ fi
 URL=$LCM_TEST_URL
 tmp=$(mktemp -d)
 printf '[mocapd]\npublish_camera = yes\ncamera_images = yes\n[sim]\nwidth = 160\nheight = 120\n' >"$tmp/rec.conf"
-lcm-logger -q -f --lcm-url="$URL" "$tmp/take.lcmlog" &
+"$LCM_LOGGER" -q -f --lcm-url="$URL" "$tmp/take.lcmlog" &
 logger=$!
 sleep 0.5
 "$BIN/mocapd" --foreground --config "$tmp/rec.conf" --lcm-url "$URL" --duration 3 2>"$tmp/rec.log"
 rc=$?
 sleep 0.5
-# lcm-logger 1.3.1 can hang in its exit path after SIGINT; SIGTERM ends it
-# at once. Give it 3 s all the same, then SIGKILL.
-kill -TERM "$logger"
-for _ in $(seq 30); do kill -0 "$logger" 2>/dev/null || break; sleep 0.1; done
-kill -9 "$logger" 2>/dev/null; wait "$logger" 2>/dev/null
+kill -INT "$logger"; wait "$logger"
 check "mocapd ran 3 s while lcm-logger recorded (exit $rc)" [ "$rc" -eq 0 ]
 ncam=$(python3 - "$tmp/take.lcmlog" <<'PY' 2>/dev/null || echo 0
 import struct, sys

@@ -1,0 +1,60 @@
+#!/bin/bash
+# test_eval.sh - mocap-eval on logs written by mocap-sim: a 640x480 walk with
+# images (fusion is re-run over the camera frames with the real face test)
+# and a skeleton-only log. The report's key figures must be there, the
+# files must be written, and on the images log the unified MPJPE must be
+# below every camera's (all frames), with no left/right swap.
+set -u
+cd "$(dirname "$0")/../.."
+. tests/lib.sh
+BUILD=${BUILD:-build}
+export BUILD
+BIN=$BUILD/bin
+tmp=$(mktemp -d /tmp/mocap-eval.XXXXXX)
+trap 'rm -rf "$tmp"' EXIT
+
+check "mocap-sim writes a 640x480 log with images" \
+	"$BIN/mocap-sim" --frames 90 --images -o "$tmp/walk.lcmlog"
+"$BIN/mocap-eval" --progress --out "$tmp/out" "$tmp/walk.lcmlog" \
+	>"$tmp/report.txt" 2>"$tmp/stderr.txt"
+rc=$?
+check "mocap-eval exits 0 ($(tail -n 1 "$tmp/stderr.txt"))" [ "$rc" -eq 0 ]
+check "it re-ran fusion (no MOCAP_SKELETON in the log)" \
+	grep -q "running fusion over the camera frames" "$tmp/stderr.txt"
+check "a progress bar on stderr" grep -q "100% (90/90 framesets)" "$tmp/stderr.txt"
+for key in "Bone-length variation (Table 1 style)" "left upper arm" \
+	"Mean absolute bone-length deviation" "mean xi_t (unified)" \
+	"MPJPE, m" "left/right swapped" "Front/back judgement"; do
+	check "report has '$key'" grep -q "$key" "$tmp/report.txt"
+done
+for f in report.txt bones.csv xi.csv mpjpe.csv front.csv bones.png; do
+	check "$f written" test -s "$tmp/out/$f"
+done
+check "bones.png is a PNG" sh -c "head -c 8 '$tmp/out/bones.png' | od -An -c | grep -q 'P   N   G'"
+check "xi.csv has a row per frame" [ "$(grep -c '^[0-9]' "$tmp/out/xi.csv")" -ge 80 ]
+# MPJPE lines: "  camN  all / front" and "  unified  all / front".
+uni=$(awk '$1 == "unified" && $3 == "/" {print $2}' "$tmp/report.txt")
+check "unified MPJPE reported ($uni)" [ -n "$uni" ]
+while read -r name all _; do
+	check "unified MPJPE $uni m below $name's $all m" \
+		awk -v u="$uni" -v c="$all" 'BEGIN { exit !(u + 0 < c + 0) }'
+done < <(awk '$1 ~ /^cam[0-9]$/ && $3 == "/" {print $1, $2}' "$tmp/report.txt")
+check "no unified frame with left/right swapped" \
+	grep -q "left/right swapped: 0 of" "$tmp/report.txt"
+check "back-facing cameras judged back (100 % on this log)" \
+	sh -c "! grep -E 'back [0-9]+/[0-9]+ \(([0-9]|[1-8][0-9]|9[0-7])\.' '$tmp/report.txt'"
+
+# A skeleton-only log: no depth, no colour (cross-view front decision).
+check "mocap-sim writes a skeleton-only log" \
+	"$BIN/mocap-sim" --frames 60 -o "$tmp/skel.lcmlog"
+check "mocap-eval reads it" sh -c "'$BIN/mocap-eval' '$tmp/skel.lcmlog' >'$tmp/r2.txt' 2>/dev/null"
+check "its report has the MPJPE table" grep -q "unified" "$tmp/r2.txt"
+# Bad input: a clear error naming the file, exit 1, no crash.
+head -c 1000 "$tmp/walk.lcmlog" >"$tmp/cut.lcmlog"
+"$BIN/mocap-eval" "$tmp/cut.lcmlog" >/dev/null 2>"$tmp/e.txt"
+rc=$?
+check "a truncated log: exit 1 with the file named (rc $rc)" \
+	sh -c "[ $rc -eq 1 ] && grep -q cut.lcmlog '$tmp/e.txt'"
+"$BIN/mocap-eval" --fusion nonsense "$tmp/skel.lcmlog" >/dev/null 2>&1
+check "bad usage exits 2" [ $? -eq 2 ]
+done_testing
