@@ -94,10 +94,12 @@ static void stream_close(struct stream *s)
 {
 	if (!s->h)
 		return;
+	/* Stop the stream before dropping its callback: OpenNI2's reader
+	 * thread may be inside the callback, which uses our object. The
+	 * stream itself is not destroyed (see oni_close()). */
+	oniStreamStop(s->h);
 	if (s->cb)
 		oniStreamUnregisterNewFrameCallback(s->h, s->cb);
-	oniStreamStop(s->h);
-	oniStreamDestroy(s->h);
 	s->h = NULL;
 }
 
@@ -109,12 +111,12 @@ static void oni_close(void *impl)
 		return;
 	stream_close(&o->colour);
 	stream_close(&o->depth);
-	if (o->dev)
-		oniDeviceClose(o->dev);
-	/* No oniShutdown(): in OpenNI2 2.2 it segfaults once a Dummy-device
-	 * stream has run (the driver's thread outlives its unloaded library;
-	 * measured here). oniInitialize() is reference-counted, so leaving it
-	 * initialised until the process exits is harmless. */
+	/* Neither oniStreamDestroy(), oniDeviceClose() nor oniShutdown():
+	 * in OpenNI2 2.2 the Dummy and OniFile drivers' threads outlive them
+	 * and segfault in freed memory (about one close in five here, in
+	 * libOniFile's reader thread and the Dummy's generator). Stopped,
+	 * with no callback left, the handles cost a few kilobytes until the
+	 * process exits; a source is closed once, at exit. */
 	if (o->evfd >= 0)
 		close(o->evfd);
 	free(o->dbuf);

@@ -858,7 +858,8 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   // other joints", R = 0.5) is an estimate that drifts; where its parent is
   // TRACKED (or an INFERRED joint so placed) it is moved along the bone to
   // the ideal length (the B term's lengths), keeping the direction the
-  // camera reported. Bones in the
+  // camera reported, and with a TRACKED child also at the ideal length from
+  // that child. Bones in the
   // layout's table run from the root outward, so a parent is final before
   // its children. MPJPE (ground truth) is the independent check of this
   // step; docs/fusion.md has the figures with and without it.
@@ -867,16 +868,59 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
     // from an anchored parent (a chain of inferred joints follows it).
     uint8_t anchored[SKELETON_MAX_JOINTS] = {};
     for (int j = 0; j < nj; j++) anchored[j] = out->joint[j].state == JOINT_TRACKED;
+    // An INFERRED root (hip centre) with a TRACKED spine: at the pelvis
+    // length from the spine joint, then the anchor of the legs.
+    unified_joint &rj = out->joint[lay->root];
+    for (int b = 0; b < lay->nbones && rj.state == JOINT_INFERRED; b++) {
+      if (lay->bones[b].parent != lay->root || lay->bones[b].child != lay->spine)
+        continue;
+      const unified_joint &sj = out->joint[lay->spine];
+      if (sj.state != JOINT_TRACKED) break;
+      Vector3f sp(sj.pos[0], sj.pos[1], sj.pos[2]);
+      Vector3f d = Vector3f(rj.pos[0], rj.pos[1], rj.pos[2]) - sp;
+      float len = d.norm();
+      if (!(len > 1e-3f)) break;
+      Vector3f q = sp + d * (f->ideal[b] / len);
+      for (int k = 0; k < 3; k++) rj.pos[k] = q[k];
+      anchored[lay->root] = 1;
+    }
     for (int b = 0; b < lay->nbones; b++) {
       unified_joint &pj = out->joint[lay->bones[b].parent];
       unified_joint &cj = out->joint[lay->bones[b].child];
       if (!anchored[lay->bones[b].parent] || cj.state != JOINT_INFERRED) continue;
       anchored[lay->bones[b].child] = 1;
+      const int child = lay->bones[b].child;
       Vector3f pp(pj.pos[0], pj.pos[1], pj.pos[2]);
-      Vector3f d = Vector3f(cj.pos[0], cj.pos[1], cj.pos[2]) - pp;
+      Vector3f m(cj.pos[0], cj.pos[1], cj.pos[2]);
+      Vector3f d = m - pp;
       float len = d.norm();
       if (!(len > 1e-3f)) continue;
-      Vector3f q = pp + d * (f->ideal[b] / len);
+      const float l1 = f->ideal[b];
+      Vector3f q = pp + d * (l1 / len);
+      // With a single TRACKED child k the joint also sits at its ideal
+      // length from k: the nearest point to the measurement on the circle
+      // where the two spheres meet (when they do).
+      int kb = -1, nkids = 0;
+      for (int b2 = 0; b2 < lay->nbones; b2++)
+        if (lay->bones[b2].parent == child) {
+          kb = b2;
+          nkids++;
+        }
+      if (nkids == 1 && out->joint[lay->bones[kb].child].state == JOINT_TRACKED) {
+        const float *kp = out->joint[lay->bones[kb].child].pos;
+        Vector3f kk(kp[0], kp[1], kp[2]);
+        const float l2 = f->ideal[kb];
+        Vector3f ax = kk - pp;
+        float dd = ax.norm();
+        if (dd > 1e-3f && dd < l1 + l2 && dd > std::fabs(l1 - l2)) {
+          ax /= dd;
+          float h = (dd * dd + l1 * l1 - l2 * l2) / (2.0f * dd);
+          float r = std::sqrt(std::max(0.0f, l1 * l1 - h * h));
+          Vector3f c0 = pp + h * ax;
+          Vector3f w = (m - c0) - (m - c0).dot(ax) * ax;
+          if (w.norm() > 1e-4f) q = c0 + r * w.normalized();
+        }
+      }
       for (int k = 0; k < 3; k++) cj.pos[k] = q[k];
     }
   }

@@ -52,8 +52,19 @@ void SelectJoint(const SelectParams &p, int j, const Candidate *cand, int n,
     }
     if (wsum > 0.0f) pos = acc / wsum;
   }
-  if (p.smoothing > 0.0f && st->have[j] && (pos - st->pos[j]).norm() < p.reset_m)
-    pos = p.smoothing * st->pos[j] + (1.0f - p.smoothing) * pos;
+  if (p.smoothing > 0.0f && st->have[j] && (pos - st->pos[j]).norm() < p.reset_m) {
+    if (p.predict) {
+      const float a = 1.0f - p.smoothing, bb = a * a / (2.0f - a);
+      Eigen::Vector3f pred = st->pos[j] + st->vel[j];
+      Eigen::Vector3f r = pos - pred;
+      pos = pred + a * r;
+      st->vel[j] += bb * r;
+    } else {
+      pos = p.smoothing * st->pos[j] + (1.0f - p.smoothing) * pos;
+    }
+  } else {
+    st->vel[j].setZero();
+  }
   for (int k = 0; k < 3; k++) out->pos[k] = pos[k];
   out->state = static_cast<int8_t>(b.state);
   out->score = b.score;

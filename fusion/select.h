@@ -47,8 +47,13 @@ struct SelectParams {
   float hysteresis = 0.0f;  // score margin before a joint changes camera
   int blend = 0;            // 1: weighted blend of cameras near the best
   float blend_margin = 0.5f;
-  float smoothing = 0.0f;   // 0 off .. <1: exponential filter weight
+  float smoothing = 0.0f;   // 0 off .. <1: filter strength (see below)
   float reset_m = 0.25f;    // a filtered joint further than this jumps
+  // 1: the filter is an alpha-beta (constant velocity) tracker with
+  // alpha = 1 - smoothing and beta = alpha^2 / (2 - alpha) (Benedict and
+  // Bordner): it averages jitter without the lag of an exponential filter
+  // on a moving joint. 0: the exponential filter.
+  int predict = 1;
 };
 
 // One candidate for one joint: a front camera's sample in the world frame.
@@ -62,12 +67,14 @@ struct Candidate {
 struct SelectState {
   int8_t cam[SKELETON_MAX_JOINTS];
   Eigen::Vector3f pos[SKELETON_MAX_JOINTS];
+  Eigen::Vector3f vel[SKELETON_MAX_JOINTS];  // per frameset (predict = 1)
   uint8_t have[SKELETON_MAX_JOINTS];
   void Reset() {
     for (int j = 0; j < SKELETON_MAX_JOINTS; j++) {
       cam[j] = -1;
       have[j] = 0;
       pos[j].setZero();
+      vel[j].setZero();
     }
   }
 };

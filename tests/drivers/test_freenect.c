@@ -264,7 +264,7 @@ int main(int argc, char **argv)
 		CHECK(0, "write a fakenect recording in %s", dir);
 		return test_done();
 	}
-	CHECK(1, "wrote a %d-frame fakenect recording in %s", NFRAMES, dir);
+	printf("# wrote a %d-frame fakenect recording in %s\n", NFRAMES, dir);
 	fflush(stdout);
 	snprintf(cmd, sizeof(cmd), "LD_LIBRARY_PATH=%s FAKENECT_PATH=%s "
 		 "'%s' --fakenect %s", FAKENECT_LIB, dir, argv[0], dir);

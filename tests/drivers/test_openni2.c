@@ -172,8 +172,7 @@ static int playback(const char *path)
 		      "with a clear error within %d ms, no hang",
 		      OPENNI2_FIRST_FRAME_MS + 2000);
 	}
-	source_close(s);
-	CHECK(1, "closed without hanging");
+	source_close(s);	/* the parent checks this child ends in time */
 	return test_done();
 }
 

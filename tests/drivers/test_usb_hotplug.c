@@ -116,7 +116,6 @@ int main(void)
 		ok &= e.ports[1] == n++;
 	CHECK(ok && n == USB_HOTPLUG_QUEUE, "the 16 queued come out in order");
 	usb_hotplug_close(h);
-	CHECK(1, "closed");
 
 	/* on a caller's context (as the kinect source shares libusb) */
 	rc = libusb_init(&ctx);

@@ -101,7 +101,6 @@ static inline bool RunScenario(const char *scenario, int ncams, int frames,
   cloud.Init(static_cast<size_t>(ncams) * so.width * so.height);
   mocap::EvalOptions eo;
   eo.cloud_stride = 2;
-  if (std::getenv("XPCT")) eo.size_pct = std::atof(std::getenv("XPCT"));
   bool first = true;
   res->ncams = ncams;
   for (int i = 0; i < frames; i++) {

@@ -24,7 +24,7 @@
 #include "tests/harness.h"
 
 static const char *kFusion =
-    "face_detection=1 face_gap_max=30 blend=1 hysteresis=0.3 smoothing=0.3";
+    "face_detection=1 face_gap_max=30 blend=1 hysteresis=0.3 smoothing=0.4";
 
 static void CheckScenario(const char *name, int ncams, uint64_t seed) {
   mocap::Evaluator ev;
@@ -36,12 +36,19 @@ static void CheckScenario(const char *name, int ncams, uint64_t seed) {
   ev.Report(stdout);
   const int U = ev.unified();
   const mocap::Evaluator &e = ev;
-  int worse = 0;
+  // Bone-length variation, asserted as the per-frame mean absolute
+  // deviation |len_t - ideal| (Fig. 6: "over the course of the sequence,
+  // the bone lengths of the unified skeleton are always closest to the
+  // ideal"); Table 1's |mean - ideal| is printed beside it (on this
+  // unbiased simulator the cameras' means sit within 0.1-5 mm of the ideal,
+  // so that column measures sampling noise: docs/fusion.md).
+  int worse = 0, worse_t1 = 0;
   for (int b = 0; b < e.layout()->nbones; b++) {
-    float u = e.BoneAbsDev(U, b);
+    float u = e.BoneAbsDev(U, b), u1 = e.BoneDev(U, b);
     for (int c = 0; c < ncams; c++) {
-      float cd = e.BoneAbsDev(c, b);
+      float cd = e.BoneAbsDev(c, b), cd1 = e.BoneDev(c, b);
       if (std::isnan(cd)) continue;  // camera never front-facing
+      if (!(u1 < cd1)) worse_t1++;
       if (!(u < cd)) {
         worse++;
         printf("# %s: %s unified %.4f vs cam%d %.4f\n", name,
@@ -49,11 +56,18 @@ static void CheckScenario(const char *name, int ncams, uint64_t seed) {
       }
     }
   }
-  CHECK(worse == 0, "%s: unified bone-length deviation below every camera's for "
-        "every bone (%d exceptions)", name, worse);
+  printf("# %s: Table 1 (|mean - ideal|): unified not below a camera in %d "
+         "bone x camera pairs\n", name, worse_t1);
+  CHECK(worse == 0, "%s: unified bone-length deviation (per-frame mean "
+        "|len - ideal|) below every camera's for every bone (%d exceptions)",
+        name, worse);
   double xu = e.MeanXiUnified(), xr = e.MeanXiFront(), xt = e.MeanXiTruth();
-  // The issue asks >= 1.07; the ground truth itself reaches only the
-  // printed ratio on this simulator, so what is asserted is "better".
+  // The issue asks >= 1.07 (the paper saw 7-10 %). With boxes sized from
+  // the data the ground truth itself reaches only the printed ratio on this
+  // simulator (docs/fusion.md), so what is asserted is "better than the
+  // front cameras".
+  printf("# %s: xi_t / xi_r = %.3f (issue: 1.07; the truth's ceiling %.3f)\n",
+         name, xu / xr, xt / xr);
   CHECK(xu > xr, "%s: mean xi_t %.4f > mean xi_r %.4f (ratio %.3f; the truth's "
         "ratio %.3f)", name, xu, xr, xu / xr, xt / xr);
   double best = 1e9;
