@@ -55,6 +55,8 @@ struct loop {
 	int64_t lat[LAT_RING];
 	int nlat, lat_head;
 	int64_t last_frames[MOCAP_MAX_CAMERAS];	/* for fps */
+	int64_t last_status_mono;
+	int cam_state[MOCAP_MAX_CAMERAS];	/* as last published */
 	/* status strings live here: status_t points into them */
 	char cam_error[MOCAP_MAX_CAMERAS][128];
 	char message[128];
@@ -486,6 +488,50 @@ static void publish_calibration(struct loop *l, int64_t now_real)
 	lcm_out_calibration(l->out, m);
 }
 
+/*
+ * 0 absent (never seen), 1 streaming, 2 lost: nothing for 2.5 frame
+ * periods, so a camera that stops is marked lost within 3 frames.
+ */
+static int camera_state(const struct loop *l,
+			const struct sync_camera_stats *st, int64_t now_mono)
+{
+	if (!st->last_mono)
+		return 0;
+	if (!l->ended && now_mono - st->last_mono > 5 * l->period_us / 2)
+		return 2;
+	return 1;
+}
+
+static void publish_status(struct loop *l, int64_t now_mono);
+
+/*
+ * A camera lost or back is news: log it and publish status now rather
+ * than at the next 1 Hz tick.
+ */
+static void watch_cameras(struct loop *l, int64_t now_mono)
+{
+	int changed = 0;
+
+	for (int c = 0; c < l->ncameras; c++) {
+		struct sync_camera_stats st;
+		int state;
+
+		sync_camera_stats(l->sync, c, &st);
+		state = camera_state(l, &st, now_mono);
+		if (state == l->cam_state[c])
+			continue;
+		if (state == 2)
+			log_warnx("camera %d lost: nothing for %lld ms", c,
+				  (long long)(now_mono - st.last_mono) / 1000);
+		else if (l->cam_state[c] == 2)
+			log_info("camera %d back", c);
+		l->cam_state[c] = state;
+		changed = 1;
+	}
+	if (changed)
+		publish_status(l, now_mono);
+}
+
 static void publish_status(struct loop *l, int64_t now_mono)
 {
 	mocap_status_t *s = &l->status;
@@ -511,19 +557,16 @@ static void publish_status(struct loop *l, int64_t now_mono)
 							 : 0;
 		snprintf(l->cam_error[c], sizeof(l->cam_error[c]), "%s",
 			 l->cst.error);
-		cs->fps = (float)(st.frames - l->last_frames[c]);
+		cs->fps = l->last_status_mono && now_mono > l->last_status_mono
+				  ? (float)((double)(st.frames - l->last_frames[c]) *
+					    1e6 / (double)(now_mono -
+							   l->last_status_mono))
+				  : 0.0f;
 		l->last_frames[c] = st.frames;
 		cs->frames = st.frames;
 		cs->dropped = st.late + st.overflow + st.missing +
 			      l->cst.dropped;
-		/* lost: nothing for 3 frame periods */
-		if (!st.last_mono)
-			cs->state = 0;
-		else if (now_mono - st.last_mono > 3 * l->period_us &&
-			 !l->ended)
-			cs->state = 2;
-		else
-			cs->state = 1;
+		cs->state = (int8_t)camera_state(l, &st, now_mono);
 		streaming += cs->state == 1;
 	}
 	s->take_state = 0;
@@ -542,6 +585,7 @@ static void publish_status(struct loop *l, int64_t now_mono)
 		   statvfs(l->conf.record_dir, &vfs) == 0) {
 		s->disk_free_bytes = (int64_t)vfs.f_bavail * (int64_t)vfs.f_frsize;
 	}
+	l->last_status_mono = now_mono;
 	snprintf(l->message, sizeof(l->message), "streaming %d of %d cameras",
 		 streaming, l->ncameras);
 	lcm_out_status(l->out, s);
@@ -654,6 +698,7 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 		triggers(l);
 		take_check(l);
 		now = mono_us();
+		watch_cameras(l, now);
 		if (l->stats.published && !l->ready_sent) {
 			notify_ready(l->notify, "streaming");
 			l->ready_sent = 1;

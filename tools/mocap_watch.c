@@ -6,7 +6,8 @@
  *        [--channel NAME]
  * Prints a summary at the end; with --summary a machine-readable line
  *   summary received=N rate_hz=R frame_gaps=G nonmonotonic=M nonfinite=F
- *           malformed=B latency_ms_p50=L first_frame=A last_frame=Z
+ *           malformed=B latency_ms_p50=L latency_ms_max=X first_frame=A
+ *           last_frame=Z
  * Exits 0 if at least one valid skeleton arrived, 1 otherwise.
  */
 #include <errno.h>
@@ -184,9 +185,11 @@ int main(int argc, char **argv)
 	if (summary)
 		printf("summary received=%ld rate_hz=%.2f frame_gaps=%ld "
 		       "nonmonotonic=%ld nonfinite=%ld malformed=%ld "
-		       "latency_ms_p50=%.3f first_frame=%lld last_frame=%lld\n",
+		       "latency_ms_p50=%.3f latency_ms_max=%.3f first_frame=%lld "
+		       "last_frame=%lld\n",
 		       w.received, rate, w.gaps, w.nonmono, w.nonfinite,
-		       w.malformed, p50, (long long)w.first_frame,
+		       w.malformed, p50, w.nlat ? w.lat[w.nlat - 1] : 0.0,
+		       (long long)w.first_frame,
 		       (long long)w.last_frame);
 	lcm_destroy(lcm);
 	free(w.lat);
