@@ -89,6 +89,15 @@ $(BUILD)/py/.stamp: $(LCM_TYPES)
 $(GEN)/%.o: $(GEN)/%.c
 	$(CC) $(CPPFLAGS) $(PKG_CFLAGS) -std=c11 $(OPT) -c $< -o $@
 
+# The installed face image's path is compiled in: a new PREFIX rebuilds it.
+PREFIX_STAMP := $(BUILD)/prefix.stamp
+$(PREFIX_STAMP): FORCE
+	@mkdir -p $(BUILD)
+	@echo '$(PREFIX)' | cmp -s - $@ || echo '$(PREFIX)' >$@
+$(call obj,drivers/sim/sim.c): $(PREFIX_STAMP)
+.PHONY: FORCE
+FORCE:
+
 $(BUILD)/obj/%.c.o: %.c | $(GEN)/.stamp
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(PKG_CFLAGS) $(CFLAGS) -c $< -o $@

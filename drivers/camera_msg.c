@@ -275,7 +275,7 @@ static int read_skeleton(struct cursor *c, struct skeleton *s, int64_t *utime,
 			 int8_t *src, char *why, size_t whylen)
 {
 	int64_t t = 0, fr = 0;
-	int8_t layout, cam;
+	int8_t layout = 0, cam = 0;
 
 	CUR_READ(c, int64_t, &t);
 	CUR_READ(c, int64_t, &fr);
@@ -293,8 +293,8 @@ static int read_skeleton(struct cursor *c, struct skeleton *s, int64_t *utime,
 	memset(s, 0, sizeof(*s));
 	s->layout = layout;
 	for (int j = 0; j < SKELETON_MAX_JOINTS; j++) {
-		float p[3], sc;
-		int8_t st, jc;
+		float p[3] = { 0 }, sc = 0;
+		int8_t st = 0, jc = 0;
 
 		for (int k = 0; k < 3; k++)
 			CUR_READ(c, float, &p[k]);
@@ -332,7 +332,7 @@ static int read_skeleton(struct cursor *c, struct skeleton *s, int64_t *utime,
 static int check_hash(struct cursor *c, int64_t want, const char *type,
 		      char *why, size_t whylen)
 {
-	int64_t hash;
+	int64_t hash = 0;
 
 	CUR_READ(c, int64_t, &hash);
 	if (c->bad)
@@ -365,8 +365,8 @@ static int read_image(struct cursor *c, const char *name, size_t raw,
 		      size_t bound, uint8_t *dst, size_t cap, int *have,
 		      char *why, size_t whylen)
 {
-	int8_t enc;
-	int32_t size;
+	int8_t enc = 0;
+	int32_t size = 0;
 
 	*have = 0;
 	CUR_READ(c, int8_t, &enc);
@@ -453,9 +453,9 @@ int camera_msg_decode(const uint8_t *buf, size_t len, struct frame_buf *out,
 {
 	struct cursor c = { buf, 0, len > (size_t)INT32_MAX ? 0 : (int)len, 0 };
 	struct camera_frame *f = &out->f;
-	int8_t cam, face, radius;
-	int16_t w, h;
-	int32_t patches;
+	int8_t cam = 0, face = 0, radius = 0;
+	int16_t w = 0, h = 0;
+	int32_t patches = 0;
 	int have, r;
 	size_t pixels;
 
