@@ -6,6 +6,7 @@
  * each, then the fixed-rate housekeeping (status and calibration at 1 Hz,
  * the watchdog), then sleep in ppoll() until the nearest deadline.
  */
+#include "../drivers/clock.h"
 #include "loop.h"
 
 #include <errno.h>
@@ -70,22 +71,6 @@ struct loop {
 	struct recorder_status rst;
 	struct source_camera_status cst;
 };
-
-static int64_t mono_us(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
-
-static int64_t real_us(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_REALTIME, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 /* Give fusion the extrinsics the source knows (the simulator's truth, a
  * recording's calibration). Without them fusion calibrates itself. */

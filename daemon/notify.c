@@ -1,6 +1,7 @@
 /*
  * notify.c - see notify.h.
  */
+#include "../drivers/clock.h"
 #include "notify.h"
 
 #include <stdio.h>
@@ -15,14 +16,6 @@ struct notify {
 	int progress;
 	int64_t pings;
 };
-
-static int64_t mono_us(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 struct notify *notify_open(void)
 {

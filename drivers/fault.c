@@ -7,6 +7,7 @@
  * out once their release time on CLOCK_MONOTONIC has come (stalled), which
  * next_due() tells the loop. Nothing allocates after open.
  */
+#include "clock.h"
 #include "fault.h"
 
 #include <errno.h>
@@ -31,14 +32,6 @@ struct fault {
 	struct fault_stats st;
 	char err[256];
 };
-
-static int64_t mono_us(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 void fault_options_default(struct fault_options *o)
 {

@@ -7,6 +7,7 @@
  * the next frame; read() pairs a complete depth frame with the colour frame
  * nearest in time (within half a period) and copies both out.
  */
+#include "clock.h"
 #include "freenect.h"
 
 #include <dlfcn.h>
@@ -69,22 +70,6 @@ static struct {
 	freenect_context *ctx[KINECT_MAX_SENSORS];
 	struct kinect_src *src[KINECT_MAX_SENSORS];
 } g_kinect;
-
-static int64_t mono_us(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
-
-static int64_t real_us(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_REALTIME, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 const char *kinect_no_skeleton_reason(void)
 {

@@ -1,6 +1,7 @@
 /*
  * openni2.c - OpenNI2 devices and .oni recordings (openni2.h).
  */
+#include "clock.h"
 #include "openni2.h"
 
 #include <errno.h>
@@ -47,22 +48,6 @@ struct oni_src {
 	char uri[256];
 	char err[512];
 };
-
-static int64_t mono_us(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
-
-static int64_t real_us(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_REALTIME, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 /* On OpenNI2's thread: only wake the loop. */
 static void ONI_CALLBACK_TYPE on_frame(OniStreamHandle s, void *cookie)

@@ -15,6 +15,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "clock.h"
 #include "camera_msg.h"
 #include "lcmlog.h"
 #include "source.h"
@@ -43,14 +44,6 @@ struct replay {
 	int have_ahead;
 	char err[256];
 };
-
-static int64_t mono_us(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 static void take_calibration(struct replay *r, const struct lcmlog_event *ev)
 {

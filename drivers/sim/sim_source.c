@@ -13,6 +13,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "../clock.h"
 #include "sim_internal.h"
 
 #define TRUTH_RING 16
@@ -29,14 +30,6 @@ struct sim_src {
 	int nring, ring_head;
 	struct skeleton truth;
 };
-
-static int64_t mono_us(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 static int src_open(void **impl, const char *arg,
 		    const struct source_options *opt, char *err,

@@ -15,6 +15,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "drivers/clock.h"
 #include "daemon/sync.h"
 #include "drivers/camera_msg.h"
 #include "drivers/lcm_source.h"
@@ -45,14 +46,6 @@ static void stats(const char *what, double *t, int n, double *median)
 	*median = t[n / 2];
 	printf("%-52s median %8.2f us  p99 %8.2f us\n", what, t[n / 2] * 1e6,
 	       t[n * 99 / 100] * 1e6);
-}
-
-static int64_t real_us(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_REALTIME, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
 static int encode(int cam, int64_t utime, int64_t seq, int16_t *patch,

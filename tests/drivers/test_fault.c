@@ -10,18 +10,11 @@
 #include <string.h>
 #include <time.h>
 
+#include "drivers/clock.h"
 #include "drivers/fault.h"
 #include "drivers/sim/sim.h"
 #include "drivers/source.h"
 #include "tests/harness.h"
-
-static int64_t mono_us(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 int main(void)
 {

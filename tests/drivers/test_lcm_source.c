@@ -19,6 +19,7 @@
 
 #include <lcm/lcm.h>
 
+#include "drivers/clock.h"
 #include "drivers/camera_msg.h"
 #include "drivers/lcm_source.h"
 #include "drivers/source.h"
@@ -30,22 +31,6 @@
 
 static uint8_t msg[CAMERA_MSG_MAX_SIZE];
 static uint16_t depth[W * H];
-
-static int64_t real_us(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_REALTIME, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
-
-static int64_t mono_us(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 static struct camera_frame make_frame(int camera, int64_t utime, int64_t seq,
 				      int layout)

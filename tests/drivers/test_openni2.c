@@ -33,17 +33,10 @@ typedef struct _OniStream _OniStream;
 typedef struct _OniRecorder _OniRecorder;
 #include <OniCAPI.h>
 
+#include "drivers/clock.h"
 #include "drivers/openni2.h"
 #include "drivers/source.h"
 #include "tests/harness.h"
-
-static int64_t mono_us(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 static struct frame_buf *new_buf(void)
 {

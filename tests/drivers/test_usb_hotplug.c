@@ -16,16 +16,9 @@
 
 #include <libusb.h>
 
+#include "drivers/clock.h"
 #include "drivers/usb_hotplug.h"
 #include "tests/harness.h"
-
-static int64_t mono_us(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 static struct usb_hotplug_event ev(int arrived, uint8_t bus, uint8_t port,
 				   const char *serial)
