@@ -761,8 +761,9 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
 
   // If the face test found nobody, fall back for this frameset (front
   // tracks untouched): on the cameras the previous frame's root normal
-  // faces within 45 deg ("it is unlikely that the actor was rotated by 90
-  // degrees in a single frame"). Cross-view consistency only when there is
+  // faces within face_keep_deg ("it is unlikely that the actor was rotated
+  // by 90 degrees in a single frame"; a Kinect mirrors only past about 110
+  // deg). Cross-view consistency only when there is
   // no face evidence at all (no colour, no hints): measured on the turn
   // scenario, it picks two mirrored cameras when the one faced camera drops
   // a frame, and a wrong unified frame then misleads the root normal. With
@@ -778,7 +779,7 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
       Vector3f v = f->calib.T(c).cast<float>() - f->root_pos;
       v.y() = 0.0f;
       float vn = v.norm();
-      front[c] = vn > 1e-3f && f->root_n.dot(v / vn) > f->fp.enter_cos;
+      front[c] = vn > 1e-3f && f->root_n.dot(v / vn) > f->fp.keep_cos;
       nfront += front[c];
     }
   }

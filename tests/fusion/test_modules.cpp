@@ -8,6 +8,13 @@
 #include <random>
 #include <vector>
 
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wcast-qual"
+#pragma GCC diagnostic ignored "-Wshadow"
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#pragma GCC diagnostic pop
+
 #include "fusion/calib.h"
 #include "fusion/front.h"
 #include "fusion/normals.h"
@@ -313,6 +320,24 @@ static void TestFront() {
   CHECK(FrontDecide(&t, 1, true, -0.8f, -1, 0, p) == 0,
         "a 'face' on a camera the body turned away from is a false positive");
 
+  // Not searched this frame (-2, the cascade budget went elsewhere).
+  t.Reset();
+  FrontDecide(&t, 1, true, 0.9f, -1, 0, p);
+  int kept2 = 0;
+  for (int i = 1; i <= 20; i++) kept2 += FrontDecide(&t, -2, true, 0.5f, -1, i, p);
+  CHECK(kept2 == 20 && t.gap == 0,
+        "not searched, root normal 60 deg: kept, and not counted as a miss "
+        "(%d kept, gap %d)", kept2, t.gap);
+  CHECK(FrontDecide(&t, -2, true, 0.2f, -1, 21, p) == 0,
+        "not searched, root normal 78 deg away: dropped");
+  t.Reset();
+  CHECK(FrontDecide(&t, -2, true, 0.5f, -1, 22, p) == 0,
+        "not searched, not front, root normal 60 deg: not taken");
+  CHECK(FrontDecide(&t, -2, true, 0.9f, -1, 23, p) == 1,
+        "not searched, root normal 26 deg: taken until the next search");
+  CHECK(FrontDecide(&t, 0, true, 0.9f, -1, 24, p) == 0,
+        "... and a search that finds no face ends it (no face seen before)");
+
   // Cross-view consistency: actor faces +z (between cameras at +-45 deg);
   // cameras at 135/225 deg report reflections of that forward.
   Vector3f F(0, 0, 1);
@@ -331,6 +356,52 @@ static void TestFront() {
         "cross-view: the two faced cameras agree, the mirrored ones are back");
 }
 
+// The real detector on a real photograph (opencv-doc's messi5.jpg, whose
+// face box is about 45 px wide at (223, 87)), placed in a 640x480 frame:
+// found with the head joint on it at the depth where 13 cm is 45 px; not
+// found with the ROI on the background; rejected when the head's depth says
+// the face should be three times larger (the size sanity check).
+static void TestFaceDetector() {
+  cv::Mat img = cv::imread("/usr/share/doc/opencv-doc/examples/data/messi5.jpg");
+  mocap::FaceDetector det;
+  mocap::FaceParams fp;
+  char err[256];
+  if (img.empty() || !det.Load("/usr/share/opencv4/haarcascades", fp, err, sizeof(err))) {
+    printf("# face detector test skipped: opencv-doc / opencv-data missing\n");
+    return;
+  }
+  cv::Mat rgb(480, 640, CV_8UC3, cv::Scalar(90, 90, 90));
+  cv::cvtColor(img, img, cv::COLOR_BGR2RGB);
+  img.copyTo(rgb(cv::Rect(0, 0, img.cols, img.rows)));
+  camera_frame f;
+  std::memset(&f, 0, sizeof(f));
+  f.k = kinect_v1_intrinsics(640, 480);
+  f.colour = rgb.data;
+  auto head_at = [&](float u, float v, float z, float out[3]) {
+    camera_unproject(&f.k, u, v, z, out);
+  };
+  float head[3];
+  const float z = fp.face_m * f.k.fx / 45.0f;
+  head_at(223 + 22, 87 + 24, z, head);
+  mocap::FaceHit hit;
+  int kind = det.DetectRoi(f, head, &hit);
+  CHECK(kind == FACE_FRONTAL && std::fabs(hit.x + hit.w / 2 - 245) < 15 &&
+            std::fabs(hit.y + hit.h / 2 - 111) < 15,
+        "ROI face test finds the photograph's face (kind %d at %.0f,%.0f %.0fx%.0f, "
+        "%d cascade runs)", kind, hit.x, hit.y, hit.w, hit.h, hit.cascades);
+  CHECK(hit.cascades == 1, "frontal found: the profile cascades are not run (%d)",
+        hit.cascades);
+  head_at(500, 400, z, head);
+  kind = det.DetectRoi(f, head, &hit);
+  CHECK(kind == FACE_NONE && hit.cascades == 3,
+        "ROI on the background: no face after frontal and both profiles (%d, %d runs)",
+        kind, hit.cascades);
+  head_at(223 + 22, 87 + 24, z / 3.0f, head);
+  kind = det.DetectRoi(f, head, &hit);
+  CHECK(kind == FACE_NONE, "a face a third of the size the head's depth implies is "
+        "not accepted (%d)", kind);
+}
+
 int main() {
   rng.seed(test_seed());
   TestScore();
@@ -338,5 +409,6 @@ int main() {
   TestNormals();
   TestSelect();
   TestFront();
+  TestFaceDetector();
   return test_done();
 }

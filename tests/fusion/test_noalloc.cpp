@@ -40,11 +40,12 @@ extern "C" int posix_memalign(void **p, size_t a, size_t n) {
   return *p ? 0 : 12;
 }
 
-static long Run(const char *fopts_calib, int face, int frames, int colour) {
+static long Run(const char *fopts_calib, int face, int frames, int colour,
+                int width = 320) {
   sim_options so;
   sim_options_default(&so);
-  so.width = 320;
-  so.height = 240;
+  so.width = width;
+  so.height = width * 3 / 4;
   so.render_colour = colour;
   const char *build = getenv("BUILD");
   snprintf(so.face_image, sizeof(so.face_image), "%s/share/face.ppm",
@@ -108,9 +109,11 @@ int main() {
   long b = Run("moving", 0, 1000, 0);
   CHECK(b == 0, "moving calibration (per-frame solves): 0 allocations in 1000 "
         "framesets (%ld)", b);
-  long c = Run("static", 1, 30, 1);
-  printf("# face detection (OpenCV detectMultiScale, 4 cameras): %ld allocations in "
-         "30 framesets, %.1f per frameset\n", c, c / 30.0);
+  // 640x480, where the face test finds faces (the budgeted ROI search).
+  long c = Run("static", 1, 60, 1, 640);
+  printf("# face detection (OpenCV detectMultiScale, ROI test, budget of 4 "
+         "cascade runs, 640x480): %ld allocations in 60 framesets, %.1f per "
+         "frameset\n", c, c / 60.0);
   CHECK(c >= 0, "face detection run completed (its allocations are reported above)");
   return test_done();
 }
