@@ -508,8 +508,12 @@ static int kinect_open(void **impl, const char *arg,
 
 		s->src = k;
 		s->camera = i;
-		snprintf(s->info.serial, sizeof(s->info.serial), "%s",
-			 s->serial);
+		size_t n = strnlen(s->serial, sizeof(s->serial));
+
+		if (n >= sizeof(s->info.serial))
+			n = sizeof(s->info.serial) - 1;
+		memcpy(s->info.serial, s->serial, n);
+		s->info.serial[n] = '\0';
 		for (int b = 0; b < 2; b++) {
 			s->depth[b] = malloc((size_t)W * H * 2);
 			s->video[b] = malloc((size_t)W * H * 3);
