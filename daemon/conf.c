@@ -445,7 +445,7 @@ int conf_check(const struct conf *c, char *err, size_t errlen)
 		return -EINVAL;
 	}
 	if (fusion_config_check(&c->fusion, why, sizeof(why)) < 0) {
-		snprintf(err, errlen, "%s: [fusion]: expected %s", file, why);
+		snprintf(err, errlen, "%s: [fusion] %s", file, why);
 		return -EINVAL;
 	}
 	if (c->record_at_start && !c->record_dir[0]) {

@@ -179,6 +179,7 @@ int camera_msg_encode_packed(const struct camera_frame *f, int flags,
 	mocap_camera_frame_t m;
 	size_t pixels = (size_t)f->k.width * (size_t)f->k.height, used = 0;
 	int lz4 = (flags & CAMERA_MSG_LZ4) && scratch;
+	static uint8_t empty[2] __attribute__((aligned(2)));
 	int len;
 
 	if (f->camera < 0 || f->camera >= MOCAP_MAX_CAMERAS ||
@@ -201,6 +202,9 @@ int camera_msg_encode_packed(const struct camera_frame *f, int flags,
 	m.skeleton.camera = (int8_t)f->camera;
 	skeleton_to_msg(&f->skel, &m.skeleton);
 	m.face = f->face;
+	/* empty arrays still need a pointer: the encoder memcpy()s 0 bytes */
+	m.depth = m.colour = empty;
+	m.patch_depth = (int16_t *)(void *)empty;
 	if ((flags & CAMERA_MSG_DEPTH) && f->depth) {
 		m.depth_encoding = 1;
 		m.depth_size = (int32_t)(pixels * 2);

@@ -22,6 +22,11 @@ extern "C" void *__libc_memalign(size_t, size_t);
 static std::atomic<long> g_allocs{0};
 static std::atomic<int> g_armed{0};
 
+// Under ASan the allocator is ASan's: interposing glibc's here would hand
+// it pointers it never made. The sanitizer build skips this test (and says
+// so); the normal build runs it.
+#if !defined(__SANITIZE_ADDRESS__)
+
 extern "C" void *malloc(size_t n) {
   if (g_armed.load(std::memory_order_relaxed)) g_allocs++;
   return __libc_malloc(n);
@@ -39,6 +44,7 @@ extern "C" int posix_memalign(void **p, size_t a, size_t n) {
   *p = __libc_memalign(a, n);
   return *p ? 0 : 12;
 }
+#endif
 
 static long Run(const char *fopts_calib, int face, int frames, int colour,
                 int width = 320) {
@@ -97,6 +103,9 @@ static long Run(const char *fopts_calib, int face, int frames, int colour,
 }
 
 int main() {
+#if defined(__SANITIZE_ADDRESS__)
+  test_skip("ASan replaces malloc: the allocation counter cannot interpose");
+#endif
   // The hook must see the allocations it is meant to see.
   g_allocs = 0;
   g_armed = 1;

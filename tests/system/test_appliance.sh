@@ -35,7 +35,9 @@ pid=$!
 for _ in $(seq 50); do [ -p "$tmp/button" ] && break; sleep 0.1; done
 sleep 1
 # Press with contact bounce, release with bounce, hold 1.5 s, press again.
-press() { printf -- '- 1\n- 0\n- 1\n' >"$tmp/button"; sleep 0.2; printf -- '- 0\n- 1\n- 0\n' >"$tmp/button"; }
+# (timeout: opening a FIFO blocks while nobody reads it, as when mocapd died)
+edges() { timeout 2 sh -c 'printf -- "$1" >"$2"' sh "$1" "$tmp/button"; }
+press() { edges '- 1\n- 0\n- 1\n'; sleep 0.2; edges '- 0\n- 1\n- 0\n'; }
 press; sleep 1.5; press; sleep 0.5
 n=$(ls "$tmp/takes" 2>/dev/null | wc -l)
 check "a bouncing press, a hold, a bouncing press: exactly one take ($n)" [ "$n" -eq 1 ]
