@@ -18,6 +18,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "../drivers/freenect.h"
 #include "../drivers/source.h"
 #include "../fusion/fusion.h"
 #include "lcm_out.h"
@@ -247,6 +248,10 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 	if (!l->src)
 		goto fail;
 	l->ncameras = source_ncameras(l->src);
+	/* Depth sensors on Linux come without a skeleton tracker: say so. */
+	if (!strcmp(source_scheme(l->src), "kinect") ||
+	    !strcmp(source_scheme(l->src), "openni2"))
+		log_warnx("%s", kinect_no_skeleton_reason());
 	l->period_us = source_period_us(l->src);
 	fc = c->fusion;
 	fc.ncameras = l->ncameras;
