@@ -42,6 +42,9 @@ using Eigen::Vector3f;
 using namespace mocap;
 
 constexpr int kMaxLookahead = 8;
+// Samples per bone the learned ideal lengths are refined with (LearnBones):
+// about 17-35 s of one or two front cameras; 19 bones x 4 kB, at create.
+constexpr int kLearnRefine = 1024;
 
 // What the face test said about one camera in one frameset.
 struct Evidence {
@@ -91,13 +94,17 @@ struct fusion {
   SelectState sel;
   struct fusion_camera_report report[MOCAP_MAX_CAMERAS];
   // Ideal bone lengths (B term of Eq. 1): given, or learned as the median
-  // of the front cameras' bones over the first learn_frames framesets.
+  // of the front cameras' bones over the first learn_frames framesets, then
+  // refined with every later sample until learn_cap per bone (LearnBones).
   float ideal[SKELETON_MAX_BONES];
   bool ideal_known;
-  float *learn;          // [nbones][learn_cap]
+  float *learn;          // [nbones][learn_cap], then 2 * learn_cap scratch
   int learn_cap;
+  int learn_mirror[SKELETON_MAX_BONES];  // the other side's bone, or itself
   int learn_n[SKELETON_MAX_BONES];
+  int learn_used[SKELETON_MAX_BONES];  // samples behind ideal[b]
   int learn_seen;
+  int learn_next;        // next bone to refine (one per frameset)
   // The body's facing from the previous frameset (front.h's root normal).
   Vector3f root_n;
   Vector3f root_pos;
@@ -170,7 +177,9 @@ bool ParseInt(const char *v, long lo, long hi, int *out) {
 
 int Bad(char *why, size_t n, const char *key, const char *value,
         const char *expected) {
-  std::snprintf(why, n, "%s = \"%s\": expected %s", key, value, expected);
+  (void)key;
+  (void)value;
+  std::snprintf(why, n, "%s", expected);
   return -EINVAL;
 }
 
@@ -403,10 +412,20 @@ extern "C" fusion *fusion_create(const fusion_config *c, char *err,
   f->ideal_known = c->have_ideal_bones != 0;
   if (f->ideal_known)
     std::memcpy(f->ideal, c->ideal_bones, sizeof(f->ideal));
-  f->learn_cap = c->learn_frames * c->ncameras;
+  // Room for the first estimate (learn_frames framesets of every camera)
+  // and for its refinement up to kLearnRefine samples per bone.
+  f->learn_cap = std::max(c->learn_frames * c->ncameras, kLearnRefine);
   f->learn = static_cast<float *>(
-      std::calloc(static_cast<size_t>(f->learn_cap) * SKELETON_MAX_BONES,
+      std::calloc(static_cast<size_t>(f->learn_cap) * (SKELETON_MAX_BONES + 2),
                   sizeof(float)));
+  for (int b = 0; b < f->lay->nbones; b++) {
+    const int mp = f->lay->mirror[f->lay->bones[b].parent];
+    const int mc = f->lay->mirror[f->lay->bones[b].child];
+    f->learn_mirror[b] = b;
+    for (int b2 = 0; b2 < f->lay->nbones; b2++)
+      if (f->lay->bones[b2].parent == mp && f->lay->bones[b2].child == mc)
+        f->learn_mirror[b] = b2;
+  }
   f->root_ok = f->fwd_ok = false;
   f->root_age = 0;
   f->root_n.setZero();
@@ -621,15 +640,52 @@ void WorldJoints(fusion *f, const frameset *fs, int c) {
   }
 }
 
-// Step 6 helper: collect bone lengths of front cameras while learning.
+// Step 6 helper: the median of bone b's samples pooled with those of its
+// mirror bone (the other side's), written to both; the pool's size goes to
+// learn_used of both. Copies into the scratch rows: no allocation.
+void LearnMedian(fusion *f, int b, float fallback) {
+  const int m = f->learn_mirror[b];
+  float *tmp = f->learn + static_cast<size_t>(SKELETON_MAX_BONES) * f->learn_cap;
+  int n = f->learn_n[b];
+  std::memcpy(tmp, f->learn + static_cast<size_t>(b) * f->learn_cap,
+              sizeof(float) * n);
+  if (m != b) {
+    std::memcpy(tmp + n, f->learn + static_cast<size_t>(m) * f->learn_cap,
+                sizeof(float) * f->learn_n[m]);
+    n += f->learn_n[m];
+  }
+  float v = fallback;
+  if (n > 0) {
+    std::nth_element(tmp, tmp + n / 2, tmp + n);
+    v = tmp[n / 2];
+  }
+  f->ideal[b] = f->ideal[m] = v;
+  f->learn_used[b] = f->learn_used[m] = n;
+}
+
+// Step 6 helper: the ideal bone lengths from the front cameras' TRACKED
+// bones. The first estimate, after learn_frames framesets with a front
+// camera, is the per-bone median, a left or right bone pooled with its
+// mirror (the body is symmetric: one ideal length per pair, which also
+// doubles the samples of the side the front cameras see worse). A bone's
+// samples then keep coming in until learn_cap of them, and its median is
+// recomputed: one pair per frameset, round robin, and at every frameset a
+// pair whose estimate rests on fewer than learn_frames samples. Why:
+// the first estimate of a bone that the front cameras rarely see TRACKED
+// rests on a handful of samples. Measured on box (3 cameras): the right
+// upper leg's first estimate came out 1.74 cm long (the only front camera
+// saw the right hip INFERRED most of the time), and the inferred-joint step
+// then put every inferred right hip at that wrong length for the rest of
+// the take (docs/fusion.md).
 void LearnBones(fusion *f, const frameset *fs, const uint8_t *front) {
-  if (f->ideal_known) return;
+  if (f->cfg.have_ideal_bones) return;
+  const int nb = f->lay->nbones;
   bool any = false;
   for (int c = 0; c < f->cfg.ncameras; c++) {
     if (!front[c]) continue;
     any = true;
     const skeleton &s = fs->cam[c].skel;
-    for (int b = 0; b < f->lay->nbones; b++) {
+    for (int b = 0; b < nb; b++) {
       int pa = f->lay->bones[b].parent, ch = f->lay->bones[b].child;
       if (s.joint[pa].state != JOINT_TRACKED || s.joint[ch].state != JOINT_TRACKED)
         continue;
@@ -641,22 +697,29 @@ void LearnBones(fusion *f, const frameset *fs, const uint8_t *front) {
           std::sqrt(dx * dx + dy * dy + dz * dz);
     }
   }
+  if (f->ideal_known) {
+    const int next = f->learn_next;
+    f->learn_next = (next + 1) % nb;
+    for (int b = 0; b < nb; b++) {
+      const int m = f->learn_mirror[b];
+      if (m < b) continue;  // a pair is handled at its first bone
+      const int n = f->learn_n[b] + (m != b ? f->learn_n[m] : 0);
+      if (n <= f->learn_used[b]) continue;
+      if (b != next && m != next && f->learn_used[b] >= f->cfg.learn_frames)
+        continue;
+      LearnMedian(f, b, f->ideal[b]);
+    }
+    return;
+  }
   if (!any) return;
   if (++f->learn_seen < f->cfg.learn_frames) return;
   // The median resists the tracking failures of the first frames.
   float fallback[SKELETON_MAX_BONES];
   skeleton_ideal_bone_lengths(f->lay, 1.75f, fallback);
-  for (int b = 0; b < f->lay->nbones; b++) {
-    float *v = f->learn + b * f->learn_cap;
-    int n = f->learn_n[b];
-    if (n == 0) {
-      f->ideal[b] = fallback[b];
-      continue;
-    }
-    std::nth_element(v, v + n / 2, v + n);
-    f->ideal[b] = v[n / 2];
-  }
+  for (int b = 0; b < nb; b++)
+    if (f->learn_mirror[b] >= b) LearnMedian(f, b, fallback[b]);
   f->ideal_known = true;
+  f->learn_next = 0;
 }
 
 struct StageClock {
