@@ -172,7 +172,7 @@ bench: deps
 
 asan: deps
 	$(MAKE) BUILD=build/asan SAN=1 all-tests
-	BUILD=build/asan ASAN_OPTIONS=detect_leaks=1 bash tests/run.sh
+	SAN=1 BUILD=build/asan ASAN_OPTIONS=detect_leaks=1 bash tests/run.sh
 
 fuzz: deps
 	$(MAKE) all-tests

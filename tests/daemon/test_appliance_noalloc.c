@@ -40,6 +40,9 @@ int main(int argc, char **argv)
 	int i, p[2], actions = 0, queued = 0, drops = 0;
 	char line[64];
 
+#if defined(__SANITIZE_ADDRESS__)
+	test_skip("ASan replaces malloc: the counting shim cannot preload");
+#endif
 	if (!getenv("MALLOC_COUNT_ACTIVE")) {
 		snprintf(shim, sizeof(shim), "%s/lib/malloc_count.so", build);
 		if (access(shim, R_OK) != 0) {

@@ -19,9 +19,17 @@ wait "$pid"; rc=$?
 line=$(grep '^summary' "$out")
 echo "# $line"
 get() { echo "$line" | tr ' ' '\n' | sed -n "s/^$1=//p"; }
-check "subscriber received skeletons (>= 100 in 4 s)" [ "$(get received)" -ge 100 ]
-check "rate is ~30 Hz (27..33): $(get rate_hz)" \
-	awk -v r="$(get rate_hz)" 'BEGIN { exit !(r >= 27 && r <= 33) }'
+if [ -z "${SAN:-}" ]; then
+	check "subscriber received skeletons (>= 100 in 4 s)" [ "$(get received)" -ge 100 ]
+	check "rate is ~30 Hz (27..33): $(get rate_hz)" \
+		awk -v r="$(get rate_hz)" 'BEGIN { exit !(r >= 27 && r <= 33) }'
+else
+	# ASan+UBSan make the 640x480 rig several times slower: the stream
+	# must still flow, but real time is the normal build's claim.
+	check "sanitizer build: subscriber received skeletons (>= 20 in 4 s)" [ "$(get received)" -ge 20 ]
+	check "sanitizer build: rate >= 4 Hz: $(get rate_hz)" \
+		awk -v r="$(get rate_hz)" 'BEGIN { exit !(r >= 4) }'
+fi
 check "frame numbers increase by one (gaps: $(get frame_gaps))" [ "$(get frame_gaps)" -eq 0 ]
 check "utime is monotonic" [ "$(get nonmonotonic)" -eq 0 ]
 check "every position is finite" [ "$(get nonfinite)" -eq 0 ]

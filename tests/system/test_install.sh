@@ -6,7 +6,7 @@
 cd "$(dirname "$0")/../.."
 . tests/lib.sh
 stage=$(mktemp -d)
-make -s install BUILD="$BUILD" PREFIX=/opt/mocap DESTDIR="$stage" >"$stage.log" 2>&1
+make -s install BUILD="$BUILD" SAN="${SAN:-}" PREFIX=/opt/mocap DESTDIR="$stage" >"$stage.log" 2>&1
 check "make install PREFIX=/opt/mocap DESTDIR=... succeeds" [ "$?" -eq 0 ]
 for f in opt/mocap/bin/mocapd opt/mocap/bin/mocapctl opt/mocap/bin/mocap-watch \
 	opt/mocap/bin/mocap-sim opt/mocap/share/mocapd/face.ppm \
@@ -22,5 +22,5 @@ check "the staged mocapd accepts the staged default config" \
 check "nothing was installed outside DESTDIR (no /opt/mocap)" [ ! -e /opt/mocap ]
 rm -rf "$stage" "$stage.log"
 # the install rebuilt the simulator for PREFIX=/opt/mocap: put it back
-make -s BUILD="$BUILD" all >/dev/null 2>&1
+make -s BUILD="$BUILD" SAN="${SAN:-}" all >/dev/null 2>&1
 done_testing
