@@ -433,7 +433,10 @@ static void test_kill9(void)
 		abort();
 	n = kill9_take(dir, path, sizeof(path), 1);
 	snprintf(torn, sizeof(torn), "%s.torn", path);
-	if (n > 1 && copy_torn(path, torn, 10) == 0) {
+	/* tear 10 bytes into the last whole event (the kill may itself have
+	 * left a partial one after it) */
+	read_back(path, 0, 4000, &whole);
+	if (n > 1 && copy_torn(path, torn, file_size(path) - whole + 10) == 0) {
 		m = read_back(torn, 0, 4000, &whole);
 		CHECK(m == n - 1 && whole < file_size(torn),
 		      "the same take torn 10 bytes short of its end (power "
@@ -570,7 +573,8 @@ static int run_make(const char *dir)
 		printf("%s %d %llu\n", path, n,
 		       (unsigned long long)sent_digest(n, 4000));
 		snprintf(sub, sizeof(sub), "%s/killed/torn.lcmlog", dir);
-		if (n < 2 || copy_torn(path, sub, 10) < 0)
+		if (n < 2 ||
+		    copy_torn(path, sub, file_size(path) - whole + 10) < 0)
 			return 1;
 		printf("%s %d %llu\n", sub, n - 1,
 		       (unsigned long long)sent_digest(n - 1, 4000));
