@@ -9,10 +9,16 @@ check() { # check "description" command...
 }
 skip() { echo "SKIP - $1"; echo "0 passed, 0 failed, 1 skipped"; exit 77; }
 done_testing() { echo "$passed passed, $failed failed"; [ "$failed" -eq 0 ]; }
-# Run "$@" with private loopback multicast (FACTS.md): a network namespace
-# of its own, lo up, a route for 224.0.0.0/4.
+# Run "$@" with private loopback multicast in a namespace of its own.
 in_netns() {
 	unshare -n sh -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec "$@"' sh "$@"
+}
+# Re-run the calling test script ($1) in a network namespace of its own,
+# lo up, a route for 224.0.0.0/4: private loopback multicast (FACTS.md),
+# and tests that cannot hear each other. Returns at once inside it.
+in_private_netns() {
+	[ -n "${IN_NETNS:-}" ] && return 0
+	IN_NETNS=1 exec unshare -n bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec bash "$0"' "$1"
 }
 LCM_TEST_URL='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304'
 # ../shared/bad-inputs, wherever the checkout sits beside shared/

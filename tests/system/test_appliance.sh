@@ -6,9 +6,7 @@
 # take; SIGHUP reloads a good config and refuses a bad one.
 cd "$(dirname "$0")/../.."
 . tests/lib.sh
-if [ -z "${IN_NETNS:-}" ]; then
-	IN_NETNS=1 exec unshare -n bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec bash "$0"' "$0"
-fi
+in_private_netns "$0"
 python3 -c 'import lcm' 2>/dev/null || skip "Python lcm module missing (make deps installs it)"
 URL=$LCM_TEST_URL
 tmp=$(mktemp -d)

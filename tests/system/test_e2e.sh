@@ -5,9 +5,7 @@
 # exit 0.
 cd "$(dirname "$0")/../.."
 . tests/lib.sh
-if [ -z "${IN_NETNS:-}" ]; then
-	IN_NETNS=1 exec unshare -n bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec bash "$0"' "$0"
-fi
+in_private_netns "$0"
 URL=$LCM_TEST_URL
 out=$(mktemp); log=$(mktemp)
 "$BIN/mocapd" --foreground --source sim:walk --lcm-url "$URL" 2>"$log" &

@@ -4,9 +4,7 @@
 # naming the file and byte offset, and never a crash.
 cd "$(dirname "$0")/../.."
 . tests/lib.sh
-if [ -z "${IN_NETNS:-}" ]; then
-	IN_NETNS=1 exec unshare -n bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec bash "$0"' "$0"
-fi
+in_private_netns "$0"
 URL=$LCM_TEST_URL
 tmp=$(mktemp -d)
 printf '[mocapd]\npublish_camera = yes\ncamera_images = yes\n[sim]\nwidth = 160\nheight = 120\n' >"$tmp/rec.conf"

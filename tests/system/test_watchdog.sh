@@ -5,9 +5,7 @@
 # frames), STOPPING=1 at the end. The notify socket is ours (Python).
 cd "$(dirname "$0")/../.."
 . tests/lib.sh
-if [ -z "${IN_NETNS:-}" ]; then
-	IN_NETNS=1 exec unshare -n bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec bash "$0"' "$0"
-fi
+in_private_netns "$0"
 tmp=$(mktemp -d)
 "$BIN/mocap-sim" --frames 240 -o "$tmp/take.lcmlog" >/dev/null 2>&1
 check "mocap-sim wrote an 8 s scenario" [ -s "$tmp/take.lcmlog" ]
