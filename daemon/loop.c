@@ -6,7 +6,6 @@
  * each, then the fixed-rate housekeeping (status and calibration at 1 Hz,
  * the watchdog), then sleep in ppoll() until the nearest deadline.
  */
-#include "../drivers/clock.h"
 #include "loop.h"
 
 #include <errno.h>
@@ -18,6 +17,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "../drivers/clock.h"
 #include "../drivers/freenect.h"
 #include "../drivers/source.h"
 #include "../fusion/fusion.h"

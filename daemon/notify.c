@@ -1,13 +1,14 @@
 /*
  * notify.c - see notify.h.
  */
-#include "../drivers/clock.h"
 #include "notify.h"
 
 #include <stdio.h>
 #include <stdlib.h>
 #include <systemd/sd-daemon.h>
 #include <time.h>
+
+#include "../drivers/clock.h"
 
 struct notify {
 	int enabled;		/* NOTIFY_SOCKET was set */

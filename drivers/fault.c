@@ -7,7 +7,6 @@
  * out once their release time on CLOCK_MONOTONIC has come (stalled), which
  * next_due() tells the loop. Nothing allocates after open.
  */
-#include "clock.h"
 #include "fault.h"
 
 #include <errno.h>
@@ -16,6 +15,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+
+#include "clock.h"
 
 struct held {
 	struct frame_buf fb;

@@ -7,7 +7,6 @@
  * the next frame; read() pairs a complete depth frame with the colour frame
  * nearest in time (within half a period) and copies both out.
  */
-#include "clock.h"
 #include "freenect.h"
 
 #include <dlfcn.h>
@@ -20,6 +19,8 @@
 #include <sys/epoll.h>
 #include <time.h>
 #include <unistd.h>
+
+#include "clock.h"
 
 #include <libfreenect.h>
 #include <libusb.h>

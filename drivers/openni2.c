@@ -1,7 +1,6 @@
 /*
  * openni2.c - OpenNI2 devices and .oni recordings (openni2.h).
  */
-#include "clock.h"
 #include "openni2.h"
 
 #include <errno.h>
@@ -12,6 +11,8 @@
 #include <sys/eventfd.h>
 #include <time.h>
 #include <unistd.h>
+
+#include "clock.h"
 
 /* OniCTypes.h declares handles the C++ way ("_OniDevice*"): name them. */
 typedef struct _OniDevice _OniDevice;
