@@ -327,7 +327,6 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 		log_info("source knows no extrinsics for some cameras: fusion "
 			 "calibrates them from skeletons");
 	}
-	l->status.cameras[0].last_error = l->cam_error[0];
 	for (int i = 0; i < 8; i++)
 		l->status.cameras[i].last_error =
 			l->cam_error[i < MOCAP_MAX_CAMERAS ? i : 0];
