@@ -6,18 +6,28 @@
  * 2. Live: OpenNI2's own Dummy device ("openni2:Dummy") streams depth
  *    frames through the common interface, woken by the eventfd the
  *    new-frame callback writes.
- * 3. .oni playback, up to the boundary this machine allows: the test
- *    records a .oni from the Dummy device with OpenNI2's recorder
- *    (oniCreateRecorder / oniRecorderAttachStream), then opens it through
- *    the source. The OniFile driver opens it and creates its depth stream,
- *    but delivers zero frames (the Dummy stream has no cropping property,
- *    which the recorder therefore does not write and the player needs:
- *    FACTS.md); the source must end with a clear error within
- *    OPENNI2_FIRST_FRAME_MS instead of hanging, and never seek.
+ * 3. .oni recorded from the Dummy device with OpenNI2's own recorder
+ *    (oniCreateRecorder / oniRecorderAttachStream): the OniFile driver
+ *    opens it but plays zero frames, because the Dummy stream has no
+ *    ONI_STREAM_PROPERTY_CROPPING, so the recorder writes no "xnCropping"
+ *    record, and PlayerStream::OnNewDataCallback drops every frame when
+ *    its source has no cropping property (FACTS.md). The source must end
+ *    with a clear error within OPENNI2_FIRST_FRAME_MS, and never seek.
+ * 4. A .oni written here (write_oni(), from the record format read in
+ *    OpenNI2's OniDataRecords / PlayerNode / PlayerDevice sources): one
+ *    uncompressed ("NONE" codec) depth node with known pixels, times and
+ *    field of view, and an "xnCropping" record (disabled). The real
+ *    OniFile driver plays it through "openni2:FILE.oni": every frame,
+ *    every pixel, the sizes, intrinsics from the recorded FOV and
+ *    increasing capture times come out of the common source interface.
+ *    The same file without the xnCropping record plays zero frames: the
+ *    control that shows that record is what the player needs.
  * Each part with OpenNI2 runs in a child process with an alarm, because
  * OpenNI2 has its own threads and known hangs.
  */
 #include <errno.h>
+#include <math.h>
+#include <stdint.h>
 #include <poll.h>
 #include <signal.h>
 #include <stdio.h>
@@ -130,7 +140,7 @@ static int record(const char *path)
 	return frames == 60 ? 0 : 1;
 }
 
-static int playback(const char *path)
+static int playback_impl(const char *path, int must_be_zero)
 {
 	struct source_options so = { .want_images = 1 };
 	struct frame_buf *fb = new_buf();
@@ -155,8 +165,9 @@ static int playback(const char *path)
 	printf("# played %d frames; ended with %d: %s\n", n, rc,
 	       source_error(s));
 	if (n > 0) {
-		CHECK(rc == -ENODATA, "the recording played %d frames and ended",
-		      n);
+		CHECK(!must_be_zero && rc == -ENODATA,
+		      "the recording played %d frames and ended%s", n,
+		      must_be_zero ? " (expected none)" : "");
 	} else {
 		CHECK(rc == -ENODATA && strstr(source_error(s), "no frame") &&
 		      strstr(source_error(s), "cropping") &&
@@ -167,6 +178,248 @@ static int playback(const char *path)
 	}
 	source_close(s);	/* the parent checks this child ends in time */
 	return test_done();
+}
+
+/*
+ * A minimal .oni ("NI10", file format 1.0.1.0) as the OniFile driver of
+ * OpenNI2 2.2 reads it. Little-endian throughout, no padding.
+ *   file header (24): "NI10", u8 major 1, u8 minor 0, u16 maintenance 1,
+ *       u32 build 0, u64 max timestamp, u32 max node id
+ *   record header (28): u32 magic "NIR\0", u32 type, u32 node id,
+ *       u32 fields size (including this header), u32 payload size,
+ *       u64 undo position (0: nothing to undo; we never seek)
+ *   string field: u32 length including the NUL, the bytes
+ * Records: NODE_ADDED (name, node type, codec, frames, min/max time, seek
+ * table position 0 = none), the properties the player turns into the
+ * stream's video mode, FOV and cropping, NODE_STATE_READY,
+ * NODE_DATA_BEGIN, one NEW_DATA per frame (u64 time in us, u32 frame
+ * number from 1, payload = the raw 16-bit pixels), END.
+ */
+#define ONI_W 160
+#define ONI_H 120
+#define ONI_FRAMES 30
+#define ONI_PERIOD_US 33333
+#define ONI_HFOV 1.0
+#define ONI_VFOV 0.8
+
+enum { REC_INT = 3, REC_GENERAL = 6, REC_STATE_READY = 9,
+       REC_DATA_BEGIN = 8, REC_NEW_DATA = 10, REC_END = 11,
+       REC_NODE_ADDED = 13 };
+
+struct oni_out {
+	FILE *f;
+	uint8_t fields[256];
+	size_t n;
+};
+
+static void put(struct oni_out *o, const void *p, size_t len)
+{
+	if (o->n + len <= sizeof(o->fields)) {
+		memcpy(o->fields + o->n, p, len);
+		o->n += len;
+	}
+}
+
+static void put32(struct oni_out *o, uint32_t v)
+{
+	uint8_t b[4] = { v, v >> 8, v >> 16, v >> 24 };
+
+	put(o, b, 4);
+}
+
+static void put64(struct oni_out *o, uint64_t v)
+{
+	put32(o, (uint32_t)v);
+	put32(o, (uint32_t)(v >> 32));
+}
+
+static void put_str(struct oni_out *o, const char *s)
+{
+	put32(o, (uint32_t)strlen(s) + 1);
+	put(o, s, strlen(s) + 1);
+}
+
+/* Write the record whose fields are in o->fields, then its payload. */
+static void emit(struct oni_out *o, uint32_t type, uint32_t node,
+		 const void *payload, uint32_t plen)
+{
+	struct oni_out h = { 0 };
+
+	put32(&h, 0x0052494E);	/* "NIR\0" */
+	put32(&h, type);
+	put32(&h, node);
+	put32(&h, (uint32_t)(28 + o->n));
+	put32(&h, plen);
+	put64(&h, 0);
+	fwrite(h.fields, 1, h.n, o->f);
+	fwrite(o->fields, 1, o->n, o->f);
+	if (plen)
+		fwrite(payload, 1, plen, o->f);
+	o->n = 0;
+}
+
+static void int_prop(struct oni_out *o, const char *name, uint64_t v)
+{
+	put_str(o, name);
+	put32(o, 8);
+	put64(o, v);
+	emit(o, REC_INT, 1, NULL, 0);
+}
+
+/* The depth every pixel of frame i carries, in mm. */
+static uint16_t oni_depth(int i, int x, int y)
+{
+	return (uint16_t)(700 + 13 * i + x + 5 * y);
+}
+
+/* Write the file; with_cropping = 0 leaves out the xnCropping record. */
+static int write_oni(const char *path, int with_cropping)
+{
+	static uint16_t px[ONI_W * ONI_H];
+	struct oni_out o = { .f = fopen(path, "wb") };
+	uint64_t last = (uint64_t)(ONI_FRAMES - 1) * ONI_PERIOD_US;
+
+	if (!o.f)
+		return -errno;
+	put(&o, "NI10", 4);
+	put(&o, (uint8_t[4]){ 1, 0, 1, 0 }, 4);
+	put32(&o, 0);			/* build */
+	put64(&o, UINT64_MAX);		/* max timestamp (as the recorder) */
+	put32(&o, 1);			/* max node id */
+	fwrite(o.fields, 1, o.n, o.f);
+	o.n = 0;
+
+	put_str(&o, "Depth");
+	put32(&o, 2);			/* node type: depth */
+	put(&o, "NONE", 4);		/* codec: uncompressed */
+	put32(&o, ONI_FRAMES);
+	put64(&o, 0);
+	put64(&o, last);
+	put64(&o, 0);			/* no seek table */
+	emit(&o, REC_NODE_ADDED, 1, NULL, 0);
+	int_prop(&o, "oniRequiredFrameSize", sizeof(px));
+	int_prop(&o, "xnIsGenerating", 1);
+	int_prop(&o, "xnDeviceMaxDepth", 10000);
+	put_str(&o, "xnMapOutputMode");	/* XnMapOutputMode: x, y, fps */
+	put32(&o, 12);
+	put32(&o, ONI_W);
+	put32(&o, ONI_H);
+	put32(&o, 30);
+	emit(&o, REC_GENERAL, 1, NULL, 0);
+	int_prop(&o, "xnPixelFormat", 4);	/* grayscale 16 bit */
+	int_prop(&o, "oniPixelFormat", ONI_PIXEL_FORMAT_DEPTH_1_MM);
+	{
+		double fov[2] = { ONI_HFOV, ONI_VFOV };	/* XnFieldOfView */
+		uint64_t b[2];
+
+		memcpy(b, fov, sizeof(b));
+		put_str(&o, "xnFOV");
+		put32(&o, 16);
+		put64(&o, b[0]);
+		put64(&o, b[1]);
+		emit(&o, REC_GENERAL, 1, NULL, 0);
+	}
+	if (with_cropping) {
+		/* XnCropping: 32-bit enabled flag, then x, y, w, h as u16
+		 * (12 bytes; the player rejects any other size). */
+		put_str(&o, "xnCropping");
+		put32(&o, 12);
+		put32(&o, 0);
+		put64(&o, 0);
+		emit(&o, REC_GENERAL, 1, NULL, 0);
+	}
+	emit(&o, REC_STATE_READY, 1, NULL, 0);
+	put32(&o, ONI_FRAMES);
+	put64(&o, last);
+	emit(&o, REC_DATA_BEGIN, 1, NULL, 0);
+	for (int i = 0; i < ONI_FRAMES; i++) {
+		for (int y = 0; y < ONI_H; y++)
+			for (int x = 0; x < ONI_W; x++)
+				px[y * ONI_W + x] = oni_depth(i, x, y);
+		put64(&o, (uint64_t)i * ONI_PERIOD_US);
+		put32(&o, (uint32_t)i + 1);
+		emit(&o, REC_NEW_DATA, 1, px, sizeof(px));
+	}
+	emit(&o, REC_END, 0, NULL, 0);
+	return fclose(o.f) == 0 ? 0 : -EIO;
+}
+
+/* Play the written file through the source: all of it, exactly. */
+static int play_written(const char *path)
+{
+	struct source_options so = { .want_images = 1 };
+	struct frame_buf *fb = new_buf();
+	char err[512], url[300];
+	struct source *s;
+	int rc = 0, n = 0, sizes = 1, pixels = 1, mono = 1, skel = 1;
+	int64_t t0, prev = 0;
+	double fx = 0.5 * ONI_W / tan(0.5 * ONI_HFOV);
+	double fy = 0.5 * ONI_H / tan(0.5 * ONI_VFOV);
+
+	snprintf(url, sizeof(url), "openni2:%s", path);
+	s = source_open(url, &so, err, sizeof(err));
+	CHECK(s != NULL, "the OniFile driver opens the written .oni (%s)",
+	      s ? "ok" : err);
+	if (!s)
+		return test_done();
+	CHECK(source_ncameras(s) == 1 && source_fd(s) >= 0,
+	      "one camera, an fd to poll");
+	t0 = mono_us();
+	while (mono_us() - t0 < 15000000) {
+		struct pollfd p = { source_fd(s), POLLIN, 0 };
+
+		rc = source_read(s, fb);
+		if (rc < 0)
+			break;
+		if (rc == 0) {
+			poll(&p, 1, 50);
+			continue;
+		}
+		sizes &= fb->f.k.width == ONI_W && fb->f.k.height == ONI_H &&
+			 fb->f.depth != NULL &&
+			 fabs(fb->f.k.fx - fx) < 0.01 * fx &&
+			 fabs(fb->f.k.fy - fy) < 0.01 * fy;
+		/* frame n (0-based) must be the n-th written: the player
+		 * never skips, and the source never seeks */
+		for (int y = 0; fb->f.depth && y < ONI_H; y++)
+			for (int x = 0; x < ONI_W; x++)
+				pixels &= fb->f.depth[y * ONI_W + x] ==
+					  oni_depth(n, x, y);
+		if (n)
+			mono &= fb->f.utime > prev;
+		prev = fb->f.utime;
+		skel &= fb->f.skel.layout == 20 &&
+			fb->f.skel.joint[0].state == JOINT_NOT_TRACKED;
+		n++;
+	}
+	printf("# played %d of %d written frames in %.1f s; ended with %d "
+	       "(%s)\n", n, ONI_FRAMES, (mono_us() - t0) / 1e6, rc,
+	       source_error(s));
+	CHECK(n == ONI_FRAMES, "all %d frames of the written .oni come out "
+	      "of the source (%d)", ONI_FRAMES, n);
+	CHECK(sizes, "%dx%d, depth present, fx %.1f fy %.1f from the recorded "
+	      "field of view", ONI_W, ONI_H, fx, fy);
+	CHECK(pixels, "every pixel of every frame is the depth written, in "
+	      "order");
+	CHECK(mono, "capture times increase");
+	CHECK(skel, "no skeleton: layout 20, NOT_TRACKED");
+	CHECK(rc == -ENODATA, "the end of the recording ends the stream "
+	      "(%d)", rc);
+	source_close(s);
+	return test_done();
+}
+
+/* The Dummy recording: zero frames (measured), or, should a later OpenNI2
+ * fix its recorder, frames and a clean end. */
+static int playback(const char *path)
+{
+	return playback_impl(path, 0);
+}
+
+/* The control file without xnCropping: zero frames, clear error. */
+static int playback_zero(const char *path)
+{
+	return playback_impl(path, 1);
 }
 
 /* Run fn(arg) in a child with a deadline; its exit status. */
@@ -218,11 +471,28 @@ int main(void)
 	}
 	snprintf(path, sizeof(path), "%s/dummy.oni", dir);
 	rc = child(record, path, 30);
-	CHECK(rc == 0 && stat(path, &st) == 0 && st.st_size > 1000,
+	if (stat(path, &st) != 0)
+		st.st_size = 0;
+	CHECK(rc == 0 && st.st_size > 1000,
 	      "OpenNI2's recorder wrote %s from the Dummy device (%lld bytes)",
 	      path, (long long)(rc == 0 ? st.st_size : 0));
 	rc = child(playback, path, 30);
-	CHECK(rc == 0, "playback part passed (exit %d)", rc);
+	CHECK(rc == 0, "Dummy-recording playback part passed (exit %d)", rc);
+	unlink(path);
+	snprintf(path, sizeof(path), "%s/written.oni", dir);
+	rc = write_oni(path, 1);
+	if (stat(path, &st) != 0)
+		st.st_size = 0;
+	CHECK(rc == 0 && st.st_size > ONI_FRAMES * ONI_W * ONI_H * 2,
+	      "wrote %s: %d uncompressed depth frames (%lld bytes)", path,
+	      ONI_FRAMES, (long long)(rc == 0 ? st.st_size : 0));
+	rc = child(play_written, path, 40);
+	CHECK(rc == 0, "written-.oni playback part passed (exit %d)", rc);
+	rc = write_oni(path, 0);
+	CHECK(rc == 0, "wrote the same file without the xnCropping record");
+	rc = child(playback_zero, path, 30);
+	CHECK(rc == 0, "without xnCropping the player gives zero frames and "
+	      "the source a clear error (exit %d)", rc);
 	unlink(path);
 	rmdir(dir);
 	return test_done();
