@@ -20,6 +20,7 @@
 #include "../drivers/clock.h"
 #include "../drivers/freenect.h"
 #include "../drivers/source.h"
+#include "../drivers/usb_hotplug.h"
 #include "../fusion/fusion.h"
 #include "lcm_out.h"
 #include "log.h"
@@ -42,6 +43,7 @@ struct loop {
 	struct notify *notify;
 	struct recorder *rec;	/* NULL without record_dir */
 	struct trigger *trig;	/* NULL without [trigger] */
+	struct usb_hotplug *usb;	/* Kinect plug/unplug, kinect source */
 	int take_active;	/* we started a take that has not stopped */
 	int ncameras;
 	int64_t period_us;
@@ -199,6 +201,20 @@ static void take_check(struct loop *l)
 		trigger_set_tally(l->trig, 0);
 }
 
+/* Log Kinects that arrived or left. */
+static void usb_events(struct loop *l)
+{
+	struct usb_hotplug_event e;
+
+	if (!l->usb)
+		return;
+	usb_hotplug_handle(l->usb);
+	while (usb_hotplug_next(l->usb, &e) == 1)
+		log_info("usb: Kinect %04x:%04x %s on bus %d address %d%s%s",
+			 e.vid, e.pid, e.arrived ? "arrived" : "left", e.bus,
+			 e.address, e.serial[0] ? ", serial " : "", e.serial);
+}
+
 /* Handle the trigger fd and the queued LCM requests. */
 static void triggers(struct loop *l)
 {
@@ -252,6 +268,15 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 	if (!strcmp(source_scheme(l->src), "kinect") ||
 	    !strcmp(source_scheme(l->src), "openni2"))
 		log_warnx("%s", kinect_no_skeleton_reason());
+	/* Kinects plugged in or out are news for the installer's journal; the
+	 * kinect source itself reopens a lost sensor by serial. */
+	if (!strcmp(source_scheme(l->src), "kinect")) {
+		char why[256];
+
+		l->usb = usb_hotplug_open(NULL, why, sizeof(why));
+		if (!l->usb)
+			log_warnx("usb hotplug: %s", why);
+	}
 	l->period_us = source_period_us(l->src);
 	fc = c->fusion;
 	fc.ncameras = l->ncameras;
@@ -354,6 +379,7 @@ void loop_destroy(struct loop *l)
 				    sizeof(err)) < 0)
 		log_warnx("calibration not saved: %s", err);
 	notify_close(l->notify);
+	usb_hotplug_close(l->usb);
 	trigger_close(l->trig);
 	recorder_close(l->rec);	/* drains, syncs and closes a running take */
 	lcm_out_close(l->out);
@@ -654,7 +680,7 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 {
 	int64_t end = 0, now;
 	sigset_t unblocked;
-	struct pollfd pfd[3];
+	struct pollfd pfd[4];
 
 	sigemptyset(&unblocked);
 	if (!l->start_mono) {
@@ -685,6 +711,7 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 			return -EIO;
 		}
 		triggers(l);
+		usb_events(l);
 		take_check(l);
 		now = mono_us();
 		watch_cameras(l, now);
@@ -729,6 +756,10 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 		pfd[nfd++].events = POLLIN;
 		if (l->trig) {
 			pfd[nfd].fd = trigger_fd(l->trig);
+			pfd[nfd++].events = POLLIN;
+		}
+		if (l->usb) {
+			pfd[nfd].fd = usb_hotplug_fd(l->usb);
 			pfd[nfd++].events = POLLIN;
 		}
 		struct timespec ts = { timeout_us / 1000000,
