@@ -21,6 +21,7 @@
 #include <unistd.h>
 
 #include "clock.h"
+#include "usb_epoll.h"
 
 #include <libfreenect.h>
 #include <libusb.h>
@@ -330,20 +331,12 @@ static int pick_modes(struct kinect_src *k, char *err, size_t errlen)
 
 static void epoll_add(int fd, short events, void *user)
 {
-	struct kinect_src *k = user;
-	struct epoll_event ev = { 0 };
-
-	ev.events = (events & POLLIN ? EPOLLIN : 0) |
-		    (events & POLLOUT ? EPOLLOUT : 0);
-	ev.data.fd = fd;
-	epoll_ctl(k->epfd, EPOLL_CTL_ADD, fd, &ev);
+	usb_epoll_add(((struct kinect_src *)user)->epfd, fd, events);
 }
 
 static void epoll_del(int fd, void *user)
 {
-	struct kinect_src *k = user;
-
-	epoll_ctl(k->epfd, EPOLL_CTL_DEL, fd, NULL);
+	usb_epoll_del(((struct kinect_src *)user)->epfd, fd);
 }
 
 static void kinect_close(void *impl)

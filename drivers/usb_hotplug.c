@@ -11,6 +11,8 @@
 #include <sys/time.h>
 #include <unistd.h>
 
+#include "usb_epoll.h"
+
 #include <libusb.h>
 
 struct known {
@@ -144,20 +146,12 @@ int usb_hotplug_next(struct usb_hotplug *h, struct usb_hotplug_event *out)
 
 static void LIBUSB_CALL fd_added(int fd, short events, void *user)
 {
-	struct usb_hotplug *h = user;
-	struct epoll_event ev = { 0 };
-
-	ev.events = (events & POLLIN ? EPOLLIN : 0) |
-		    (events & POLLOUT ? EPOLLOUT : 0);
-	ev.data.fd = fd;
-	epoll_ctl(h->epfd, EPOLL_CTL_ADD, fd, &ev);
+	usb_epoll_add(((struct usb_hotplug *)user)->epfd, fd, events);
 }
 
 static void LIBUSB_CALL fd_removed(int fd, void *user)
 {
-	struct usb_hotplug *h = user;
-
-	epoll_ctl(h->epfd, EPOLL_CTL_DEL, fd, NULL);
+	usb_epoll_del(((struct usb_hotplug *)user)->epfd, fd);
 }
 
 void usb_hotplug_close(struct usb_hotplug *h)

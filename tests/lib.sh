@@ -13,6 +13,12 @@ done_testing() { echo "$passed passed, $failed failed"; [ "$failed" -eq 0 ]; }
 in_netns() {
 	unshare -n sh -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec "$@"' sh "$@"
 }
+# Skip (never pass) a test that reads LCM through Python when pip's lcm
+# is missing.
+need_python_lcm() {
+	python3 -c 'import lcm' 2>/dev/null ||
+		skip "Python lcm module missing (make deps installs it)"
+}
 # Re-run the calling test script ($1) in a network namespace of its own,
 # lo up, a route for 224.0.0.0/4: private loopback multicast (FACTS.md),
 # and tests that cannot hear each other. Returns at once inside it.

@@ -7,7 +7,7 @@
 cd "$(dirname "$0")/../.."
 . tests/lib.sh
 in_private_netns "$0"
-python3 -c 'import lcm' 2>/dev/null || skip "Python lcm module missing (make deps installs it)"
+need_python_lcm
 URL=$LCM_TEST_URL
 tmp=$(mktemp -d)
 summary() { BUILD=$BUILD python3 tests/system/take_summary.py "$1"; }

@@ -8,7 +8,7 @@ cd "$(dirname "$0")/../.."
 if [ -z "${IN_NS:-}" ]; then
 	IN_NS=1 exec unshare -m -n bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec bash "$0"' "$0"
 fi
-python3 -c 'import lcm' 2>/dev/null || skip "Python lcm module missing (make deps installs it)"
+need_python_lcm
 tmp=$(mktemp -d)
 mkdir "$tmp/takes"
 mount -t tmpfs -o size=2m tmpfs "$tmp/takes" || skip "cannot mount a tmpfs here"

@@ -7,7 +7,7 @@
 cd "$(dirname "$0")/../.."
 . tests/lib.sh
 in_private_netns "$0"
-python3 -c 'import lcm' 2>/dev/null || skip "Python lcm module missing (make deps installs it)"
+need_python_lcm
 tmp=$(mktemp -d)
 cat >"$tmp/d.conf" <<CONF
 [mocapd]
