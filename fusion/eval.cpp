@@ -262,7 +262,7 @@ void Evaluator::Add(const EvalFrame &f) {
   // framesets with a cloud size them from the unified skeleton).
   float xu = kNaN, xr = kNaN;
   if (!sized_ && f.cloud && f.npoints > 0) {
-    SizeSample(uni, f.cloud, f.npoints);
+    SizeSample(f.have_truth ? f.truth : uni, f.cloud, f.npoints);
     if (++size_seen_ >= o_.size_frames) SizeFinish();
   }
   if (sized_ && f.cloud && f.npoints > 0 && ideal_set_) {

@@ -48,11 +48,17 @@ struct EvalOptions {
   // Boxes (the paper sizes them by hand at the first frame): from the data
   // of the first size_frames framesets with a cloud, each bone's box
   // half-width is the size_pct percentile of the distances from the bone's
-  // axis of the cloud points nearest that bone (the limb's thickness as
-  // the depth sees it), clamped to [0.03, 0.20] m. size_frames = 0: fixed
-  // adult segment radii by bone name.
+  // axis of the cloud points nearest that bone, clamped to [0.03, 0.20] m.
+  // The median is the limb's radius as the depth sees it (the surface of a
+  // limb lies at its radius from the axis), the box the paper draws tight
+  // round the limb (Fig. 7). Looser boxes saturate the measure: at the 90th
+  // percentile even noisy skeletons hold 95-97 % of the cloud and the
+  // truth 99 % (docs/fusion.md). The skeleton the boxes are sized on is
+  // the ground truth when the recording has it, else the unified one, so
+  // that on the simulator the boxes do not depend on the fusion settings.
+  // size_frames = 0: fixed adult segment radii by bone name.
   int size_frames = 10;
-  float size_pct = 0.90f;
+  float size_pct = 0.50f;
 };
 
 class Evaluator {

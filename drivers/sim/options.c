@@ -54,6 +54,7 @@ void sim_options_default(struct sim_options *o)
 	o->jitter_m = 0.008;
 	o->drop_rate = 0.005;
 	o->failure_rate = 0.1;
+	o->view_noise = 1.0;
 	o->depth_noise = 1.0;
 	o->ir_holes = 1;
 	o->render_depth = 1;
@@ -241,6 +242,7 @@ int sim_options_set(struct sim_options *o, const char *key,
 	DBL("jitter", jitter_m, 0.0, 0.1)
 	DBL("drop_rate", drop_rate, 0.0, 0.9)
 	DBL("failure_rate", failure_rate, 0.0, 10.0)
+	DBL("view_noise", view_noise, 0.0, 10.0)
 	DBL("depth_noise", depth_noise, 0.0, 10.0)
 	BOOL("ir_holes", ir_holes)
 	BOOL("render_depth", render_depth)
@@ -410,9 +412,10 @@ int sim_options_check(const struct sim_options *o, char *why, size_t whylen)
 	if (!(o->jitter_m >= 0 && o->jitter_m <= 0.1) ||
 	    !(o->drop_rate >= 0 && o->drop_rate <= 0.9) ||
 	    !(o->failure_rate >= 0 && o->failure_rate <= 10) ||
+	    !(o->view_noise >= 0 && o->view_noise <= 10) ||
 	    !(o->depth_noise >= 0 && o->depth_noise <= 10)) {
 		snprintf(why, whylen, "jitter_m 0..0.1, drop_rate 0..0.9, "
-			 "failure_rate 0..10, depth_noise 0..10");
+			 "failure_rate 0..10, view_noise 0..10, depth_noise 0..10");
 		return -EINVAL;
 	}
 	if (o->start_utime < 0) {

@@ -57,7 +57,7 @@ void sim_sensor_skeleton(struct sim *s, int c, double dt)
 		      (float)cam->pose.t[2]};
 	float rep[SKELETON_MAX_JOINTS][3];
 	int state[SKELETON_MAX_JOINTS], inview = 0;
-	double facing, vtips = 0;
+	double facing, vtips = 0, view;
 
 	{
 		double dx = C[0] - a->head_c[0], dz = C[2] - a->head_c[2];
@@ -76,6 +76,12 @@ void sim_sensor_skeleton(struct sim *s, int c, double dt)
 	else if (cam->back && facing < BACK_LEAVE_DEG)
 		cam->back = 0;
 
+	/* The tracker was trained mostly on frontal views: turned sideways its
+	 * fit degrades, visible joints included (Obdrzalek et al. 2012 on
+	 * Kinect v1 side poses). sin^2 is 0 faced, 1 in profile, 0 again
+	 * from behind, where the tracker fits a (mirrored) frontal body. */
+	view = 1.0 + s->o.view_noise * pow(sin(facing * M_PI / 180), 2);
+	cam->view_factor = view;
 	for (int k = 0; k < 4; k++)
 		vtips += a->tip_joint[k] >= 0 ? s->speed[a->tip_joint[k]] : 0;
 	vtips /= 4;
@@ -83,7 +89,7 @@ void sim_sensor_skeleton(struct sim *s, int c, double dt)
 		if (--cam->fail_left == 0)
 			cam->fail_limb = -1;
 	} else if (sim_rng_uniform(&cam->rng_skel) <
-		   s->o.failure_rate * dt * (1.0 + vtips / 0.5)) {
+		   s->o.failure_rate * view * dt * (1.0 + vtips / 0.5)) {
 		double th = 2 * M_PI * sim_rng_uniform(&cam->rng_skel);
 		double ph = acos(2 * sim_rng_uniform(&cam->rng_skel) - 1);
 		double m = 0.2 + 0.3 * sim_rng_uniform(&cam->rng_skel);
@@ -128,7 +134,7 @@ void sim_sensor_skeleton(struct sim *s, int c, double dt)
 			else
 				cam->drift[j][i] *= 0.5f;
 		}
-		sigma = s->o.jitter_m * (1.0 + s->speed[src] / 2.0) *
+		sigma = s->o.jitter_m * view * (1.0 + s->speed[src] / 2.0) *
 			(state[j] == JOINT_INFERRED ? 2.0 : 1.0);
 		for (int i = 0; i < 3; i++) {
 			p[i] += cam->drift[j][i] +

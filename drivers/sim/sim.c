@@ -339,6 +339,7 @@ int sim_camera_truth(const struct sim *s, int camera,
 	cam = &s->cam[camera];
 	memset(out, 0, sizeof(*out));
 	out->facing_deg = cam->facing_deg;
+	out->view_factor = cam->view_factor;
 	out->back_facing = cam->back;
 	out->failure_limb = cam->fail_limb;
 	out->dropped = cam->dropped;

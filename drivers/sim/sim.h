@@ -53,6 +53,8 @@ struct sim_options {
 	double walk_radius_m;		/* radius of the walk scenario's circle */
 	double facing_deg;		/* idle/box/crouch facing azimuth; NAN =
 					   auto (box: away from the last camera) */
+	double view_noise;		/* side views: jitter and failures x
+					   (1 + view_noise sin^2(facing)) */
 };
 
 /* Fill *o with the defaults (4 cameras, walk, 640x480, seed 1). */
@@ -118,6 +120,8 @@ struct sim_cam_truth {
 				   3 right leg) */
 	int dropped;		/* 1: this camera dropped the frame */
 	float joint_speed_mps[SKELETON_MAX_JOINTS];	/* true joint speeds */
+	double view_factor;	/* jitter and failure-rate scale of this view:
+				   1 + view_noise sin^2(facing) */
 };
 int sim_camera_truth(const struct sim *s, int camera,
 		     struct sim_cam_truth *out);

@@ -125,6 +125,7 @@ struct sim_cam {
 	int fail_limb, fail_left;
 	float fail_off[3];
 	double facing_deg;
+	double view_factor;	/* jitter and failure scale of this view */
 	int dropped;
 	struct skeleton skel;		/* camera frame */
 };

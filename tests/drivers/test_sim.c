@@ -32,6 +32,7 @@ static void test_options(void)
 		{"scenario", "jump", "one of walk, turn, box, idle, crouch"},
 		{"fps", "0", "a number between 1 and 120"},
 		{"drop_rate", "1.5", "a number between 0 and 0.9"},
+		{"view_noise", "-1", "a number between 0 and 10"},
 		{"camera_azimuths", "0,90,x", "a comma-separated list"},
 		{"ir_holes", "maybe", "a boolean"},
 		{"seed", "-3", "an unsigned 64-bit integer"},

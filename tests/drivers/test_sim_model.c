@@ -13,8 +13,20 @@
 #include "drivers/sim/sim.h"
 #include "tests/harness.h"
 
+static struct sim *make2(const char *scenario, uint64_t seed, int frames,
+			 int images, const char *extra_key, const char *extra,
+			 const char *key2, const char *val2);
+
 static struct sim *make(const char *scenario, uint64_t seed, int frames,
 			int images, const char *extra_key, const char *extra)
+{
+	return make2(scenario, seed, frames, images, extra_key, extra, NULL,
+		     NULL);
+}
+
+static struct sim *make2(const char *scenario, uint64_t seed, int frames,
+			 int images, const char *extra_key, const char *extra,
+			 const char *key2, const char *val2)
 {
 	struct sim_options o;
 	char err[256], why[128];
@@ -31,6 +43,8 @@ static struct sim *make(const char *scenario, uint64_t seed, int frames,
 	if (extra_key && sim_options_set(&o, extra_key, extra, why,
 					 sizeof(why)) < 0)
 		printf("# bad %s: %s\n", extra_key, why);
+	if (key2 && sim_options_set(&o, key2, val2, why, sizeof(why)) < 0)
+		printf("# bad %s: %s\n", key2, why);
 	s = sim_create(&o, err, sizeof(err));
 	if (!s)
 		printf("# sim_create: %s\n", err);
@@ -54,55 +68,85 @@ static float dist(const float *a, const float *b)
 
 static const struct skeleton_layout *L;
 
-/* Jitter of a faced sensor, normalised by the model's sigma, is N(0,1). */
-static void test_front_jitter(uint64_t seed)
+/*
+ * Jitter of camera 0's TRACKED joints while the actor's facing is within
+ * [lo, hi) degrees, normalised by the model's sigma: jitter_m x (1 + v/2)
+ * x the view factor (1 + view_noise sin^2(facing)). Returns the normalised
+ * rms; *raw the rms in metres.
+ */
+static double jitter_rms(const char *scenario, uint64_t seed, double lo,
+			 double hi, double *raw, long *frames, double *mean,
+			 long *big, long *samples)
 {
-	struct sim *s = make("idle", seed, 600, 0, "failure_rate", "0");
+	struct sim *s = make(scenario, seed, 600, 0, "failure_rate", "0");
 	struct frameset fs;
 	struct skeleton t;
-	double sum2 = 0, sum = 0;
-	long n = 0, big = 0, faced = 0;
+	double sum2 = 0, sum = 0, raw2 = 0;
+	long n = 0;
 
-	if (!CHECK(s, "idle rig created"))
-		return;
+	*frames = *big = 0;
+	if (!CHECK(s, "%s rig created", scenario))
+		return NAN;
 	while (sim_next(s, &fs, &t) == 0) {
 		struct sim_cam_truth ct;
 
 		sim_camera_truth(s, 0, &ct);
-		if (!fs.present[0] || ct.facing_deg > 30)
+		if (!fs.present[0] || ct.facing_deg < lo || ct.facing_deg >= hi)
 			continue;
-		faced++;
+		(*frames)++;
 		for (int j = 0; j < L->njoints; j++) {
 			float w[3];
-			double sig = 0.01 * (1 + ct.joint_speed_mps[j] / 2);
+			double sig = 0.01 * (1 + ct.joint_speed_mps[j] / 2) *
+				     ct.view_factor;
 
 			if (fs.cam[0].skel.joint[j].state != JOINT_TRACKED)
 				continue;
 			to_world(s, 0, fs.cam[0].skel.joint[j].pos, w);
 			for (int i = 0; i < 3; i++) {
-				double e = (w[i] - t.joint[j].pos[i]) / sig;
+				double d = w[i] - t.joint[j].pos[i], e = d / sig;
 
 				sum += e;
 				sum2 += e * e;
+				raw2 += d * d;
 				n++;
-				big += fabs(e) > 5;
+				*big += fabs(e) > 5;
 			}
 		}
 	}
 	sim_destroy(s);
+	*samples = n;
+	*mean = sum / (n ? n : 1);
+	*raw = sqrt(raw2 / (n ? n : 1));
+	return sqrt(sum2 / (n ? n : 1));
+}
+
+/* Faced: N(0, sigma). Side views: the same law at the view factor's
+ * sigma, so in metres clearly noisier than faced. */
+static void test_front_jitter(uint64_t seed)
+{
+	double raw_f, raw_s, mean, rms;
+	long faced, side, big, n;
+
+	rms = jitter_rms("idle", seed, 0, 30, &raw_f, &faced, &mean, &big, &n);
+	printf("# front camera: normalised error rms %.3f, mean %.3f, %.1f mm\n",
+	       rms, mean, 1000 * raw_f);
 	CHECK(faced > 500, "idle actor faces camera 0 (%ld frames)", faced);
 	CHECK(n > 20000, "tracked joints measured (%ld samples)", n);
-	{
-		double rms = sqrt(sum2 / (n ? n : 1)), mean = sum / (n ? n : 1);
+	CHECK(rms > 0.85 && rms < 1.2, "front sensor error within the "
+	      "configured jitter: rms %.3f sigma (want 0.85..1.2)", rms);
+	CHECK(fabs(mean) < 0.05, "front sensor unbiased (mean %.3f sigma)", mean);
+	CHECK(big <= n / 10000 + 2, "no error beyond 5 sigma (%ld)", big);
 
-		printf("# front camera: normalised error rms %.3f, mean %.3f\n",
-		       rms, mean);
-		CHECK(rms > 0.85 && rms < 1.2, "front sensor error within the "
-		      "configured jitter: rms %.3f sigma (want 0.85..1.2)", rms);
-		CHECK(fabs(mean) < 0.05, "front sensor unbiased (mean %.3f "
-		      "sigma)", mean);
-		CHECK(big <= n / 10000 + 2, "no error beyond 5 sigma (%ld)", big);
-	}
+	rms = jitter_rms("walk", seed, 55, 90, &raw_s, &side, &mean, &big, &n);
+	printf("# side view (55-90 deg): normalised rms %.3f, %.1f mm\n", rms,
+	       1000 * raw_s);
+	CHECK(side > 60 && n > 2000, "walk: camera 0 sees the actor side-on "
+	      "(%ld frames, %ld samples)", side, n);
+	CHECK(rms > 0.85 && rms < 1.2, "side-view error follows the view "
+	      "factor: rms %.3f sigma (want 0.85..1.2)", rms);
+	CHECK(raw_s > 1.3 * raw_f, "side views are noisier than faced ones: "
+	      "%.1f mm vs %.1f mm (view_noise 1: about 1.6x)", 1000 * raw_s,
+	      1000 * raw_f);
 }
 
 /* Walk a full circle: every camera sees the front, the side and the back. */
@@ -259,7 +303,10 @@ static void test_failures(uint64_t seed)
 	const char *sc[2] = {"idle", "box"};
 
 	for (int k = 0; k < 2; k++) {
-		struct sim *s = make(sc[k], seed, 900, 0, "failure_rate", "1");
+		/* view_noise 0: the motion's effect alone (side views fail
+		 * more often too, and idle and box face the rig differently) */
+		struct sim *s = make2(sc[k], seed, 900, 0, "failure_rate", "1",
+				      "view_noise", "0");
 		struct frameset fs;
 		struct skeleton t;
 		int prev[MOCAP_MAX_CAMERAS];
