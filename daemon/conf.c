@@ -7,6 +7,7 @@
  */
 #include "conf.h"
 
+#include <ctype.h>
 #include <errno.h>
 #include <ini.h>
 #include <math.h>
@@ -146,6 +147,19 @@ static void main_key(struct parse *p, const char *k, const char *v)
 				"comma-separated", MOCAP_MAX_CAMERAS - 1);
 		else
 			c->capture_mask = mask;
+	} else if (!strcmp(k, "node")) {
+		size_t len = strlen(v);
+		int ok = len > 0 && len < sizeof(c->node);
+
+		for (size_t i = 0; ok && i < len; i++)
+			ok = isalnum((unsigned char)v[i]) || v[i] == '_' ||
+			     v[i] == '-';
+		if (!ok)
+			set_err(p, "mocapd", k, v, "expected a node name of 1..%zu "
+				"letters, digits, '_' or '-'",
+				sizeof(c->node) - 1);
+		else
+			copy_str(c->node, sizeof(c->node), v);
 	} else if (!strcmp(k, "layout")) {
 		if (parse_int(v, 20, 25, &n) < 0 || (n != 20 && n != 25))
 			set_err(p, "mocapd", k, v, "expected 20 (Kinect v1) or "

@@ -31,6 +31,8 @@ struct conf {
 	char lcm_url[CONF_PATH_LEN];
 	int role;			/* enum conf_role */
 	unsigned capture_mask;		/* cameras this node handles (bit c) */
+	char node[32];			/* capture node name: frames go out on
+					   MOCAP_CAMERA/<node>; "" = plain */
 	int layout;			/* 20 or 25 */
 	int realtime;			/* pace the source at capture rate */
 	double replay_speed;

@@ -24,6 +24,7 @@ struct lcm_out {
 	size_t camera_cap;
 	uint8_t *scratch;	/* LZ4 output, CAMERA_MSG_SCRATCH bytes */
 	int64_t published, errors;
+	char camera_channel[64];	/* where camera frames are published */
 };
 
 struct lcm_out *lcm_out_open(const char *url, int flags, char *err,
@@ -37,6 +38,7 @@ struct lcm_out *lcm_out_open(const char *url, int flags, char *err,
 		return NULL;
 	}
 	o->publish_camera = !!(flags & LCM_OUT_PUBLISH_CAMERA);
+	lcm_out_set_node(o, NULL);
 	if (images)
 		o->camera_flags = CAMERA_MSG_DEPTH | CAMERA_MSG_COLOUR |
 				  ((flags & LCM_OUT_LZ4) ? CAMERA_MSG_LZ4 : 0);
@@ -80,9 +82,9 @@ void lcm_out_set_tap(struct lcm_out *o, lcm_out_tap_fn fn, void *ctx)
 	o->tap_ctx = ctx;
 }
 
-/* Publish (when asked) and tap an encoded message of length len. */
-static int emit(struct lcm_out *o, const char *channel, int64_t utime,
-		const uint8_t *buf, int len, int publish)
+/* Publish on pub (when asked) and tap on channel an encoded message. */
+static int emit_to(struct lcm_out *o, const char *channel, const char *pub,
+		   int64_t utime, const uint8_t *buf, int len, int publish)
 {
 	if (len < 0) {
 		o->errors++;
@@ -92,11 +94,31 @@ static int emit(struct lcm_out *o, const char *channel, int64_t utime,
 		o->tap(o->tap_ctx, channel, utime, buf, (size_t)len);
 	if (!publish)
 		return 0;
-	if (lcm_publish(o->lcm, channel, buf, (unsigned int)len) < 0) {
+	if (lcm_publish(o->lcm, pub, buf, (unsigned int)len) < 0) {
 		o->errors++;
 		return -EIO;
 	}
 	o->published++;
+	return 0;
+}
+
+static int emit(struct lcm_out *o, const char *channel, int64_t utime,
+		const uint8_t *buf, int len, int publish)
+{
+	return emit_to(o, channel, channel, utime, buf, len, publish);
+}
+
+int lcm_out_set_node(struct lcm_out *o, const char *node)
+{
+	if (!node || !node[0]) {
+		snprintf(o->camera_channel, sizeof(o->camera_channel), "%s",
+			 CH_CAMERA);
+		return 0;
+	}
+	if (strlen(CH_CAMERA) + 1 + strlen(node) >= sizeof(o->camera_channel))
+		return -ENAMETOOLONG;
+	snprintf(o->camera_channel, sizeof(o->camera_channel), "%s/%s",
+		 CH_CAMERA, node);
 	return 0;
 }
 
@@ -126,8 +148,8 @@ int lcm_out_camera(struct lcm_out *o, const struct camera_frame *f)
 	len = camera_msg_encode_packed(f, o->camera_flags, o->scratch,
 				       o->scratch ? CAMERA_MSG_SCRATCH : 0,
 				       o->camera_buf, o->camera_cap);
-	return emit(o, CH_CAMERA, f->utime, o->camera_buf, len,
-		    o->publish_camera);
+	return emit_to(o, CH_CAMERA, o->camera_channel, f->utime,
+		       o->camera_buf, len, o->publish_camera);
 }
 
 int lcm_out_status(struct lcm_out *o, const mocap_status_t *s)

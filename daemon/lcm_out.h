@@ -59,6 +59,13 @@ lcm_t *lcm_out_lcm(struct lcm_out *o);
 
 void lcm_out_set_tap(struct lcm_out *o, lcm_out_tap_fn fn, void *ctx);
 
+/*
+ * Publish camera frames on MOCAP_CAMERA/<node> (NULL or "": MOCAP_CAMERA),
+ * so that a fusion node counts this sender's drops apart from the others
+ * (drivers/lcm_source.h). Takes keep MOCAP_CAMERA. 0 or -ENAMETOOLONG.
+ */
+int lcm_out_set_node(struct lcm_out *o, const char *node);
+
 /* Each returns 0 or a negative errno value (the message is dropped). */
 int lcm_out_skeleton(struct lcm_out *o, const struct unified_skeleton *u);
 int lcm_out_truth(struct lcm_out *o, const struct skeleton *s, int64_t utime,

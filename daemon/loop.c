@@ -73,6 +73,8 @@ struct loop {
 	int64_t malformed_requests;
 	struct recorder_status rst;
 	struct source_camera_status cst;
+	struct source_sender_status sst;
+	int64_t sender_logged[SOURCE_MAX_SENDERS];	/* drops already logged */
 };
 
 /* Give fusion the extrinsics the source knows (the simulator's truth, a
@@ -301,6 +303,10 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 			      err, errlen);
 	if (!l->out)
 		goto fail;
+	if (lcm_out_set_node(l->out, c->node) < 0) {	/* conf checks length */
+		snprintf(err, errlen, "node '%s': name too long", c->node);
+		goto fail;
+	}
 	if (c->record_dir[0]) {
 		struct recorder_config rc = { 0 };
 
@@ -599,6 +605,17 @@ static void publish_status(struct loop *l, int64_t now_mono)
 	} else if (l->conf.record_dir[0] &&
 		   statvfs(l->conf.record_dir, &vfs) == 0) {
 		s->disk_free_bytes = (int64_t)vfs.f_bavail * (int64_t)vfs.f_frsize;
+	}
+	/* Remote senders whose frames were dropped since the last status:
+	 * once a second at most, with the counts by reason. */
+	for (int i = 0; i < SOURCE_MAX_SENDERS &&
+			source_get_sender_status(l->src, i, &l->sst) == 0; i++) {
+		if (l->sst.dropped <= l->sender_logged[i])
+			continue;
+		log_warnx("sender %s: %lld of %lld frames dropped (%s)",
+			  l->sst.name, (long long)l->sst.dropped,
+			  (long long)l->sst.received, l->sst.why);
+		l->sender_logged[i] = l->sst.dropped;
 	}
 	l->last_status_mono = now_mono;
 	snprintf(l->message, sizeof(l->message), "streaming %d of %d cameras",

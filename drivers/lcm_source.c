@@ -33,6 +33,8 @@ struct lcm_source {
 	struct frame_buf *slot;	/* o.ring + 1: one is always free */
 	int nslots, head, count;
 	struct lcm_source_stats st;
+	uint8_t slot_sender[LCM_SOURCE_MAX_RING + 1];	/* sender per slot */
+	int read_sender;	/* sender of the frame read() handed out last */
 	struct offset_ring off[MOCAP_MAX_CAMERAS];
 	int64_t last_arrival[MOCAP_MAX_CAMERAS];
 	char err[256];
@@ -53,7 +55,7 @@ const char *lcm_drop_reason_name(int reason)
 void lcm_source_options_default(struct lcm_source_options *o)
 {
 	memset(o, 0, sizeof(*o));
-	snprintf(o->channel, sizeof(o->channel), "MOCAP_CAMERA");
+	snprintf(o->channel, sizeof(o->channel), "MOCAP_CAMERA(/.+)?");
 	o->cameras = 4;
 	o->fps = 30.0;
 	o->stale_us = 500000;
@@ -119,7 +121,8 @@ int lcm_source_options_set(struct lcm_source_options *o, const char *key,
 	} else if (!strcmp(key, "channel")) {
 		if (!value[0] || strlen(value) >= sizeof(o->channel))
 			return bad(why, whylen, key, value,
-				   "a channel name of 1..63 characters");
+				   "a channel name or LCM channel regex of "
+				   "1..63 characters");
 		snprintf(o->channel, sizeof(o->channel), "%s", value);
 	} else if (!strcmp(key, "url")) {
 		if (strlen(value) >= sizeof(o->url))
@@ -203,12 +206,35 @@ static int malformed_reason(const uint8_t *b, size_t len, const char *why)
 	return LCM_DROP_MALFORMED;
 }
 
-static void drop(struct lcm_source *s, int camera, int reason,
+/* The sender's counters: a fixed table filled in order of first message,
+ * no allocation; past LCM_SOURCE_MAX_SENDERS the shared "(other)". */
+static int sender_of(struct lcm_source *s, const char *channel)
+{
+	struct lcm_source_stats *st = &s->st;
+
+	for (int i = 0; i < st->nsenders; i++)
+		if (!strncmp(st->sender[i].channel, channel,
+			     LCM_SOURCE_CHANNEL_LEN - 1))
+			return i;
+	if (st->nsenders < LCM_SOURCE_MAX_SENDERS) {
+		snprintf(st->sender[st->nsenders].channel,
+			 LCM_SOURCE_CHANNEL_LEN, "%s", channel);
+		return st->nsenders++;
+	}
+	return LCM_SOURCE_MAX_SENDERS;
+}
+
+static void drop(struct lcm_source *s, int sender, int camera, int reason,
 		 const char *why)
 {
+	struct lcm_sender_stats *ss = &s->st.sender[sender];
+
 	s->st.drops[camera][reason]++;
 	s->st.dropped++;
-	snprintf(s->st.last_why, sizeof(s->st.last_why), "camera %d: %s: %s",
+	ss->drops[reason]++;
+	ss->dropped++;
+	snprintf(s->st.last_why, sizeof(s->st.last_why),
+		 "%s: camera %d: %s: %s", ss->channel,
 		 camera == MOCAP_MAX_CAMERAS ? -1 : camera,
 		 reason_names[reason], why);
 }
@@ -224,17 +250,27 @@ static void offset_add(struct offset_ring *r, int64_t v)
 void lcm_source_inject(struct lcm_source *s, const void *data, size_t len,
 		       int64_t recv_utime)
 {
+	lcm_source_inject_channel(s, "MOCAP_CAMERA", data, len, recv_utime);
+}
+
+void lcm_source_inject_channel(struct lcm_source *s, const char *channel,
+			       const void *data, size_t len,
+			       int64_t recv_utime)
+{
 	const uint8_t *b = data;
-	struct frame_buf *fb = &s->slot[(s->head + s->count) % s->nslots];
+	const int slot = (s->head + s->count) % s->nslots;
+	struct frame_buf *fb = &s->slot[slot];
+	const int who = sender_of(s, channel ? channel : "");
 	char why[200];
 	int c, rc;
 
 	s->st.received++;
+	s->st.sender[who].received++;
 	why[0] = '\0';
 	rc = camera_msg_decode(b, len, fb, why, sizeof(why));
 	if (rc < 0) {
 		c = claimed_camera(b, len);
-		drop(s, c, rc == -ENOSPC ? LCM_DROP_MALFORMED
+		drop(s, who, c, rc == -ENOSPC ? LCM_DROP_MALFORMED
 					 : malformed_reason(b, len, why),
 		     rc == -ENOSPC ? "images larger than the buffers" : why);
 		return;
@@ -243,7 +279,7 @@ void lcm_source_inject(struct lcm_source *s, const void *data, size_t len,
 	if (c >= s->o.cameras) {
 		snprintf(why, sizeof(why), "camera = %d, expected 0..%d", c,
 			 s->o.cameras - 1);
-		drop(s, c, LCM_DROP_CAMERA, why);
+		drop(s, who, c, LCM_DROP_CAMERA, why);
 		return;
 	}
 	/* The offset is estimated before the window check, so a sender whose
@@ -255,7 +291,7 @@ void lcm_source_inject(struct lcm_source *s, const void *data, size_t len,
 			 (long long)fb->f.utime,
 			 (long long)((recv_utime - fb->f.utime) / 1000),
 			 (long long)(s->o.stale_us / 1000));
-		drop(s, c, LCM_DROP_STALE, why);
+		drop(s, who, c, LCM_DROP_STALE, why);
 		return;
 	}
 	if (fb->f.utime - recv_utime > s->o.future_us) {
@@ -264,31 +300,35 @@ void lcm_source_inject(struct lcm_source *s, const void *data, size_t len,
 			 (long long)fb->f.utime,
 			 (long long)((fb->f.utime - recv_utime) / 1000),
 			 (long long)(s->o.future_us / 1000));
-		drop(s, c, LCM_DROP_FUTURE, why);
+		drop(s, who, c, LCM_DROP_FUTURE, why);
 		return;
 	}
 	if (s->o.layout && fb->f.skel.layout != s->o.layout) {
 		snprintf(why, sizeof(why), "layout = %d, expected %d",
 			 fb->f.skel.layout, s->o.layout);
-		drop(s, c, LCM_DROP_LAYOUT, why);
+		drop(s, who, c, LCM_DROP_LAYOUT, why);
 		return;
 	}
 	if (s->count == s->o.ring) {	/* the oldest goes, as in sync.c */
 		int oc = s->slot[s->head].f.camera;
 
-		drop(s, oc, LCM_DROP_OVERFLOW, "reader too slow");
+		drop(s, s->slot_sender[s->head], oc, LCM_DROP_OVERFLOW,
+		     "reader too slow");
 		s->head = (s->head + 1) % s->nslots;
 		s->count--;
 	}
+	s->slot_sender[slot] = (uint8_t)who;
 	s->count++;
 	s->st.accepted++;
+	s->st.sender[who].accepted++;
 	s->last_arrival[c] = recv_utime;
 }
 
 static void handler(const lcm_recv_buf_t *rbuf, const char *channel,
 		    void *user)
 {
-	lcm_source_inject(user, rbuf->data, rbuf->data_size, rbuf->recv_utime);
+	lcm_source_inject_channel(user, channel, rbuf->data, rbuf->data_size,
+				  rbuf->recv_utime);
 }
 
 void lcm_source_close(struct lcm_source *s)
@@ -318,6 +358,8 @@ struct lcm_source *lcm_source_open(const struct lcm_source_options *o,
 		snprintf(err, errlen, "lcm source: out of memory");
 		return NULL;
 	}
+	snprintf(s->st.sender[LCM_SOURCE_MAX_SENDERS].channel,
+		 LCM_SOURCE_CHANNEL_LEN, "(other)");
 	s->o = *o;
 	s->nslots = o->ring + 1;
 	s->slot = calloc((size_t)s->nslots, sizeof(*s->slot));
@@ -371,6 +413,7 @@ int lcm_source_read(struct lcm_source *s, struct frame_buf *out)
 	if (!s->count)
 		return 0;
 	in = &s->slot[s->head];
+	s->read_sender = s->slot_sender[s->head];
 	s->head = (s->head + 1) % s->nslots;
 	s->count--;
 	pixels = (size_t)in->f.k.width * (size_t)in->f.k.height;
@@ -483,7 +526,7 @@ static int op_read(void *impl, struct frame_buf *out)
 	if (rc == -ENOSPC) {
 		struct lcm_source *s = impl;
 
-		drop(s, out->f.camera, LCM_DROP_MALFORMED,
+		drop(s, s->read_sender, out->f.camera, LCM_DROP_MALFORMED,
 		     "images larger than the reader's buffers");
 		return 0;
 	}
@@ -516,6 +559,34 @@ static int op_camera_status(void *impl, int camera,
 	return 0;
 }
 
+static int op_sender_status(void *impl, int i,
+			    struct source_sender_status *out)
+{
+	const struct lcm_source *s = impl;
+	const struct lcm_sender_stats *ss;
+	size_t used = 0;
+
+	/* the "(other)" bucket follows the named ones once it has traffic */
+	if (i < 0 || i > s->st.nsenders ||
+	    (i == s->st.nsenders &&
+	     (i < LCM_SOURCE_MAX_SENDERS ||
+	      !s->st.sender[LCM_SOURCE_MAX_SENDERS].received)))
+		return -ENOENT;
+	ss = &s->st.sender[i == s->st.nsenders ? LCM_SOURCE_MAX_SENDERS : i];
+	snprintf(out->name, sizeof(out->name), "%s", ss->channel);
+	out->received = ss->received;
+	out->accepted = ss->accepted;
+	out->dropped = ss->dropped;
+	for (int r = 0; r < LCM_DROP_NREASONS && used < sizeof(out->why); r++)
+		if (ss->drops[r])
+			used += (size_t)snprintf(out->why + used,
+						 sizeof(out->why) - used,
+						 "%s%s %lld", used ? ", " : "",
+						 reason_names[r],
+						 (long long)ss->drops[r]);
+	return 0;
+}
+
 const struct source_ops lcm_source_ops = {
 	.scheme = "lcm",
 	.open = op_open,
@@ -528,4 +599,5 @@ const struct source_ops lcm_source_ops = {
 	.malformed = op_malformed,
 	.error = op_error,
 	.camera_status = op_camera_status,
+	.sender_status = op_sender_status,
 };

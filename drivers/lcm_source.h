@@ -1,7 +1,8 @@
 /*
  * lcm_source.h - the "lcm" source: camera frames from capture nodes over LCM.
  *
- * Any program that publishes camera_frame_t on MOCAP_CAMERA (a mocapd
+ * Any program that publishes camera_frame_t on MOCAP_CAMERA or
+ * MOCAP_CAMERA/<node> (a mocapd
  * capture node, a Kinect SDK program on Windows, a replay) feeds a fusion
  * node through this source. Remote input is untrusted: each message is
  * validated by camera_msg_decode() (lengths against their bounds, NaN,
@@ -10,18 +11,24 @@
  * within [-stale, +future] of the host clock, the expected layout. A frame
  * that fails is dropped and counted per camera id and reason.
  *
- * "Per sender": LCM 1.3.1's lcm_recv_buf_t carries no sender address
- * (data, data_size, recv_utime, lcm only), so drops are counted per camera
- * id the message claims (bucket MOCAP_MAX_CAMERAS = no usable id) and per
- * reason. A camera id is what a capture node owns, so in a rig with one
- * node per camera this is per sender.
+ * Per sender: LCM 1.3.1's lcm_recv_buf_t carries no sender address
+ * (data, data_size, recv_utime, lcm only), and what a message claims about
+ * itself cannot be trusted, so a sender is known by the channel it
+ * publishes on: a capture node with `node = NAME` publishes on
+ * MOCAP_CAMERA/NAME, and the default subscription (an LCM channel regex,
+ * MOCAP_CAMERA(/.+)?) hears every node. Counters are kept per channel (the
+ * first LCM_SOURCE_MAX_SENDERS channels heard; later ones share the last
+ * bucket, named "(other)"), per camera id the message claims (bucket
+ * MOCAP_MAX_CAMERAS = no usable id) and per reason. A ring overflow is
+ * counted against the sender of the frame it pushed out.
  *
  * URL form:  lcm[:LCM_URL][#KEY=VALUE,...]
  *   "lcm" uses LCM's default URL ($LCM_DEFAULT_URL or udpm default).
  *   Keys: cameras (1..8, default 4), fps (default 30), stale_ms (default
  *   500), future_ms (default 100), layout (0 = any, 20 or 25; default 0),
- *   ring (frames buffered, 2..64, default 16), channel (default
- *   MOCAP_CAMERA).
+ *   ring (frames buffered, 2..64, default 16), channel (an LCM
+ *   channel regex, default MOCAP_CAMERA(/.+)?: the plain channel and every
+ *   node's).
  *
  * Clock offsets: for every camera the source keeps the last
  * LCM_SOURCE_OFFSET_WINDOW samples of (arrival time - sender utime) and
@@ -56,6 +63,7 @@ extern "C" {
 #define LCM_SOURCE_MAX_RING 64
 #define LCM_SOURCE_OFFSET_WINDOW 64
 #define LCM_SOURCE_OFFSET_REJECT 16	/* skip the lowest n/16 samples */
+#define LCM_SOURCE_MAX_SENDERS 16	/* channels with their own counters */
 
 struct lcm_source_options {
 	char url[LCM_SOURCE_URL_LEN];	/* "" = LCM's default */
@@ -82,6 +90,13 @@ enum lcm_drop_reason {
 /* Name of a drop reason ("malformed", ...). Never fails. */
 const char *lcm_drop_reason_name(int reason);
 
+/* One sender (channel). */
+struct lcm_sender_stats {
+	char channel[LCM_SOURCE_CHANNEL_LEN];	/* "(other)": the overflow */
+	int64_t received, accepted, dropped;
+	int64_t drops[LCM_DROP_NREASONS];
+};
+
 struct lcm_source_stats {
 	int64_t received;		/* messages handled */
 	int64_t accepted;		/* frames put in the ring */
@@ -89,6 +104,8 @@ struct lcm_source_stats {
 	int64_t drops[MOCAP_MAX_CAMERAS + 1][LCM_DROP_NREASONS];
 	int64_t dropped;		/* sum of drops */
 	char last_why[256];		/* the last drop's reason, in words */
+	int nsenders;			/* entries used in sender[] */
+	struct lcm_sender_stats sender[LCM_SOURCE_MAX_SENDERS + 1];
 };
 
 /* Defaults (see above). Never fails. */
@@ -128,10 +145,14 @@ int lcm_source_fileno(struct lcm_source *s);
 int lcm_source_read(struct lcm_source *s, struct frame_buf *out);
 
 /*
- * Handle one raw message as if LCM had delivered it (the same path the
- * subscription handler takes): for tests and the fuzz target.
- * recv_utime: arrival, µs since the epoch. Never fails.
+ * Handle one raw message as if LCM had delivered it on `channel` (the same
+ * path the subscription handler takes): for tests and the fuzz target.
+ * lcm_source_inject() uses the channel MOCAP_CAMERA. recv_utime: arrival,
+ * µs since the epoch. Never fails.
  */
+void lcm_source_inject_channel(struct lcm_source *s, const char *channel,
+			       const void *data, size_t len,
+			       int64_t recv_utime);
 void lcm_source_inject(struct lcm_source *s, const void *data, size_t len,
 		       int64_t recv_utime);
 

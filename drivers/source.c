@@ -163,3 +163,12 @@ int source_get_camera_status(struct source *s, int camera,
 	return s->ops->camera_status
 		       ? s->ops->camera_status(s->impl, camera, out) : 0;
 }
+
+int source_get_sender_status(struct source *s, int i,
+			     struct source_sender_status *out)
+{
+	memset(out, 0, sizeof(*out));
+	if (i < 0 || !s->ops->sender_status)
+		return -ENOENT;
+	return s->ops->sender_status(s->impl, i, out);
+}

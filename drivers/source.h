@@ -62,6 +62,16 @@ struct source_camera_status {
 	char error[128];		/* last problem, "" if none */
 };
 
+/* What a source knows of one sender of remote frames (the lcm source's
+ * channels), for status and logs. Senders are numbered 0..; at most
+ * SOURCE_MAX_SENDERS. */
+#define SOURCE_MAX_SENDERS 32
+struct source_sender_status {
+	char name[64];			/* the sender's channel */
+	int64_t received, accepted, dropped;
+	char why[256];			/* dropped by reason, in words */
+};
+
 struct source_ops {
 	const char *scheme;
 	/* Open with the URL's argument (after "scheme:", "" if none). */
@@ -91,6 +101,9 @@ struct source_ops {
 	/* Per-camera status (clock offset of remote senders...); may be NULL. */
 	int (*camera_status)(void *impl, int camera,
 			     struct source_camera_status *out);
+	/* Sender i (0..): 0, or -ENOENT past the last; may be NULL. */
+	int (*sender_status)(void *impl, int i,
+			     struct source_sender_status *out);
 };
 
 struct source;
@@ -117,6 +130,9 @@ const char *source_error(struct source *s);	/* never NULL */
 /* 0 with *out filled (zeroed when the source knows nothing), -EINVAL. */
 int source_get_camera_status(struct source *s, int camera,
 			 struct source_camera_status *out);
+/* Sender i: 0 with *out, -ENOENT past the last (or no senders). */
+int source_get_sender_status(struct source *s, int i,
+			     struct source_sender_status *out);
 
 /* 1 if url names a scheme this build knows. Never fails. */
 int source_known(const char *url);

@@ -50,6 +50,12 @@ int main(void)
 	    "duration = 'soon'", "expected seconds");
 	bad("bad enum", "[mocapd]\nrole = boss\n", "test.conf:2:",
 	    "role = 'boss'", "expected all, capture or fuse");
+	bad("bad node name", "[mocapd]\nnode = cam 1/x\n", "test.conf:2:",
+	    "node = 'cam 1/x'", "expected a node name of 1..31");
+	rc = conf_parse_string(&c, "test.conf", "[mocapd]\nnode = left-1\n",
+			       err, sizeof(err));
+	CHECK(rc == 0 && !strcmp(c.node, "left-1"), "node = left-1 taken (%s)",
+	      rc ? err : c.node);
 	bad("bad layout", "[mocapd]\nlayout = 21\n", "test.conf:2:",
 	    "layout = '21'", "20 (Kinect v1) or 25");
 	bad("unknown source scheme", "[mocapd]\nsource = kinnect:0\n",

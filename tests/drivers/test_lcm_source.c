@@ -366,6 +366,79 @@ static void test_udpm(void)
 	free(out);
 }
 
+/* Drops are counted per sender (channel) as well as per camera and reason;
+ * the 17th channel and later share "(other)"; an overflow is charged to the
+ * sender of the frame it pushes out. */
+static void test_senders(void)
+{
+	struct lcm_source_options o;
+	struct lcm_source *s;
+	struct lcm_source_stats st;
+	struct source_sender_status ss;
+	char err[256], why[256], ch[64];
+	int64_t now = real_us();
+	int len, n_named = 0;
+	static const uint8_t junk[9] = {1, 2, 3, 4, 5, 6, 7, 8, 9};
+
+	lcm_source_options_parse(&o, "memq://#cameras=2,ring=2", why,
+				 sizeof(why));
+	CHECK(!strcmp(o.channel, "MOCAP_CAMERA(/.+)?"), "default subscription "
+	      "hears every node: %s", o.channel);
+	s = lcm_source_open(&o, 1, err, sizeof(err));
+	if (!CHECK(s != NULL, "open (%s)", s ? "ok" : err))
+		return;
+	len = encode(0, now, 1, 20);
+	lcm_source_inject_channel(s, "MOCAP_CAMERA/a", msg, (size_t)len, now);
+	lcm_source_inject_channel(s, "MOCAP_CAMERA/b", junk, sizeof(junk), now);
+	lcm_source_inject_channel(s, "MOCAP_CAMERA/b", junk, sizeof(junk), now);
+	len = encode(1, now, 2, 20);
+	lcm_source_inject_channel(s, "MOCAP_CAMERA/b", msg, (size_t)len, now);
+	/* ring = 2: a's frame is the oldest and goes */
+	len = encode(1, now, 3, 20);
+	lcm_source_inject_channel(s, "MOCAP_CAMERA/c", msg, (size_t)len, now);
+	lcm_source_get_stats(s, &st);
+	CHECK(st.nsenders == 3 && !strcmp(st.sender[0].channel, "MOCAP_CAMERA/a")
+	      && !strcmp(st.sender[1].channel, "MOCAP_CAMERA/b"),
+	      "three senders, in order heard (%d)", st.nsenders);
+	CHECK(st.sender[1].received == 3 && st.sender[1].accepted == 1 &&
+	      st.sender[1].drops[LCM_DROP_MALFORMED] == 2,
+	      "b: 3 received, 1 accepted, 2 malformed (%lld/%lld/%lld)",
+	      (long long)st.sender[1].received,
+	      (long long)st.sender[1].accepted,
+	      (long long)st.sender[1].drops[LCM_DROP_MALFORMED]);
+	CHECK(st.sender[0].dropped == 1 &&
+	      st.sender[0].drops[LCM_DROP_OVERFLOW] == 1 &&
+	      st.sender[2].dropped == 0,
+	      "the overflow is charged to a, whose frame it pushed out, not to "
+	      "c (a %lld, c %lld)", (long long)st.sender[0].dropped,
+	      (long long)st.sender[2].dropped);
+	CHECK(strstr(st.last_why, "MOCAP_CAMERA/a") != NULL,
+	      "the last drop names its sender: %s", st.last_why);
+	for (int i = 3; i < LCM_SOURCE_MAX_SENDERS + 4; i++) {
+		snprintf(ch, sizeof(ch), "MOCAP_CAMERA/n%d", i);
+		lcm_source_inject_channel(s, ch, junk, sizeof(junk), now);
+	}
+	lcm_source_get_stats(s, &st);
+	CHECK(st.nsenders == LCM_SOURCE_MAX_SENDERS &&
+	      st.sender[LCM_SOURCE_MAX_SENDERS].received == 4 &&
+	      !strcmp(st.sender[LCM_SOURCE_MAX_SENDERS].channel, "(other)"),
+	      "past %d channels the rest share (other): %lld messages",
+	      LCM_SOURCE_MAX_SENDERS,
+	      (long long)st.sender[LCM_SOURCE_MAX_SENDERS].received);
+	/* through the source interface, as the daemon sees them */
+	for (int i = 0; lcm_source_ops.sender_status(s, i, &ss) == 0; i++) {
+		n_named++;
+		if (i == 1)
+			CHECK(ss.dropped == 2 && strstr(ss.why, "malformed 2"),
+			      "sender_status: %s dropped %lld (%s)", ss.name,
+			      (long long)ss.dropped, ss.why);
+	}
+	CHECK(n_named == LCM_SOURCE_MAX_SENDERS + 1, "sender_status lists %d "
+	      "named senders and (other): %d", LCM_SOURCE_MAX_SENDERS,
+	      n_named);
+	lcm_source_close(s);
+}
+
 int main(int argc, char **argv)
 {
 	uint64_t seed;
@@ -380,6 +453,7 @@ int main(int argc, char **argv)
 	seed = test_seed();
 	test_options();
 	test_validation(seed);
+	test_senders();
 	test_bad_inputs();
 	test_udpm();
 	return test_done();

@@ -5,7 +5,9 @@
 # namespace. The fused stream equals, within float tolerance, what the
 # all-in-one mode produces on the same seed. Then capture nodes that send
 # only skeletons and depth patches (the default on the network) still
-# feed a fusion node that streams.
+# feed a fusion node that streams, while a hostile sender on its own
+# channel is dropped and counted against that sender alone. Each capture
+# node publishes on MOCAP_CAMERA/<node>.
 cd "$(dirname "$0")/../.."
 . tests/lib.sh
 in_private_netns "$0"
@@ -22,8 +24,8 @@ frames = 120
 start_utime = $start"
 images=${1:-yes}
 for k in 0 1 2 3; do
-	printf '[mocapd]\nrole = capture\ncapture_cameras = %d\ncamera_images = %s\nlcm_url = %s\n%s\n' \
-		"$k" "$images" "$URL" "$sim" >"$tmp/cap$k.conf"
+	printf '[mocapd]\nrole = capture\nnode = cam%d\ncapture_cameras = %d\ncamera_images = %s\nlcm_url = %s\n%s\n' \
+		"$k" "$k" "$images" "$URL" "$sim" >"$tmp/cap$k.conf"
 done
 # The fusion node knows the rig from the calibration file the all-in-one
 # run saves (the simulator's true extrinsics, kept fixed in both).
@@ -84,21 +86,38 @@ for k in 0 1 2 3; do
 		-e "s/^start_utime = .*/start_utime = $start/" "$tmp/cap$k.conf"
 done
 sed -i "s|/fuse$|/fuse2|; s|record_dir = .*|record_dir = $tmp/fuse2|" "$tmp/fuse.conf"
-"$LCM_LOGGER" -q -f --lcm-url="$URL" -c MOCAP_CAMERA "$tmp/net.lcmlog" &
+"$LCM_LOGGER" -q -f --lcm-url="$URL" -c 'MOCAP_CAMERA/cam.*' "$tmp/net.lcmlog" &
 logger=$!
 "$BIN/mocapd" --foreground --config "$tmp/fuse.conf" 2>"$tmp/fuse2.log" &
 fuse=$!
+# The hostile sender: truncated and garbage camera frames, 30 a second.
+python3 - "$URL" <<'PY' &
+import sys, time, lcm
+lc = lcm.LCM(sys.argv[1])
+bad = [b"", b"\x00" * 7, b"\xff" * 200, bytes(range(256)) * 4]
+for i in range(150):
+    lc.publish("MOCAP_CAMERA/evil", bad[i % len(bad)])
+    time.sleep(1 / 30)
+PY
+evil=$!
 caps=
 for k in 0 1 2 3; do
 	"$BIN/mocapd" --foreground --config "$tmp/cap$k.conf" 2>/dev/null &
 	caps="$caps $!"
 done
 for p in $caps; do wait "$p"; done
-sleep 0.5
+wait "$evil"
+sleep 1.2
 kill -TERM "$fuse" "$logger"; wait "$fuse"; wait "$logger" 2>/dev/null
 n=$(BUILD=$BUILD python3 tests/system/take_summary.py "$tmp"/fuse2/*.lcmlog | sed -n 's/^count_MOCAP_SKELETON=//p')
 check "capture nodes sending depth patches feed a fusion node that fuses ($n of 120)" \
 	test "${n:-0}" -ge 115
+last=$(grep 'sender MOCAP_CAMERA/evil:' "$tmp/fuse2.log" | tail -1)
+echo "# $last"
+check "the hostile sender's frames are dropped and counted against it: $last" \
+	grep -q 'sender MOCAP_CAMERA/evil: 150 of 150 frames dropped (malformed ' "$tmp/fuse2.log"
+check "and no capture node's frames were dropped" \
+	bash -c "! grep -q 'sender MOCAP_CAMERA/cam' '$tmp/fuse2.log'"
 bytes=$(stat -c %s "$tmp/net.lcmlog")
 check "on the network they send < 20 kB per camera frame ($((bytes / 480)) B incl. log overhead)" \
 	test "$bytes" -lt $((480 * 20000))
