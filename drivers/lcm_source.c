@@ -207,18 +207,24 @@ static int malformed_reason(const uint8_t *b, size_t len, const char *why)
 }
 
 /* The sender's counters: a fixed table filled in order of first message,
- * no allocation; past LCM_SOURCE_MAX_SENDERS the shared "(other)". */
+ * no allocation; past LCM_SOURCE_MAX_SENDERS the shared "(other)". The
+ * name comes off the network and goes into logs: anything but printable
+ * ASCII becomes '?'. */
 static int sender_of(struct lcm_source *s, const char *channel)
 {
 	struct lcm_source_stats *st = &s->st;
+	char name[LCM_SOURCE_CHANNEL_LEN];
+	size_t n = 0;
 
+	for (; channel[n] && n < sizeof(name) - 1; n++)
+		name[n] = channel[n] >= 0x20 && channel[n] < 0x7f ? channel[n]
+								  : '?';
+	name[n] = '\0';
 	for (int i = 0; i < st->nsenders; i++)
-		if (!strncmp(st->sender[i].channel, channel,
-			     LCM_SOURCE_CHANNEL_LEN - 1))
+		if (!strcmp(st->sender[i].channel, name))
 			return i;
 	if (st->nsenders < LCM_SOURCE_MAX_SENDERS) {
-		snprintf(st->sender[st->nsenders].channel,
-			 LCM_SOURCE_CHANNEL_LEN, "%s", channel);
+		memcpy(st->sender[st->nsenders].channel, name, n + 1);
 		return st->nsenders++;
 	}
 	return LCM_SOURCE_MAX_SENDERS;

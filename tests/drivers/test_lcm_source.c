@@ -414,7 +414,14 @@ static void test_senders(void)
 	      (long long)st.sender[2].dropped);
 	CHECK(strstr(st.last_why, "MOCAP_CAMERA/a") != NULL,
 	      "the last drop names its sender: %s", st.last_why);
-	for (int i = 3; i < LCM_SOURCE_MAX_SENDERS + 4; i++) {
+	lcm_source_inject_channel(s, "MOCAP_CAMERA/\033[2Jx\n", junk,
+				  sizeof(junk), now);
+	lcm_source_get_stats(s, &st);
+	CHECK(st.nsenders == 4 && !strcmp(st.sender[3].channel,
+					  "MOCAP_CAMERA/?[2Jx?"),
+	      "a channel name with control bytes is logged as printable: %s",
+	      st.sender[3].channel);
+	for (int i = 4; i < LCM_SOURCE_MAX_SENDERS + 4; i++) {
 		snprintf(ch, sizeof(ch), "MOCAP_CAMERA/n%d", i);
 		lcm_source_inject_channel(s, ch, junk, sizeof(junk), now);
 	}
