@@ -576,6 +576,13 @@ static void publish_status(struct loop *l, int64_t now_mono)
 		cs->camera = (int8_t)c;
 		cs->clock_offset_us = l->cst.have_offset ? l->cst.clock_offset_us
 							 : 0;
+		/* A camera's problem is logged when it appears and when it
+		 * clears, not every second (its text may count retries). */
+		if (l->cst.error[0] && !l->cam_error[c][0])
+			log_warnx("camera %d: %s", c, l->cst.error);
+		else if (!l->cst.error[0] && l->cam_error[c][0])
+			log_info("camera %d: ok again (was: %s)", c,
+				 l->cam_error[c]);
 		snprintf(l->cam_error[c], sizeof(l->cam_error[c]), "%s",
 			 l->cst.error);
 		cs->fps = l->last_status_mono && now_mono > l->last_status_mono

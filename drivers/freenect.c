@@ -502,6 +502,7 @@ static int kinect_open(void **impl, const char *arg,
 
 		s->src = k;
 		s->camera = i;
+		s->d_ready = s->v_ready = -1;	/* nothing captured yet */
 		size_t n = strnlen(s->serial, sizeof(s->serial));
 
 		if (n >= sizeof(s->info.serial))
@@ -517,8 +518,21 @@ static int kinect_open(void **impl, const char *arg,
 				goto fail;
 			}
 		}
-		if ((rc = sensor_start(k, s, err, errlen)) < 0)
-			goto fail;
+		/* A configured sensor that is not plugged in (yet) does not
+		 * keep the others from streaming: it is lost, and supervise()
+		 * tries its serial again once a second. fakenect plays one
+		 * device that is there or not at all. */
+		if ((rc = sensor_start(k, s, err, errlen)) < 0) {
+			if (k->fake)
+				goto fail;
+			s->info.lost = 1;
+			s->info.attempts++;
+			s->next_retry = mono_us() + RETRY_US;
+			snprintf(k->err, sizeof(k->err), "kinect: camera %d "
+				 "(%s) not found, retrying every %d s (%s)", i,
+				 s->serial, RETRY_US / 1000000, err);
+			err[0] = '\0';
+		}
 	}
 	if (k->usb) {
 		const struct libusb_pollfd **fds = libusb_get_pollfds(k->usb);
@@ -595,6 +609,7 @@ static void supervise(struct kinect_src *k, int64_t now)
 				snprintf(k->err, sizeof(k->err), "kinect: camera "
 					 "%d (%s) back", i, s->serial);
 			} else {
+				s->info.attempts++;
 				s->next_retry = now + RETRY_US;
 			}
 		}
@@ -697,6 +712,24 @@ static const char *kinect_error(void *impl)
 	return ((struct kinect_src *)impl)->err;
 }
 
+static int kinect_camera_status(void *impl, int camera,
+				struct source_camera_status *out)
+{
+	struct kinect_src *k = impl;
+	const struct sensor *s;
+
+	if (camera < 0 || camera >= k->nsensors)
+		return 0;
+	s = &k->s[camera];
+	if (!s->dev)
+		snprintf(out->error, sizeof(out->error), "Kinect %s %s; %lld "
+			 "opens by serial found no device", s->serial,
+			 s->info.reopens || s->info.frames ? "lost"
+							   : "not found",
+			 (long long)s->info.attempts);
+	return 0;
+}
+
 int kinect_info(void *impl, int camera, struct kinect_info *out)
 {
 	struct kinect_src *k = impl;
@@ -723,4 +756,5 @@ const struct source_ops kinect_source_ops = {
 	.read = kinect_read,
 	.malformed = kinect_malformed,
 	.error = kinect_error,
+	.camera_status = kinect_camera_status,
 };

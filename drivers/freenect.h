@@ -73,6 +73,7 @@ struct kinect_info {
 	int64_t frames;		/* frames handed out */
 	int64_t colourless;	/* frames handed out without a colour partner */
 	int64_t reopens;	/* successful reopens after a loss */
+	int64_t attempts;	/* opens by serial that found no device */
 	double drift_ppm;	/* sensor clock vs host clock */
 	int64_t offset_us;	/* host = slope * device + offset */
 };

@@ -1,8 +1,9 @@
 /*
  * test_freenect.c - the "kinect" source (drivers/freenect.c).
  *
- * 1. With the real libfreenect (no USB bus here): URL errors, kinect:* and
- *    an unknown serial fail with clear messages; the timestamp map on
+ * 1. With the real libfreenect (no USB bus here): URL errors and kinect:*
+ *    fail with clear messages; a configured serial that is not plugged in
+ *    opens lost, is named, and is retried once a second; the timestamp map on
  *    synthetic data with a known drift, offset and random delays.
  * 2. Through fakenect (libfreenect-bin): the test writes a fakenect
  *    recording (INDEX.txt + d-*.pgm raw 11-bit depth + r-*.ppm RGB, the
@@ -22,6 +23,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "drivers/clock.h"
 #include "drivers/freenect.h"
 #include "drivers/source.h"
 #include "tests/harness.h"
@@ -109,9 +111,35 @@ static void test_real_library(void)
 	CHECK(!s && (strstr(err, "no Kinect") || strstr(err, "libusb")),
 	      "kinect:* with no USB bus: clear error: %s", err);
 	source_close(s);
+	/* A configured sensor that is not plugged in: the source opens (the
+	 * other sensors would stream), says which one is missing, and tries
+	 * its serial again once a second through the real libfreenect. */
 	s = source_open("kinect:A00366A00922043A", NULL, err, sizeof(err));
-	CHECK(!s && (strstr(err, "A00366A00922043A") || strstr(err, "libusb")),
-	      "unknown serial: error names it: %s", err);
+	CHECK(s != NULL, "a missing sensor does not stop the source opening "
+	      "(%s)", s ? "opened" : err);
+	if (s) {
+		struct source_camera_status cs;
+		struct frame_buf *fb = calloc(1, sizeof(*fb));
+		int64_t end = mono_us() + 2300000;
+		int got = 0, rc = 0;
+
+		CHECK(strstr(source_error(s), "A00366A00922043A") &&
+		      strstr(source_error(s), "not found, retrying"),
+		      "it names the missing serial: %s", source_error(s));
+		while (mono_us() < end && rc >= 0) {
+			rc = source_read(s, fb);
+			got += rc == 1;
+			usleep(20000);
+		}
+		CHECK(rc >= 0 && got == 0, "reads return nothing, not an error "
+		      "(rc %d, %d frames)", rc, got);
+		source_get_camera_status(s, 0, &cs);
+		CHECK(strstr(cs.error, "A00366A00922043A not found") &&
+		      (strstr(cs.error, "; 3 opens") || strstr(cs.error, "; 4 opens")),
+		      "status: %s (at start, then once a second)",
+		      cs.error);
+		free(fb);
+	}
 	source_close(s);
 	CHECK(strstr(kinect_no_skeleton_reason(), "no skeleton tracker") != NULL,
 	      "the no-skeleton reason is stated: %.60s...",
