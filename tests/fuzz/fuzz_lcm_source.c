@@ -6,7 +6,8 @@
  * (tests/fuzz/corpus/lcm_source: skeleton-only, with raw and LZ4 images,
  * with depth patches) and ../shared/bad-inputs. Arrival time is taken from
  * the input's own utime field half the time, so the window checks pass and
- * the deeper paths run.
+ * the deeper paths run; a quarter of the inputs arrive on a channel named
+ * by their own last bytes, so the per-sender table sees hostile names.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -40,7 +41,19 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 		for (int i = 8; i < 16; i++)	/* big-endian utime */
 			utime = (int64_t)((uint64_t)utime << 8 | data[i]);
 	}
-	lcm_source_inject(s, data, size, utime);
+	if (size >= 2 && (data[size - 1] & 2)) {
+		/* the sender table: a channel named by the input's last bytes
+		 * (any byte values; it fills, then "(other)" takes the rest) */
+		char ch[80] = "MOCAP_CAMERA/";
+		size_t n = size - 1 < 40 ? size - 1 : 40, at = strlen(ch);
+
+		for (size_t i = 0; i < n && data[size - 2 - i]; i++)
+			ch[at++] = (char)data[size - 2 - i];
+		ch[at] = '\0';
+		lcm_source_inject_channel(s, ch, data, size, utime);
+	} else {
+		lcm_source_inject(s, data, size, utime);
+	}
 	while (lcm_source_read(s, &fb) == 1)
 		;
 	return 0;
