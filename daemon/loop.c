@@ -553,6 +553,21 @@ static void watch_cameras(struct loop *l, int64_t now_mono)
 		publish_status(l, now_mono);
 }
 
+/* Remote senders whose frames were dropped since the last call, with the
+ * counts by reason: from the 1 Hz status, and once more at stop. */
+static void log_sender_drops(struct loop *l)
+{
+	for (int i = 0; i < SOURCE_MAX_SENDERS &&
+			source_get_sender_status(l->src, i, &l->sst) == 0; i++) {
+		if (l->sst.dropped <= l->sender_logged[i])
+			continue;
+		log_warnx("sender %s: %lld of %lld frames dropped (%s)",
+			  l->sst.name, (long long)l->sst.dropped,
+			  (long long)l->sst.received, l->sst.why);
+		l->sender_logged[i] = l->sst.dropped;
+	}
+}
+
 static void publish_status(struct loop *l, int64_t now_mono)
 {
 	mocap_status_t *s = &l->status;
@@ -613,17 +628,7 @@ static void publish_status(struct loop *l, int64_t now_mono)
 		   statvfs(l->conf.record_dir, &vfs) == 0) {
 		s->disk_free_bytes = (int64_t)vfs.f_bavail * (int64_t)vfs.f_frsize;
 	}
-	/* Remote senders whose frames were dropped since the last status:
-	 * once a second at most, with the counts by reason. */
-	for (int i = 0; i < SOURCE_MAX_SENDERS &&
-			source_get_sender_status(l->src, i, &l->sst) == 0; i++) {
-		if (l->sst.dropped <= l->sender_logged[i])
-			continue;
-		log_warnx("sender %s: %lld of %lld frames dropped (%s)",
-			  l->sst.name, (long long)l->sst.dropped,
-			  (long long)l->sst.received, l->sst.why);
-		l->sender_logged[i] = l->sst.dropped;
-	}
+	log_sender_drops(l);
 	l->last_status_mono = now_mono;
 	snprintf(l->message, sizeof(l->message), "streaming %d of %d cameras",
 		 streaming, l->ncameras);
@@ -795,6 +800,7 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 		}
 	}
 	/* Stop: the take gets its stop event and is flushed and closed. */
+	log_sender_drops(l);
 	take_action(l, TRIGGER_ACTION_STOP, MOCAP_TRIGGER_T_SOURCE_SIGNAL, 0);
 	notify_stopping(l->notify);
 	return LOOP_STOPPED;

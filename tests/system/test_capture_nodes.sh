@@ -90,7 +90,12 @@ sed -i "s|/fuse$|/fuse2|; s|record_dir = .*|record_dir = $tmp/fuse2|" "$tmp/fuse
 logger=$!
 "$BIN/mocapd" --foreground --config "$tmp/fuse.conf" 2>"$tmp/fuse2.log" &
 fuse=$!
-# The hostile sender: truncated and garbage camera frames, 30 a second.
+# The hostile sender: truncated and garbage camera frames, 30 a second,
+# once the fusion node has subscribed (it logs its source after that).
+for i in $(seq 100); do
+	grep -q 'source lcm' "$tmp/fuse2.log" 2>/dev/null && break
+	sleep 0.1
+done
 python3 - "$URL" <<'PY' &
 import sys, time, lcm
 lc = lcm.LCM(sys.argv[1])
