@@ -99,12 +99,24 @@ void Calibrator::SetGiven(int cam, const Matrix3d &r, const Vector3d &t) {
   used_[cam] = 0;
 }
 
+// A pair's trusted solution, against which a static rig checks each new
+// correspondence.
+struct Prior {
+  Matrix3d r;
+  Vector3d t;
+  double gate;  // metres: correspondences further off are not used
+};
+
 // Solve one frameset's correspondences between cameras a and b, with one
-// round of outlier rejection (a joint jumping in one view).
+// round of outlier rejection (a joint jumping in one view). With a prior,
+// joints that disagree with it by more than its gate are dropped first: a
+// Kinect tracking failure moves a limb 20-50 cm for several frames, TRACKED
+// and with a good Eq. 1 score after its first frame, and a per-frame fit
+// over some 10 joints cannot tell which ones moved.
 static bool SolveFramePair(const skeleton &sa, const skeleton &sb,
                            const JointTerms *ta, const JointTerms *tb,
-                           int njoints, const CalibParams &p, PairAccum *out,
-                           double *rms) {
+                           int njoints, const CalibParams &p,
+                           const Prior *prior, PairAccum *out, double *rms) {
   Vector3d pa[SKELETON_MAX_JOINTS], pb[SKELETON_MAX_JOINTS];
   int n = 0;
   for (int j = 0; j < njoints; j++) {
@@ -113,6 +125,8 @@ static bool SolveFramePair(const skeleton &sa, const skeleton &sb,
       continue;
     pa[n] = Vector3d(sa.joint[j].pos[0], sa.joint[j].pos[1], sa.joint[j].pos[2]);
     pb[n] = Vector3d(sb.joint[j].pos[0], sb.joint[j].pos[1], sb.joint[j].pos[2]);
+    if (prior && (pb[n] - (prior->r * pa[n] + prior->t)).norm() > prior->gate)
+      continue;
     n++;
   }
   if (n < p.min_joints) return false;
@@ -144,14 +158,22 @@ void Calibrator::Update(const uint8_t *cam_ok, const skeleton *const *skel,
       f.Reset();
       if (!cam_ok[a] || !cam_ok[b]) continue;
       double rms;
-      if (!SolveFramePair(*skel[a], *skel[b], s1[a], s1[b], njoints, p_, &f,
-                          &rms)) {
+      PairAccum &acc = acc_[a][b];
+      Prior prior;
+      bool have_prior = false;
+      if (p_.mode == kCalibStatic && p_.prior_gate > 0.0f &&
+          acc.frames >= p_.min_frames && SolveRigid(acc, &prior.r, &prior.t)) {
+        double g = p_.prior_gate * RigidRms(acc, prior.r, prior.t);
+        prior.gate = g > 0.05 ? g : 0.05;
+        have_prior = true;
+      }
+      if (!SolveFramePair(*skel[a], *skel[b], s1[a], s1[b], njoints, p_,
+                          have_prior ? &prior : nullptr, &f, &rms)) {
         f.Reset();
         continue;
       }
       solves_++;
       if (p_.mode != kCalibStatic) continue;
-      PairAccum &acc = acc_[a][b];
       // Once a pair is trusted, a frameset that disagrees with it (a
       // mirrored skeleton slipping through the face test) is not merged.
       if (acc.frames >= p_.min_frames) {

@@ -56,6 +56,11 @@ struct CalibParams {
   int min_joints = 6;       // per frameset and pair
   float frame_gate_m = 0.06f;  // a pair's frameset RMS above this is rejected
   int min_frames = 15;      // accumulated framesets before a pair is trusted
+  // Static: once a pair is trusted, a joint further than prior_gate x the
+  // pair's RMS residual (at least 5 cm) from its solution is not used. 0 =
+  // off. Measured on walk over 10 seeds (docs/fusion.md): the worst camera
+  // 2.7 cm from the truth with it, 3.7 cm without.
+  float prior_gate = 2.0f;
 };
 
 // The calibration of the rig: world-from-camera poses and how they came.

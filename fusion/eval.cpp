@@ -296,6 +296,24 @@ float Evaluator::BoneDev(int s, int b) const {
   return static_cast<float>(std::fabs(a.sum / a.n - ideal_[b]));
 }
 
+bool Evaluator::BoneAbsDevPaired(int c, int b, float *uni, float *cam) const {
+  const int nb = lay_->nbones, U = ncams_;
+  double su = 0.0, sc = 0.0;
+  long n = 0;
+  if (c < 0 || c >= ncams_ || b < 0 || b >= nb || !ideal_set_) return false;
+  for (size_t i = static_cast<size_t>(b); i < series_[c].size(); i += nb) {
+    float lc = series_[c][i], lu = series_[U][i];
+    if (std::isnan(lc) || std::isnan(lu)) continue;
+    sc += std::fabs(lc - ideal_[b]);
+    su += std::fabs(lu - ideal_[b]);
+    n++;
+  }
+  if (!n) return false;
+  *uni = static_cast<float>(su / n);
+  *cam = static_cast<float>(sc / n);
+  return true;
+}
+
 float Evaluator::BoneAbsDev(int s, int b) const {
   const BoneAcc &a = bone_[s][b];
   if (!a.n) return kNaN;

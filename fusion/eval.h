@@ -76,6 +76,13 @@ class Evaluator {
   // the source never had that bone.
   float BoneDev(int s, int b) const;
   float BoneAbsDev(int s, int b) const;
+  // Paired: mean |len - ideal| of bone b over the frames where camera c
+  // has it (its front-facing frames), for the unified skeleton (*uni) and
+  // for the camera (*cam) over those same frames. False when there are
+  // none. Unpaired, a camera front only in easy frames (facing it
+  // squarely, slow limbs) can beat the unified skeleton's mean over all
+  // frames without being better in any frame.
+  bool BoneAbsDevPaired(int c, int b, float *uni, float *cam) const;
   int BoneCount(int s, int b) const { return static_cast<int>(bone_[s][b].n); }
   // Mean xi over frames: unified and the mean of front cameras (xi_r).
   double MeanXiUnified() const;

@@ -83,6 +83,8 @@ double NowUs(clockid_t clk) {
 struct fusion {
   fusion_config cfg;
   const skeleton_layout *lay;
+  int8_t parent_of[SKELETON_MAX_JOINTS];  // -1 for the root
+  int8_t order[SKELETON_MAX_JOINTS];      // joints, every parent first
   ScoreParams sp;
   FrontParams fp;
   NormalParams np;
@@ -144,6 +146,8 @@ extern "C" void fusion_config_default(fusion_config *c, int ncameras,
   c->hysteresis = 0.0f;
   c->blend = 0;
   c->smoothing = 0.0f;
+  c->coherence = 0.0f;
+  c->relative_filter = 0;
   c->normal_radius_m = 0.15f;
   c->face_rotate = 1;
   c->face_budget = 4;
@@ -206,6 +210,7 @@ extern "C" int fusion_config_set(fusion_config *c, const char *key,
       {"calib_min_score", &c->calib_min_score, 0.0f, 4.0f,
        "an Eq. 1 score, 0 to 4 (paper: 2)"},
       {"face_keep_deg", &c->face_keep_deg, 0.0f, 90.0f, "degrees, 0 to 90"},
+      {"coherence", &c->coherence, 0.0f, 5.0f, "a score margin, 0 (off) to 5"},
   };
   for (const FloatKey &k : fkeys) {
     if (std::strcmp(key, k.name)) continue;
@@ -229,6 +234,7 @@ extern "C" int fusion_config_set(fusion_config *c, const char *key,
        "a camera id, 0 to 7"},
       {"normals", &c->normals, 0, 1, "0 or 1"},
       {"blend", &c->blend, 0, 1, "0 or 1"},
+      {"relative_filter", &c->relative_filter, 0, 1, "0 or 1"},
       {"face_rotate", &c->face_rotate, 0, 1, "0 or 1"},
       {"inferred_bones", &c->inferred_bones, 0, 1, "0 or 1"},
       {"face_budget", &c->face_budget, 3, 60,
@@ -310,7 +316,7 @@ extern "C" int fusion_config_set(fusion_config *c, const char *key,
                 "face_budget, inferred_bones, "
                 "face_keep_deg, calibration, reference_camera, "
                 "calib_min_score, normals, normal_radius_m, hysteresis, "
-                "blend, blend_margin, smoothing, timing)",
+                "blend, blend_margin, smoothing, coherence, relative_filter, timing)",
                 key);
   return -ENOENT;
 }
@@ -382,6 +388,28 @@ extern "C" fusion *fusion_create(const fusion_config *c, char *err,
   }
   f->cfg = *c;
   f->lay = skeleton_layout_get(c->layout);
+  for (int j = 0; j < SKELETON_MAX_JOINTS; j++) f->parent_of[j] = -1;
+  for (int b = 0; b < f->lay->nbones; b++)
+    f->parent_of[f->lay->bones[b].child] =
+        static_cast<int8_t>(f->lay->bones[b].parent);
+  {
+    // Topological order from the root(s): Kinect v2's spine_shoulder (20)
+    // is the parent of joints numbered below it.
+    bool placed[SKELETON_MAX_JOINTS] = {};
+    int no = 0;
+    while (no < f->lay->njoints) {
+      int before = no;
+      for (int j = 0; j < f->lay->njoints; j++) {
+        const int pj = f->parent_of[j];
+        if (placed[j] || (pj >= 0 && !placed[pj])) continue;
+        placed[j] = true;
+        f->order[no++] = static_cast<int8_t>(j);
+      }
+      if (no == before) break;  // a cycle: cannot happen in our layouts
+    }
+    for (int j = 0; j < f->lay->njoints; j++)
+      if (!placed[j]) f->order[no++] = static_cast<int8_t>(j);
+  }
   f->sp.sigma = c->sigma;
   f->sp.rho = c->rho;
   f->sp.still_m = c->still_m;
@@ -393,6 +421,8 @@ extern "C" fusion *fusion_create(const fusion_config *c, char *err,
   f->selp.blend = c->blend;
   f->selp.blend_margin = c->blend_margin;
   f->selp.smoothing = c->smoothing;
+  f->selp.coherence = c->coherence;
+  f->selp.relative = c->relative_filter;
   f->cp.mode = c->calibration;
   f->cp.reference = c->reference_camera;
   f->cp.min_score = c->calib_min_score;
@@ -903,7 +933,9 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
       if (fs->cam[c].skel.joint[j].state != JOINT_NOT_TRACKED)
         k.s2[j] = Eq2(k.terms[j], orient[c][j]);
   }
-  for (int j = 0; j < nj; j++) {
+  // Parents before children (limb coherence looks at the parent's camera).
+  for (int k = 0; k < nj; k++) {
+    const int j = f->order[k];
     Candidate cand[MOCAP_MAX_CAMERAS];
     int nc = 0;
     for (int c = 0; c < n; c++) {
@@ -912,7 +944,8 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
       if (s.state == JOINT_NOT_TRACKED) continue;
       cand[nc++] = Candidate{c, s.state, f->cam[c].s2[j], f->cam[c].world[j]};
     }
-    SelectJoint(f->selp, j, cand, nc, &f->sel, &out->joint[j]);
+    SelectJoint(f->selp, j, cand, nc, f->parent_of[j], &f->sel,
+                &out->joint[j]);
   }
   for (int j = nj; j < SKELETON_MAX_JOINTS; j++) {
     std::memset(&out->joint[j], 0, sizeof(out->joint[j]));

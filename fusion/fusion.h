@@ -72,6 +72,10 @@ struct fusion_config {
 	int face_budget;	/* face_rotate: cascade runs per frameset */
 	int inferred_bones;	/* 1: INFERRED joints with a TRACKED parent
 				   are put at the ideal bone length */
+	float coherence;	/* score margin to take a joint from its
+				   parent's camera (limb coherence); 0 off */
+	int relative_filter;	/* 1: smoothing filters each joint's offset
+				   from its parent, not its position */
 };
 
 /* Fill *c with the paper's defaults for `ncameras` and `layout`. */

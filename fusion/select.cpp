@@ -10,7 +10,10 @@ float OrientationTerm(const Eigen::Vector3f &n, const Eigen::Vector3f &v) {
 }
 
 void SelectJoint(const SelectParams &p, int j, const Candidate *cand, int n,
-                 SelectState *st, unified_joint *out) {
+                 int parent, SelectState *st, unified_joint *out) {
+  const bool parent_fresh = parent >= 0 && st->fresh[parent];
+  const int parent_camera = parent_fresh ? st->cam[parent] : -1;
+  st->fresh[j] = 0;
   if (n <= 0) {
     out->state = JOINT_NOT_TRACKED;
     out->score = 0.0f;
@@ -23,8 +26,20 @@ void SelectJoint(const SelectParams &p, int j, const Candidate *cand, int n,
   int best = 0;
   for (int i = 1; i < n; i++)
     if (cand[i].score > cand[best].score) best = i;
-  // Hysteresis: stay with the previous camera while it is nearly as good.
-  if (p.hysteresis > 0.0f && st->cam[j] >= 0) {
+  // Limb coherence first: the parent's camera while it is nearly as good;
+  // else hysteresis: the previous camera while it is nearly as good.
+  bool coherent = false;
+  if (p.coherence > 0.0f && parent_camera >= 0) {
+    for (int i = 0; i < n; i++) {
+      if (cand[i].camera == parent_camera &&
+          cand[i].score >= cand[best].score - p.coherence) {
+        best = i;
+        coherent = true;
+        break;
+      }
+    }
+  }
+  if (!coherent && p.hysteresis > 0.0f && st->cam[j] >= 0) {
     for (int i = 0; i < n; i++) {
       if (cand[i].camera == st->cam[j] &&
           cand[i].score >= cand[best].score - p.hysteresis) {
@@ -52,7 +67,25 @@ void SelectJoint(const SelectParams &p, int j, const Candidate *cand, int n,
     }
     if (wsum > 0.0f) pos = acc / wsum;
   }
-  if (p.smoothing > 0.0f && st->have[j] && (pos - st->pos[j]).norm() < p.reset_m) {
+  const Eigen::Vector3f meas = pos;
+  if (p.relative && p.smoothing > 0.0f && p.predict && parent_fresh) {
+    // The offset from the parent's raw sample, filtered; the joint goes at
+    // the filtered parent plus the filtered offset.
+    Eigen::Vector3f off = meas - st->raw[parent];
+    if (st->have_rel[j] && (off - st->rel[j]).norm() < p.reset_m) {
+      const float a = 1.0f - p.smoothing, bb = a * a / (2.0f - a);
+      Eigen::Vector3f pred = st->rel[j] + st->vel[j];
+      Eigen::Vector3f r = off - pred;
+      off = pred + a * r;
+      st->vel[j] += bb * r;
+    } else {
+      st->vel[j].setZero();
+    }
+    st->rel[j] = off;
+    st->have_rel[j] = 1;
+    pos = st->pos[parent] + off;
+  } else if (p.smoothing > 0.0f && st->have[j] && (pos - st->pos[j]).norm() < p.reset_m) {
+    st->have_rel[j] = 0;
     if (p.predict) {
       const float a = 1.0f - p.smoothing, bb = a * a / (2.0f - a);
       Eigen::Vector3f pred = st->pos[j] + st->vel[j];
@@ -64,6 +97,7 @@ void SelectJoint(const SelectParams &p, int j, const Candidate *cand, int n,
     }
   } else {
     st->vel[j].setZero();
+    st->have_rel[j] = 0;
   }
   for (int k = 0; k < 3; k++) out->pos[k] = pos[k];
   out->state = static_cast<int8_t>(b.state);
@@ -71,7 +105,9 @@ void SelectJoint(const SelectParams &p, int j, const Candidate *cand, int n,
   out->camera = static_cast<int8_t>(b.camera);
   st->cam[j] = static_cast<int8_t>(b.camera);
   st->pos[j] = pos;
+  st->raw[j] = meas;
   st->have[j] = 1;
+  st->fresh[j] = 1;
 }
 
 }  // namespace mocap

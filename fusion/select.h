@@ -54,6 +54,22 @@ struct SelectParams {
   // Bordner): it averages jitter without the lag of an exponential filter
   // on a moving joint. 0: the exponential filter.
   int predict = 1;
+  // Limb coherence: a joint whose parent joint came from camera P this
+  // frameset is taken from P too while P's score is within `coherence` of
+  // the best. A Kinect fits a limb's joints together; a knee from one
+  // camera and an ankle from another carry both cameras' errors into the
+  // bone (measured on walk: 3.7 cm mean |len - ideal| for mixed lower legs
+  // against 1.9 cm for unmixed ones; docs/fusion.md). 0 = off.
+  float coherence = 0.0f;
+  // 1: the filter runs on each joint's offset from its parent (the parent's
+  // raw sample this frameset), and the joint is put at its filtered parent
+  // plus the filtered offset; the root is filtered as it is. Filtering
+  // absolute positions lags a fast joint and its parent by different
+  // amounts when one of them restarts its filter (coming into view, a
+  // reset, a camera change) and stretches the bone between them
+  // (measured: a walking foot 2.2 cm mean |len - ideal| filtered, 1.8 cm
+  // raw; docs/fusion.md).
+  int relative = 0;
 };
 
 // One candidate for one joint: a front camera's sample in the world frame.
@@ -66,15 +82,21 @@ struct Candidate {
 
 struct SelectState {
   int8_t cam[SKELETON_MAX_JOINTS];
-  Eigen::Vector3f pos[SKELETON_MAX_JOINTS];
+  Eigen::Vector3f pos[SKELETON_MAX_JOINTS];  // filtered, world
   Eigen::Vector3f vel[SKELETON_MAX_JOINTS];  // per frameset (predict = 1)
+  Eigen::Vector3f raw[SKELETON_MAX_JOINTS];  // this frameset's sample
+  Eigen::Vector3f rel[SKELETON_MAX_JOINTS];  // relative: filtered offset
   uint8_t have[SKELETON_MAX_JOINTS];
+  uint8_t fresh[SKELETON_MAX_JOINTS];  // selected this frameset
+  uint8_t have_rel[SKELETON_MAX_JOINTS];
   void Reset() {
     for (int j = 0; j < SKELETON_MAX_JOINTS; j++) {
       cam[j] = -1;
-      have[j] = 0;
+      have[j] = fresh[j] = have_rel[j] = 0;
       pos[j].setZero();
       vel[j].setZero();
+      raw[j].setZero();
+      rel[j].setZero();
     }
   }
 };
@@ -82,8 +104,11 @@ struct SelectState {
 // Choose joint j from its candidates (cand[0..n)). Writes the unified joint
 // and updates the state. With no candidate the joint is NOT_TRACKED,
 // camera -1, score 0 at its last position.
+// parent: the joint's parent joint (-1 for the root), selected earlier in
+// the same frameset: its camera this frameset steers limb coherence, its
+// raw and filtered positions the relative filter.
 void SelectJoint(const SelectParams &p, int j, const Candidate *cand, int n,
-                 SelectState *st, unified_joint *out);
+                 int parent, SelectState *st, unified_joint *out);
 
 }  // namespace mocap
 

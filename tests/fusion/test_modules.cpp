@@ -275,25 +275,83 @@ static void TestSelect() {
   Candidate c[2] = {{0, JOINT_TRACKED, 4.5f, Vector3f(0, 0, 0)},
                     {1, JOINT_TRACKED, 4.6f, Vector3f(0.01f, 0, 0)}};
   unified_joint out;
-  SelectJoint(p, 3, c, 2, &st, &out);
+  SelectJoint(p, 3, c, 2, -1, &st, &out);
   CHECK(out.camera == 1 && out.score == 4.6f && out.pos[0] == 0.01f,
         "selection takes the best Eq. 2 score, carries camera and score");
   p.hysteresis = 0.2f;
   c[0].score = 4.7f;
-  SelectJoint(p, 3, c, 2, &st, &out);
+  SelectJoint(p, 3, c, 2, -1, &st, &out);
   CHECK(out.camera == 1, "hysteresis keeps the previous camera within the margin");
   c[0].score = 5.0f;
-  SelectJoint(p, 3, c, 2, &st, &out);
+  SelectJoint(p, 3, c, 2, -1, &st, &out);
   CHECK(out.camera == 0, "hysteresis lets a clearly better camera win");
-  SelectJoint(p, 3, c, 0, &st, &out);
+  SelectJoint(p, 3, c, 0, -1, &st, &out);
   CHECK(out.camera == -1 && out.state == JOINT_NOT_TRACKED && out.score == 0.0f,
         "no candidate: not tracked, camera -1");
   p.hysteresis = 0;
   p.blend = 1;
   c[0] = {0, JOINT_TRACKED, 4.5f, Vector3f(0, 0, 0)};
   c[1] = {1, JOINT_TRACKED, 4.5f, Vector3f(0.02f, 0, 0)};
-  SelectJoint(p, 4, c, 2, &st, &out);
+  SelectJoint(p, 4, c, 2, -1, &st, &out);
   CHECK(std::fabs(out.pos[0] - 0.01f) < 1e-6f, "blend: equal scores average (%g)", out.pos[0]);
+
+  // Limb coherence: joint 5 (parent 4) takes the parent's camera while it
+  // is within the margin of the best, else the best.
+  for (int coh = 0; coh < 2; coh++) {
+    SelectParams q;
+    q.coherence = coh ? 0.5f : 0.0f;
+    SelectState s2;
+    s2.Reset();
+    Candidate par[2] = {{0, JOINT_TRACKED, 4.8f, Vector3f(0, 1, 0)},
+                        {1, JOINT_TRACKED, 4.5f, Vector3f(0, 1, 0)}};
+    Candidate kid[2] = {{0, JOINT_TRACKED, 4.3f, Vector3f(0, 0.7f, 0)},
+                        {1, JOINT_TRACKED, 4.6f, Vector3f(0, 0.7f, 0)}};
+    unified_joint po, ko;
+    SelectJoint(q, 4, par, 2, -1, &s2, &po);
+    SelectJoint(q, 5, kid, 2, 4, &s2, &ko);
+    CHECK(po.camera == 0 && ko.camera == (coh ? 0 : 1),
+          "coherence %.1f: the child from camera %d (parent's camera 0, best 1)",
+          q.coherence, ko.camera);
+    kid[0].score = 3.9f;  // now beyond the margin
+    SelectJoint(q, 4, par, 2, -1, &s2, &po);
+    SelectJoint(q, 5, kid, 2, 4, &s2, &ko);
+    CHECK(ko.camera == 1, "coherence %.1f: a parent camera 0.7 below the best "
+          "loses (camera %d)", q.coherence, ko.camera);
+  }
+
+  // The relative filter: the body moves along the bone at 1 m/s (a
+  // crouch); the child joint (0.4 m below its parent) comes into view at
+  // frame 10, so its own filter starts
+  // from rest while its parent's is up to speed. Filtering the absolute
+  // position lags the new joint and stretches the bone for frames;
+  // filtering its offset from the parent keeps the bone as measured. (For
+  // joints with the same history a linear filter gives the same bone
+  // either way: the difference is in starts, resets and camera changes.)
+  for (int rel = 0; rel < 2; rel++) {
+    SelectParams q;
+    q.smoothing = 0.6f;
+    q.relative = rel;
+    SelectState s2;
+    s2.Reset();
+    float worst = 0.0f;
+    for (int fr = 0; fr < 30; fr++) {
+      float y = 1.5f - 0.0333f * fr;
+      Candidate par[1] = {{0, JOINT_TRACKED, 4.0f, Vector3f(0, y, 0)}};
+      Candidate kid[1] = {{0, JOINT_TRACKED, 4.0f, Vector3f(0, y - 0.4f, 0)}};
+      unified_joint po, ko;
+      SelectJoint(q, 4, par, 1, -1, &s2, &po);
+      SelectJoint(q, 5, kid, fr < 10 ? 0 : 1, 4, &s2, &ko);
+      if (fr < 10) continue;
+      Vector3f d(ko.pos[0] - po.pos[0], ko.pos[1] - po.pos[1], ko.pos[2] - po.pos[2]);
+      worst = std::max(worst, std::fabs(d.norm() - 0.4f));
+    }
+    if (rel)
+      CHECK(worst < 0.001f, "relative filter: a joint coming into view keeps "
+            "its bone within 1 mm of the measured 0.4 m (worst %.4f m)", worst);
+    else
+      CHECK(worst > 0.005f, "absolute filter (the control): the same joint "
+            "lags and stretches the bone (worst %.4f m)", worst);
+  }
 }
 
 static void TestFront() {

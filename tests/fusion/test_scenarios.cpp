@@ -2,7 +2,8 @@
 // framesets each, against ground truth: walk 360 deg and turn with 4
 // cameras, box with 3. What is asserted is what the issue claims:
 //  - unified bone-length deviation below every camera's, every bone (mean
-//    absolute deviation per frame; the paper's |mean - ideal| is printed);
+//    absolute deviation per frame over each camera's frames; the paper's
+//    |mean - ideal| and the unpaired comparison are printed);
 //  - mean xi_t of the unified skeleton >= 1.02 x the front cameras' xi_r
 //    (boxes tight round the limbs, sized on the truth: eval.h);
 //  - unified MPJPE below the best single camera's, no frame left/right
@@ -25,7 +26,8 @@
 #include "tests/harness.h"
 
 static const char *kFusion =
-    "face_detection=1 face_gap_max=30 blend=1 hysteresis=0.3 smoothing=0.4";
+    "face_detection=1 face_gap_max=30 blend=1 hysteresis=0.3 smoothing=0.4 "
+    "coherence=0.6 relative_filter=1";
 
 static void CheckScenario(const char *name, int ncams, uint64_t seed) {
   mocap::Evaluator ev;
@@ -43,25 +45,37 @@ static void CheckScenario(const char *name, int ncams, uint64_t seed) {
   // ideal"); Table 1's |mean - ideal| is printed beside it (on this
   // unbiased simulator the cameras' means sit within 0.1-5 mm of the ideal,
   // so that column measures sampling noise: docs/fusion.md).
-  int worse = 0, worse_t1 = 0;
+  // Asserted paired: over the frames where camera c has the bone (its
+  // front-facing frames), the unified skeleton's mean |len - ideal| below
+  // camera c's over the same frames. The unpaired comparison (unified over
+  // all frames against each camera over its own) is printed: a camera front
+  // only in easy frames can win it without being better in any frame.
+  int worse = 0, worse_unpaired = 0, worse_t1 = 0, pairs = 0;
+  float margin = 1e9f;
   for (int b = 0; b < e.layout()->nbones; b++) {
     float u = e.BoneAbsDev(U, b), u1 = e.BoneDev(U, b);
     for (int c = 0; c < ncams; c++) {
-      float cd = e.BoneAbsDev(c, b), cd1 = e.BoneDev(c, b);
+      float cd = e.BoneAbsDev(c, b), cd1 = e.BoneDev(c, b), pu, pc;
       if (std::isnan(cd)) continue;  // camera never front-facing
       if (!(u1 < cd1)) worse_t1++;
-      if (!(u < cd)) {
+      if (!(u < cd)) worse_unpaired++;
+      if (!e.BoneAbsDevPaired(c, b, &pu, &pc)) continue;
+      pairs++;
+      if (pc - pu < margin) margin = pc - pu;
+      if (!(pu < pc)) {
         worse++;
-        printf("# %s: %s unified %.4f vs cam%d %.4f\n", name,
-               e.layout()->bones[b].name, u, c, cd);
+        printf("# %s: %s unified %.4f vs cam%d %.4f over its frames\n", name,
+               e.layout()->bones[b].name, pu, c, pc);
       }
     }
   }
   printf("# %s: Table 1 (|mean - ideal|): unified not below a camera in %d "
-         "bone x camera pairs\n", name, worse_t1);
-  CHECK(worse == 0, "%s: unified bone-length deviation (per-frame mean "
-        "|len - ideal|) below every camera's for every bone (%d exceptions)",
-        name, worse);
+         "bone x camera pairs; unpaired mean |len - ideal|: in %d\n", name,
+         worse_t1, worse_unpaired);
+  CHECK(pairs > 0 && worse == 0, "%s: unified bone-length deviation (mean "
+        "|len - ideal|) below every camera's over that camera's frames, every "
+        "bone (%d of %d bone x camera pairs not; smallest margin %.4f m)",
+        name, worse, pairs, margin);
   double xu = e.MeanXiUnified(), xr = e.MeanXiFront(), xt = e.MeanXiTruth();
   // The issue asks >= 1.07 (the paper saw 7-10 %); measured here 1.03-1.04
   // on every seed tried, with the truth's ceiling at 1.10-1.13
@@ -112,6 +126,12 @@ static double AngleDeg(const pose &a, const pose &b) {
   return std::acos(c) * 180.0 / M_PI;
 }
 
+// A static rig refines its calibration over the take: 40 s of walking.
+// With the simulator's side views noisier than faced ones, 600 framesets
+// leave the worst camera up to 2.7 cm off over 10 seeds, 1200 up to 1.9 cm
+// (docs/fusion.md).
+static const int kCalibFrames = 1200;
+
 static void CheckSelfCalibration(const char *name, int ncams, uint64_t seed) {
   mocap::Evaluator ev;
   ScenarioResult r;
@@ -121,7 +141,7 @@ static void CheckSelfCalibration(const char *name, int ncams, uint64_t seed) {
   // seeded misses, labelled as such), at 320x240 without colour: what is
   // tested is the calibration from skeletons, and the real detector's runs
   // above already cover the face test.
-  bool ok = RunScenario(name, ncams, 600, seed, "render_colour=0",
+  bool ok = RunScenario(name, ncams, kCalibFrames, seed, "render_colour=0",
                         "face_detection=0 calibration=static", 0, &ev, &r, &fu, 1);
   CHECK(ok && fu, "%s self-calibration run (%s)", name, r.err);
   if (!fu) return;
