@@ -64,6 +64,12 @@ static struct loop *make_loop(int face_detection)
 	sim_options_set(&c.sim, "height", "120", why, sizeof(why));
 	sim_options_set(&c.sim, "frames", "0", why, sizeof(why));
 	c.fusion.face_detection = face_detection;
+	/* the selection extras etc/mocapd.conf turns on */
+	c.fusion.blend = 1;
+	c.fusion.hysteresis = 0.3f;
+	c.fusion.smoothing = 0.4f;
+	c.fusion.relative_filter = 1;
+	c.fusion.coherence = 0.6f;
 	l = loop_create(&c, err, sizeof(err));
 	if (!l)
 		printf("# loop_create: %s\n", err);

@@ -69,6 +69,8 @@ static long Run(const char *fopts_calib, int face, int frames, int colour,
   fc.blend = 1;
   fc.hysteresis = 0.3f;
   fc.smoothing = 0.3f;
+  fc.coherence = 0.6f;      // every selection path the shipped config runs
+  fc.relative_filter = 1;
   fusion *fu = fusion_create(&fc, err, sizeof(err));
   if (!fu) {
     printf("# %s\n", err);
