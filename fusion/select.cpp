@@ -9,6 +9,16 @@ float OrientationTerm(const Eigen::Vector3f &n, const Eigen::Vector3f &v) {
   return d > 1.0f ? 1.0f : d;
 }
 
+// One step of the alpha-beta tracker (select.h): the estimate after
+// measuring z, from the last estimate x and velocity *v (updated).
+static Eigen::Vector3f AlphaBeta(float smoothing, const Eigen::Vector3f &x,
+                                 const Eigen::Vector3f &z, Eigen::Vector3f *v) {
+  const float a = 1.0f - smoothing, b = a * a / (2.0f - a);
+  const Eigen::Vector3f pred = x + *v, r = z - pred;
+  *v += b * r;
+  return pred + a * r;
+}
+
 void SelectJoint(const SelectParams &p, int j, const Candidate *cand, int n,
                  int parent, SelectState *st, unified_joint *out) {
   const bool parent_fresh = parent >= 0 && st->fresh[parent];
@@ -73,11 +83,7 @@ void SelectJoint(const SelectParams &p, int j, const Candidate *cand, int n,
     // the filtered parent plus the filtered offset.
     Eigen::Vector3f off = meas - st->raw[parent];
     if (st->have_rel[j] && (off - st->rel[j]).norm() < p.reset_m) {
-      const float a = 1.0f - p.smoothing, bb = a * a / (2.0f - a);
-      Eigen::Vector3f pred = st->rel[j] + st->vel[j];
-      Eigen::Vector3f r = off - pred;
-      off = pred + a * r;
-      st->vel[j] += bb * r;
+      off = AlphaBeta(p.smoothing, st->rel[j], off, &st->vel[j]);
     } else {
       st->vel[j].setZero();
     }
@@ -87,11 +93,7 @@ void SelectJoint(const SelectParams &p, int j, const Candidate *cand, int n,
   } else if (p.smoothing > 0.0f && st->have[j] && (pos - st->pos[j]).norm() < p.reset_m) {
     st->have_rel[j] = 0;
     if (p.predict) {
-      const float a = 1.0f - p.smoothing, bb = a * a / (2.0f - a);
-      Eigen::Vector3f pred = st->pos[j] + st->vel[j];
-      Eigen::Vector3f r = pos - pred;
-      pos = pred + a * r;
-      st->vel[j] += bb * r;
+      pos = AlphaBeta(p.smoothing, st->pos[j], pos, &st->vel[j]);
     } else {
       pos = p.smoothing * st->pos[j] + (1.0f - p.smoothing) * pos;
     }
