@@ -203,7 +203,8 @@ static void take_check(struct loop *l)
 		trigger_set_tally(l->trig, 0);
 }
 
-/* Log Kinects that arrived or left. */
+/* Log Kinects that arrived or left; an arrival sends the source looking
+ * for its missing sensors at once. */
 static void usb_events(struct loop *l)
 {
 	struct usb_hotplug_event e;
@@ -211,10 +212,13 @@ static void usb_events(struct loop *l)
 	if (!l->usb)
 		return;
 	usb_hotplug_handle(l->usb);
-	while (usb_hotplug_next(l->usb, &e) == 1)
+	while (usb_hotplug_next(l->usb, &e) == 1) {
 		log_info("usb: Kinect %04x:%04x %s on bus %d address %d%s%s",
 			 e.vid, e.pid, e.arrived ? "arrived" : "left", e.bus,
 			 e.address, e.serial[0] ? ", serial " : "", e.serial);
+		if (e.arrived)
+			source_device_arrived(l->src);
+	}
 }
 
 /* Handle the trigger fd and the queued LCM requests. */

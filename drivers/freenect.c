@@ -712,6 +712,16 @@ static const char *kinect_error(void *impl)
 	return ((struct kinect_src *)impl)->err;
 }
 
+/* A Kinect was plugged in: try every missing serial at the next read. */
+static void kinect_device_arrived(void *impl)
+{
+	struct kinect_src *k = impl;
+
+	for (int i = 0; i < k->nsensors; i++)
+		if (!k->s[i].dev)
+			k->s[i].next_retry = 0;
+}
+
 static int kinect_camera_status(void *impl, int camera,
 				struct source_camera_status *out)
 {
@@ -757,4 +767,5 @@ const struct source_ops kinect_source_ops = {
 	.malformed = kinect_malformed,
 	.error = kinect_error,
 	.camera_status = kinect_camera_status,
+	.device_arrived = kinect_device_arrived,
 };

@@ -164,6 +164,12 @@ int source_get_camera_status(struct source *s, int camera,
 		       ? s->ops->camera_status(s->impl, camera, out) : 0;
 }
 
+void source_device_arrived(struct source *s)
+{
+	if (s->ops->device_arrived)
+		s->ops->device_arrived(s->impl);
+}
+
 int source_get_sender_status(struct source *s, int i,
 			     struct source_sender_status *out)
 {

@@ -104,6 +104,9 @@ struct source_ops {
 	/* Sender i (0..): 0, or -ENOENT past the last; may be NULL. */
 	int (*sender_status)(void *impl, int i,
 			     struct source_sender_status *out);
+	/* A device this source may own arrived (USB hotplug): look for
+	 * missing sensors now rather than at the next retry; may be NULL. */
+	void (*device_arrived)(void *impl);
 };
 
 struct source;
@@ -130,6 +133,8 @@ const char *source_error(struct source *s);	/* never NULL */
 /* 0 with *out filled (zeroed when the source knows nothing), -EINVAL. */
 int source_get_camera_status(struct source *s, int camera,
 			 struct source_camera_status *out);
+/* A device arrived: the source retries its missing sensors at once. */
+void source_device_arrived(struct source *s);
 /* Sender i: 0 with *out, -ENOENT past the last (or no senders). */
 int source_get_sender_status(struct source *s, int i,
 			     struct source_sender_status *out);

@@ -138,6 +138,27 @@ static void test_real_library(void)
 		      (strstr(cs.error, "; 3 opens") || strstr(cs.error, "; 4 opens")),
 		      "status: %s (at start, then once a second)",
 		      cs.error);
+		/* A Kinect plugged in (the loop's hotplug event): the next read
+		 * looks again at once, not at the next second. */
+		{
+			long a0 = -1, a1 = -1;
+			const char *p;
+
+			source_read(s, fb);	/* any retry due now is done */
+			source_get_camera_status(s, 0, &cs);
+			p = strstr(cs.error, "; ");
+			if (p)
+				a0 = strtol(p + 2, NULL, 10);
+			source_device_arrived(s);
+			source_read(s, fb);
+			source_get_camera_status(s, 0, &cs);
+			p = strstr(cs.error, "; ");
+			if (p)
+				a1 = strtol(p + 2, NULL, 10);
+			CHECK(a0 > 0 && a1 == a0 + 1, "a device arrival makes the "
+			      "next read try the serial again at once (%ld -> %ld "
+			      "attempts)", a0, a1);
+		}
 		free(fb);
 	}
 	source_close(s);
