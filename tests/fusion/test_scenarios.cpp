@@ -52,6 +52,7 @@ static void CheckScenario(const char *name, int ncams, uint64_t seed) {
   // only in easy frames can win it without being better in any frame.
   int worse = 0, worse_unpaired = 0, worse_t1 = 0, pairs = 0;
   float margin = 1e9f;
+  int margin_bone = -1, margin_cam = -1;
   for (int b = 0; b < e.layout()->nbones; b++) {
     float u = e.BoneAbsDev(U, b), u1 = e.BoneDev(U, b);
     for (int c = 0; c < ncams; c++) {
@@ -61,7 +62,11 @@ static void CheckScenario(const char *name, int ncams, uint64_t seed) {
       if (!(u < cd)) worse_unpaired++;
       if (!e.BoneAbsDevPaired(c, b, &pu, &pc)) continue;
       pairs++;
-      if (pc - pu < margin) margin = pc - pu;
+      if (pc - pu < margin) {
+        margin = pc - pu;
+        margin_bone = b;
+        margin_cam = c;
+      }
       if (!(pu < pc)) {
         worse++;
         printf("# %s: %s unified %.4f vs cam%d %.4f over its frames\n", name,
@@ -69,6 +74,9 @@ static void CheckScenario(const char *name, int ncams, uint64_t seed) {
       }
     }
   }
+  if (margin_bone >= 0)
+    printf("# %s: smallest bone margin: %s against cam%d\n", name,
+           e.layout()->bones[margin_bone].name, margin_cam);
   printf("# %s: Table 1 (|mean - ideal|): unified not below a camera in %d "
          "bone x camera pairs; unpaired mean |len - ideal|: in %d\n", name,
          worse_t1, worse_unpaired);
