@@ -457,6 +457,8 @@ static void process(struct loop *l, const struct frameset *fs)
 	    source_truth(l->src, fs->utime, &l->truth) == 0)
 		lcm_out_truth(l->out, &l->truth, fs->utime, fs->frame);
 	rc = fusion_step(l->fusion, fs, &l->unified);
+	if (rc == -EAGAIN)	/* look-ahead filling: no skeleton yet */
+		return;
 	if (rc < 0) {
 		l->stats.fusion_errors++;
 		return;

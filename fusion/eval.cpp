@@ -559,4 +559,51 @@ bool Evaluator::Plot(const std::string &path, std::string *err) const {
   return ok;
 }
 
+EvalHold::Slot &EvalHold::Hold(int64_t frame, const EvalFrame &f,
+                               const camera_frame *cams, const pose *world) {
+  Slot &s = slot_[next_];
+  next_ = (next_ + 1) % slot_.size();
+  s.frame = frame;
+  s.f = f;
+  for (int c = 0; c < f.ncams && c < MOCAP_MAX_CAMERAS; c++) {
+    s.world[c] = world[c];
+    s.cam[c] = cams[c];
+    s.cam[c].colour = nullptr;
+    s.cam[c].depth = nullptr;
+    if (f.present[c] && cams[c].depth) {
+      const size_t np = static_cast<size_t>(cams[c].k.width) * cams[c].k.height;
+      s.depth[c].assign(cams[c].depth, cams[c].depth + np);
+      s.cam[c].depth = s.depth[c].data();
+    }
+  }
+  return s;
+}
+
+void EvalHold::Judge(int64_t frame, int c, bool front) {
+  Slot *s = Find(frame);
+  if (s && c >= 0 && c < MOCAP_MAX_CAMERAS) s->f.judged_front[c] = front;
+}
+
+EvalHold::Slot *EvalHold::Find(int64_t frame) {
+  for (Slot &s : slot_)
+    if (s.frame == frame) return &s;
+  return nullptr;
+}
+
+int EvalHold::FrontViews(const Slot &s, DepthView *views) {
+  int nv = 0;
+  for (int c = 0; c < s.f.ncams && c < MOCAP_MAX_CAMERAS; c++) {
+    if (!s.f.present[c] || !s.f.judged_front[c] || !s.cam[c].depth) continue;
+    DepthView &v = views[nv++];
+    v.f = &s.cam[c];
+    for (int a = 0; a < 3; a++) {
+      for (int b = 0; b < 3; b++)
+        v.r(a, b) = static_cast<float>(s.world[c].r[3 * a + b]);
+      v.t(a) = static_cast<float>(s.world[c].t[a]);
+    }
+    v.rt = v.r.transpose();
+  }
+  return nv;
+}
+
 }  // namespace mocap

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "frame.h"
+#include "normals.h"
 
 namespace mocap {
 
@@ -143,6 +144,38 @@ class Evaluator {
   int swaps_ = 0, swap_frames_ = 0;
   int back_exp_[MOCAP_MAX_CAMERAS] = {}, back_ok_[MOCAP_MAX_CAMERAS] = {};
   int front_exp_[MOCAP_MAX_CAMERAS] = {}, front_ok_[MOCAP_MAX_CAMERAS] = {};
+};
+
+// Each frameset's evaluation data, kept until fusion outputs its unified
+// skeleton: with look-ahead (face_lookahead + smooth_lookahead framesets)
+// that is later, and the depth the cloud is built from is gone by then
+// (sources reuse their buffers), so it is copied.
+class EvalHold {
+ public:
+  struct Slot {
+    int64_t frame = -1;
+    EvalFrame f;                       // all but uni and cloud
+    camera_frame cam[MOCAP_MAX_CAMERAS];  // depth pointing into `depth`
+    std::vector<uint16_t> depth[MOCAP_MAX_CAMERAS];
+    pose world[MOCAP_MAX_CAMERAS];     // the camera's pose in the world
+  };
+  // lag: framesets from input to output (0: none).
+  void Init(int lag) { slot_.assign(static_cast<size_t>(lag) + 1, Slot()); next_ = 0; }
+  // Keep frameset `frame`: f (judged_front filled later by Judge), the
+  // present cameras' frames (depth copied, colour dropped) and poses.
+  Slot &Hold(int64_t frame, const EvalFrame &f, const camera_frame *cams,
+             const pose *world);
+  // Camera c's front judgement of held frameset `frame` (the one fusion
+  // processed last); nothing if it is not held.
+  void Judge(int64_t frame, int c, bool front);
+  Slot *Find(int64_t frame);
+  // The depth views of a held frameset's front-judged cameras (the
+  // paper's unified cloud). Returns the count.
+  static int FrontViews(const Slot &s, DepthView *views);
+
+ private:
+  std::vector<Slot> slot_;
+  size_t next_ = 0;
 };
 
 // True if the skeleton fits the truth better with left and right swapped

@@ -32,6 +32,7 @@
 #include "normals.h"
 #include "score.h"
 #include "select.h"
+#include "smooth.h"
 
 namespace {
 
@@ -94,6 +95,7 @@ struct fusion {
   std::unique_ptr<FaceDetector> det;
   Cam cam[MOCAP_MAX_CAMERAS];
   SelectState sel;
+  FixedLagSmoother smoother;
   struct fusion_camera_report report[MOCAP_MAX_CAMERAS];
   // Ideal bone lengths (B term of Eq. 1): given, or learned as the median
   // of the front cameras' bones over the first learn_frames framesets, then
@@ -114,6 +116,11 @@ struct fusion {
   int root_age;          // framesets since root_n was measured
   Vector3f fwd;
   bool fwd_ok;
+  // all_views: how far behind the joint a back view's sample sits along
+  // its view ray (a Kinect fitting a body from behind puts the joints on
+  // the back surface), learned against the front cameras' best samples.
+  float back_depth[SKELETON_MAX_JOINTS];
+  int back_depth_n[SKELETON_MAX_JOINTS];
   int rotate_next;
   // Look-ahead ring.
   Held *held;
@@ -148,6 +155,8 @@ extern "C" void fusion_config_default(fusion_config *c, int ncameras,
   c->smoothing = 0.0f;
   c->coherence = 0.0f;
   c->relative_filter = 0;
+  c->all_views = 0;
+  c->smooth_lookahead = 0;
   c->normal_radius_m = 0.15f;
   c->face_rotate = 1;
   c->face_budget = 4;
@@ -230,11 +239,14 @@ extern "C" int fusion_config_set(fusion_config *c, const char *key,
       {"face_lookahead", &c->face_lookahead, 0, kMaxLookahead,
        "framesets, 0 (live) to 8"},
       {"face_gap_max", &c->face_gap_max, 0, 300, "framesets, 0 to 300"},
+      {"smooth_lookahead", &c->smooth_lookahead, 0, FixedLagSmoother::kMaxLag,
+       "framesets, 0 (live: off) to 8"},
       {"reference_camera", &c->reference_camera, 0, MOCAP_MAX_CAMERAS - 1,
        "a camera id, 0 to 7"},
       {"normals", &c->normals, 0, 1, "0 or 1"},
       {"blend", &c->blend, 0, 1, "0 or 1"},
       {"relative_filter", &c->relative_filter, 0, 1, "0 or 1"},
+      {"all_views", &c->all_views, 0, 1, "0 or 1"},
       {"face_rotate", &c->face_rotate, 0, 1, "0 or 1"},
       {"inferred_bones", &c->inferred_bones, 0, 1, "0 or 1"},
       {"face_budget", &c->face_budget, 3, 60,
@@ -316,7 +328,8 @@ extern "C" int fusion_config_set(fusion_config *c, const char *key,
                 "face_budget, inferred_bones, "
                 "face_keep_deg, calibration, reference_camera, "
                 "calib_min_score, normals, normal_radius_m, hysteresis, "
-                "blend, blend_margin, smoothing, coherence, relative_filter, timing)",
+                "blend, blend_margin, smoothing, coherence, relative_filter, all_views, "
+                "smooth_lookahead, timing)",
                 key);
   return -ENOENT;
 }
@@ -351,6 +364,17 @@ extern "C" int fusion_config_check(const fusion_config *c, char *why,
   if (c->face_lookahead < 0 || c->face_lookahead > kMaxLookahead) {
     std::snprintf(why, whylen, "face_lookahead = %d: expected 0 to %d",
                   c->face_lookahead, kMaxLookahead);
+    return -EINVAL;
+  }
+  if (c->smooth_lookahead < 0 || c->smooth_lookahead > FixedLagSmoother::kMaxLag) {
+    std::snprintf(why, whylen, "smooth_lookahead = %d: expected 0 to %d",
+                  c->smooth_lookahead, FixedLagSmoother::kMaxLag);
+    return -EINVAL;
+  }
+  if (c->all_views && !c->blend) {
+    std::snprintf(why, whylen,
+                  "all_views = 1 with blend = 0: side and back views join "
+                  "the blend; expected blend = 1 or all_views = 0");
     return -EINVAL;
   }
   if (c->learn_frames < 1) {
@@ -388,6 +412,10 @@ extern "C" fusion *fusion_create(const fusion_config *c, char *err,
   }
   f->cfg = *c;
   f->lay = skeleton_layout_get(c->layout);
+  for (int j = 0; j < SKELETON_MAX_JOINTS; j++) {
+    f->back_depth[j] = 0.0f;
+    f->back_depth_n[j] = 0;
+  }
   for (int j = 0; j < SKELETON_MAX_JOINTS; j++) f->parent_of[j] = -1;
   for (int b = 0; b < f->lay->nbones; b++)
     f->parent_of[f->lay->bones[b].child] =
@@ -409,6 +437,7 @@ extern "C" fusion *fusion_create(const fusion_config *c, char *err,
     }
     for (int j = 0; j < f->lay->njoints; j++)
       if (!placed[j]) f->order[no++] = static_cast<int8_t>(j);
+    f->smoother.Init(c->smooth_lookahead, c->layout);
   }
   f->sp.sigma = c->sigma;
   f->sp.rho = c->rho;
@@ -772,6 +801,83 @@ struct StageClock {
   }
 };
 
+// all_views: how each camera not judged front may contribute. A Kinect
+// tracks a body seen from behind as a frontal one, left and right swapped,
+// its joints on the back surface (the trap the face test is for); side-on
+// it may or may not have swapped. So the camera's torso (shoulders, hips)
+// is compared with the last unified torso, as it came and mirrored: a side
+// view is used as it is when that fits (mean distance under 15 cm) 1.5 x
+// better than mirrored; a back view is used mirrored back when the
+// mirrored torso fits 1.5 x better and the last root normal puts the
+// camera behind the actor. Anything else, and before the first unified
+// skeleton, the camera is left out, as the paper leaves it.
+void OtherViews(const fusion *f, const frameset *fs, const uint8_t *front,
+                const uint8_t *posed, uint8_t *view) {
+  const skeleton_layout *lay = f->lay;
+  const int torso[4] = {lay->shoulder_left, lay->shoulder_right,
+                        lay->hip_left, lay->hip_right};
+  for (int c = 0; c < f->cfg.ncameras; c++) {
+    view[c] = FUSION_VIEW_NONE;
+    if (front[c] && posed[c]) view[c] = FUSION_VIEW_FRONT;
+    if (!f->cfg.all_views || front[c] || !posed[c] || !f->root_ok) continue;
+    float as_is = 0.0f, mirrored = 0.0f;
+    bool ok = true;
+    for (int j : torso) {
+      const int m = lay->mirror[j];
+      if (!f->sel.have[j] || fs->cam[c].skel.joint[j].state == JOINT_NOT_TRACKED ||
+          fs->cam[c].skel.joint[m].state == JOINT_NOT_TRACKED) {
+        ok = false;
+        break;
+      }
+      as_is += (f->cam[c].world[j] - f->sel.pos[j]).norm();
+      mirrored += (f->cam[c].world[m] - f->sel.pos[j]).norm();
+    }
+    if (!ok) continue;
+    Vector3f v = f->calib.T(c).cast<float>() - f->root_pos;
+    v.y() = 0.0f;
+    const float vn = v.norm();
+    const bool behind = vn > 1e-3f && f->root_n.dot(v / vn) < 0.0f;
+    if (as_is < 4 * 0.15f && mirrored > 1.5f * as_is)
+      view[c] = FUSION_VIEW_SIDE;
+    else if (behind && mirrored < 4 * 0.15f && as_is > 1.5f * mirrored)
+      view[c] = FUSION_VIEW_BACK;
+  }
+}
+
+// all_views: camera c's sample of joint j as an extra candidate. A side
+// view's as it is; a back view's mirrored back and moved along its view
+// ray by the learned depth of the back surface, which learns from it
+// against `ref` (the best TRACKED front sample) when one is given: false
+// until it has 30 samples. Scored by Eq. 2 without the orientation term
+// (the normal faces the front).
+bool OtherSample(fusion *f, const frameset *fs, int c, int j, int view,
+                 const Candidate *ref, Candidate *out) {
+  const int m = view == FUSION_VIEW_BACK ? f->lay->mirror[j] : j;
+  const joint_sample &s = fs->cam[c].skel.joint[m];
+  if (s.state != JOINT_TRACKED) return false;
+  const Vector3f raw = f->cam[c].world[m];
+  Vector3f pos = raw;
+  if (view == FUSION_VIEW_BACK) {
+    Vector3f ray = f->calib.T(c).cast<float>() - raw;
+    const float rn = ray.norm();
+    if (!(rn > 1e-3f)) return false;
+    ray /= rn;
+    if (ref) {
+      const float e = (raw - ref->pos).dot(ray);
+      if (std::fabs(e) < 0.2f) {
+        // A running mean, then a slow exponential one (about 500 samples).
+        int &k = f->back_depth_n[j];
+        if (k < 500) k++;
+        f->back_depth[j] += (e - f->back_depth[j]) / static_cast<float>(k);
+      }
+    }
+    if (f->back_depth_n[j] < 30) return false;
+    pos = raw - f->back_depth[j] * ray;
+  }
+  *out = Candidate{c, s.state, Eq2(f->cam[c].terms[m], 0.0f), pos};
+  return true;
+}
+
 // Steps 5 (decision) to 10 on one frameset whose evidence is known.
 // ahead[c]: -1 live, else whether a face comes back within the look-ahead.
 void Process(fusion *f, const frameset *fs, const Evidence *ev,
@@ -933,18 +1039,28 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
       if (fs->cam[c].skel.joint[j].state != JOINT_NOT_TRACKED)
         k.s2[j] = Eq2(k.terms[j], orient[c][j]);
   }
+  uint8_t view[MOCAP_MAX_CAMERAS];
+  OtherViews(f, fs, front, posed, view);
   // Parents before children (limb coherence looks at the parent's camera).
   for (int k = 0; k < nj; k++) {
     const int j = f->order[k];
-    Candidate cand[MOCAP_MAX_CAMERAS];
-    int nc = 0;
+    Candidate cand[MOCAP_MAX_CAMERAS], other[MOCAP_MAX_CAMERAS];
+    int nc = 0, no = 0, best = -1;
     for (int c = 0; c < n; c++) {
       if (!front[c] || !posed[c]) continue;
       const joint_sample &s = fs->cam[c].skel.joint[j];
       if (s.state == JOINT_NOT_TRACKED) continue;
-      cand[nc++] = Candidate{c, s.state, f->cam[c].s2[j], f->cam[c].world[j]};
+      cand[nc] = Candidate{c, s.state, f->cam[c].s2[j], f->cam[c].world[j]};
+      if (s.state == JOINT_TRACKED && (best < 0 || cand[nc].score > cand[best].score))
+        best = nc;
+      nc++;
     }
-    SelectJoint(f->selp, j, cand, nc, f->parent_of[j], &f->sel,
+    for (int c = 0; c < n; c++)
+      if (view[c] >= FUSION_VIEW_SIDE &&
+          OtherSample(f, fs, c, j, view[c], best >= 0 ? &cand[best] : nullptr,
+                      &other[no]))
+        no++;
+    SelectJoint(f->selp, j, cand, nc, other, no, f->parent_of[j], &f->sel,
                 &out->joint[j]);
   }
   for (int j = nj; j < SKELETON_MAX_JOINTS; j++) {
@@ -1075,6 +1191,7 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
     r.present = fs->present[c];
     r.front = fs->present[c] && front[c];
     r.face = ev[c].face;
+    r.view = view[c];
     for (int j = 0; j < SKELETON_MAX_JOINTS; j++) r.score[j] = f->cam[c].s2[j];
   }
 }
@@ -1130,6 +1247,13 @@ extern "C" int fusion_step(fusion *f, const frameset *fs,
     std::memset(out, 0, sizeof(*out));
     Process(f, &o.fs, o.ev, ahead, out, &clk);
   }
+  // The fixed-lag smoother (smooth.h), after everything else.
+  int ready = 1;
+  if (f->smoother.lag() > 0) {
+    const unified_skeleton fused = *out;
+    ready = f->smoother.Push(fused, out);
+  }
+  clk.Lap(&f->timing, FUSION_STAGE_SMOOTH);
   f->timing.face_cascades = cascades;
   if (f->cfg.timing) {
     double w = NowUs(CLOCK_MONOTONIC), c = NowUs(CLOCK_THREAD_CPUTIME_ID);
@@ -1137,7 +1261,7 @@ extern "C" int fusion_step(fusion *f, const frameset *fs,
     f->timing.cpu_us[FUSION_STAGE_TOTAL] = c - total.c0;
     f->timing_valid = true;
   }
-  return 0;
+  return ready ? 0 : -EAGAIN;
 }
 
 extern "C" int fusion_camera_report(const fusion *f, int camera,

@@ -76,6 +76,10 @@ struct fusion_config {
 				   parent's camera (limb coherence); 0 off */
 	int relative_filter;	/* 1: smoothing filters each joint's offset
 				   from its parent, not its position */
+	int all_views;		/* 1: cameras not judged front join the
+				   blend as side or back views (needs blend) */
+	int smooth_lookahead;	/* framesets of look-ahead for the fixed-lag
+				   smoother, 0 (live: off) to 8 */
 };
 
 /* Fill *c with the paper's defaults for `ncameras` and `layout`. */
@@ -115,17 +119,30 @@ FUSION_API int fusion_get_extrinsics(const struct fusion *f, int camera,
 
 /*
  * Fuse one frameset into *out. 0, -EINVAL on a malformed frameset. With
- * face_lookahead = L > 0 the output is the frameset L steps back (its own
- * frame number and utime), and the first L calls return -EAGAIN.
+ * L = face_lookahead + smooth_lookahead > 0 the output is the frameset L
+ * steps back (its own frame number and utime), and the first L calls
+ * return -EAGAIN (*out is then no result). fusion_camera_report describes
+ * the frameset processed last: face_lookahead steps back, not L.
  */
 FUSION_API int fusion_step(struct fusion *f, const struct frameset *fs,
 			   struct unified_skeleton *out);
+
+/* How a camera's skeleton was used for the frameset processed last. */
+enum fusion_view {
+	FUSION_VIEW_NONE = 0,	/* not used (absent, no pose, or facing away
+				   without all_views) */
+	FUSION_VIEW_FRONT = 1,	/* front-facing: the paper's candidates */
+	FUSION_VIEW_SIDE = 2,	/* all_views: side-on, blended as it came */
+	FUSION_VIEW_BACK = 3,	/* all_views: from behind, left and right
+				   restored, blended */
+};
 
 /* What fusion decided about one camera in the last step. */
 struct fusion_camera_report {
 	int present;		/* the camera was in the frameset */
 	int front;		/* judged front-facing */
 	int face;		/* enum face_hint of the detector or hint */
+	int view;		/* enum fusion_view: how it was used */
 	float score[SKELETON_MAX_JOINTS];	/* Eq. 2 per joint, 0 if unused */
 };
 
@@ -150,6 +167,7 @@ enum fusion_stage {
 	FUSION_STAGE_CALIB,	 /* dynamic extrinsic calibration */
 	FUSION_STAGE_NORMALS,	 /* per-joint normals */
 	FUSION_STAGE_SELECT,	 /* Eq. 2 + selection */
+	FUSION_STAGE_SMOOTH,	 /* the fixed-lag smoother */
 	FUSION_STAGE_TOTAL,
 	FUSION_NSTAGES
 };

@@ -70,6 +70,16 @@ struct SelectParams {
   // (measured: a walking foot 2.2 cm mean |len - ideal| filtered, 1.8 cm
   // raw; docs/fusion.md).
   int relative = 0;
+  // Side and back views (all_views: fusion.cpp): the TRACKED joints of the
+  // cameras not judged front. They join the blend at the best camera's
+  // weight when within 8 cm of the chosen sample. One is chosen instead of
+  // the front cameras' sample when no front camera has the joint, and when
+  // the two lie further apart than fail_m and the other view is nearer (by
+  // 3 cm) the joint's prediction from the last framesets and keeps the bone
+  // to the parent nearer its last length: one of them is a tracking
+  // failure (a limb thrown 20-50 cm for a few framesets), and a failure
+  // starts with a jump and stretches the bone. fail_m 0: never.
+  float fail_m = 0.10f;
 };
 
 // One candidate for one joint: a front camera's sample in the world frame.
@@ -86,6 +96,7 @@ struct SelectState {
   Eigen::Vector3f vel[SKELETON_MAX_JOINTS];  // per frameset (predict = 1)
   Eigen::Vector3f raw[SKELETON_MAX_JOINTS];  // this frameset's sample
   Eigen::Vector3f rel[SKELETON_MAX_JOINTS];  // relative: filtered offset
+  Eigen::Vector3f parent_pos[SKELETON_MAX_JOINTS];  // the parent, then
   uint8_t have[SKELETON_MAX_JOINTS];
   uint8_t fresh[SKELETON_MAX_JOINTS];  // selected this frameset
   uint8_t have_rel[SKELETON_MAX_JOINTS];
@@ -97,18 +108,21 @@ struct SelectState {
       vel[j].setZero();
       raw[j].setZero();
       rel[j].setZero();
+      parent_pos[j].setZero();
     }
   }
 };
 
-// Choose joint j from its candidates (cand[0..n)). Writes the unified joint
+// Choose joint j from its front cameras' candidates (cand[0..n)) and its
+// side and back views (other[0..nother), see SelectParams). Writes the unified joint
 // and updates the state. With no candidate the joint is NOT_TRACKED,
 // camera -1, score 0 at its last position.
 // parent: the joint's parent joint (-1 for the root), selected earlier in
 // the same frameset: its camera this frameset steers limb coherence, its
 // raw and filtered positions the relative filter.
 void SelectJoint(const SelectParams &p, int j, const Candidate *cand, int n,
-                 int parent, SelectState *st, unified_joint *out);
+                 const Candidate *other, int nother, int parent, SelectState *st,
+                 unified_joint *out);
 
 }  // namespace mocap
 

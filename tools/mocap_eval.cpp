@@ -307,6 +307,8 @@ int main(int argc, char **argv) {
   Progress bar(progress, sc.framesets);
   std::vector<float> ideal(SKELETON_MAX_BONES, 0.0f);
 
+  mocap::EvalHold hold;
+  hold.Init(do_fuse ? fc.face_lookahead + fc.smooth_lookahead : 0);
   auto flush = [&]() {
     if (!open_group) return;
     open_group = false;
@@ -314,14 +316,10 @@ int main(int argc, char **argv) {
     nsets++;
     bar.Step(nsets);
     unified_skeleton u;
-    uint8_t judged[MOCAP_MAX_CAMERAS] = {};
+    int r = 0;
     if (do_fuse) {
-      int r = fusion_step(fu, fs, &u);
-      if (r < 0) return;  // look-ahead warming up, or a bad frameset
-      for (int c = 0; c < sc.ncams; c++) {
-        struct fusion_camera_report cr;
-        if (fusion_camera_report(fu, c, &cr) == 0) judged[c] = cr.front != 0;
-      }
+      r = fusion_step(fu, fs, &u);
+      if (r < 0 && r != -EAGAIN) return;  // a bad frameset
       for (int c = 0; c < sc.ncams; c++) {
         float res;
         int used;
@@ -331,13 +329,10 @@ int main(int argc, char **argv) {
     } else {
       if (fused >= static_cast<int64_t>(recorded.size())) return;
       u = recorded[fused];
-      // The recording says which cameras contributed: judged front.
-      for (int j = 0; j < lay->njoints; j++)
-        if (u.joint[j].camera >= 0 && u.joint[j].camera < sc.ncams)
-          judged[u.joint[j].camera] = 1;
     }
-    fused++;
-    // The sim numbers truth by frameset = the cameras' sequence.
+    // This frameset's data waits in `hold` until its unified skeleton comes
+    // out (later with look-ahead). The sim numbers truth by frameset = the
+    // cameras' sequence.
     int64_t key = -1;
     for (int c = 0; c < sc.ncams; c++)
       if (fs->present[c]) {
@@ -345,10 +340,45 @@ int main(int argc, char **argv) {
         break;
       }
     auto it = truth_by_frame.find(key);
-    const bool have_truth = it != truth_by_frame.end();
+    mocap::EvalFrame f;
+    f.frame = fs->frame;
+    f.have_truth = it != truth_by_frame.end();
+    if (f.have_truth) f.truth = it->second;
+    f.ncams = sc.ncams;
+    for (int c = 0; c < sc.ncams; c++) {
+      f.present[c] = fs->present[c] && pose_known[c];
+      f.facing_deg[c] = f.have_truth && pose_known[c]
+                            ? FacingDeg(lay, f.truth, cam_pose[c].t)
+                            : -1.0f;
+      if (!f.present[c]) continue;
+      f.cam[c] = fs->cam[c].skel;
+      for (int j = 0; j < lay->njoints; j++)
+        pose_apply(&cam_pose[c], fs->cam[c].skel.joint[j].pos, f.cam[c].joint[j].pos);
+    }
+    hold.Hold(fs->frame, f, fs->cam, cam_pose);
+    if (r == -EAGAIN) return;  // the look-ahead filling
+    if (do_fuse) {
+      // The report is of the frameset fusion processed last.
+      for (int c = 0; c < sc.ncams; c++) {
+        struct fusion_camera_report cr;
+        if (fusion_camera_report(fu, c, &cr) == 0)
+          hold.Judge(fs->frame - fc.face_lookahead, c, cr.front != 0);
+      }
+    } else {
+      // The recording says which cameras contributed: judged front.
+      for (int j = 0; j < lay->njoints; j++)
+        if (u.joint[j].camera >= 0 && u.joint[j].camera < sc.ncams)
+          hold.Judge(fs->frame, u.joint[j].camera, true);
+      fused++;
+      u.frame = fs->frame;
+    }
+    mocap::EvalHold::Slot *held = hold.Find(u.frame);
+    if (!held) return;
+    mocap::EvalFrame &e = held->f;
+    e.uni = u;
     if (!ev_init) {
       // Ideal bones: the truth's first frame, or fusion's learned ones.
-      if (have_truth) {
+      if (e.have_truth) {
         ev_init = evl.Init(sc.layout, sc.ncams, nullptr, eo);
       } else if (fu && fusion_ideal_bones(fu, ideal.data()) == 1) {
         ev_init = evl.Init(sc.layout, sc.ncams, ideal.data(), eo);
@@ -358,45 +388,18 @@ int main(int argc, char **argv) {
       }
       if (!ev_init) return;
     }
-    mocap::EvalFrame f;
-    f.frame = fs->frame;
-    f.have_truth = have_truth;
-    if (have_truth) f.truth = it->second;
-    f.uni = u;
-    f.ncams = sc.ncams;
-    mocap::DepthView views[MOCAP_MAX_CAMERAS];
-    int nv = 0;
-    for (int c = 0; c < sc.ncams; c++) {
-      f.present[c] = fs->present[c] && pose_known[c];
-      f.judged_front[c] = judged[c];
-      f.facing_deg[c] = have_truth && pose_known[c]
-                            ? FacingDeg(lay, f.truth, cam_pose[c].t)
-                            : -1.0f;
-      if (!f.present[c]) continue;
-      f.cam[c] = fs->cam[c].skel;
-      for (int j = 0; j < lay->njoints; j++)
-        pose_apply(&cam_pose[c], fs->cam[c].skel.joint[j].pos, f.cam[c].joint[j].pos);
-      if (judged[c] && fs->cam[c].depth) {
-        mocap::DepthView &v = views[nv++];
-        v.f = &fs->cam[c];
-        for (int a = 0; a < 3; a++) {
-          for (int b = 0; b < 3; b++)
-            v.r(a, b) = static_cast<float>(cam_pose[c].r[3 * a + b]);
-          v.t(a) = static_cast<float>(cam_pose[c].t[a]);
-        }
-        v.rt = v.r.transpose();
-      }
-    }
     // The actor's points of the unified cloud (docs/fusion.md): front
     // cameras' depth, a floor cut 5 cm above y = 0, within 1 m of the
     // unified root's vertical axis.
+    mocap::DepthView views[MOCAP_MAX_CAMERAS];
+    const int nv = mocap::EvalHold::FrontViews(*held, views);
     if (nv > 0 && u.joint[lay->root].camera >= 0) {
       const float *root = u.joint[lay->root].pos;
       cloud.Build(views, nv, 2, 0.05f, root[0], root[2], 1.0f);
-      f.cloud = cloud.xyz();
-      f.npoints = static_cast<int>(cloud.size());
+      e.cloud = cloud.xyz();
+      e.npoints = static_cast<int>(cloud.size());
     }
-    evl.Add(f);
+    evl.Add(e);
   };
 
   while ((rc = lcmlog_next(log, &ev, err, sizeof(err))) == 1) {

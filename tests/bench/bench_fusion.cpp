@@ -81,7 +81,9 @@ struct Stages {
 
 // Fusion over `n` framesets (after 30 of warm-up). hints: face evidence
 // from the sim's truth (no detection); otherwise the detector.
-bool RunFusion(int n, int face, int rotate, Stages *st) {
+// The shipped [fusion] (etc/mocapd.conf); recording = 1: its recording
+// profile (the fixed-lag smoother instead of the causal filter).
+bool RunFusion(int n, int face, int rotate, Stages *st, int recording = 0) {
   sim *s = MakeSim(n + 30);
   if (!s) return false;
   fusion_config fc;
@@ -90,8 +92,13 @@ bool RunFusion(int n, int face, int rotate, Stages *st) {
   fc.face_rotate = rotate;
   fc.timing = 1;
   fc.blend = 1;
+  fc.blend_margin = 1.0f;
   fc.hysteresis = 0.3f;
-  fc.smoothing = 0.3f;
+  fc.smoothing = recording ? 0.0f : 0.4f;
+  fc.relative_filter = 1;
+  fc.coherence = 0.6f;
+  fc.all_views = 1;
+  fc.smooth_lookahead = recording ? 4 : 0;
   char err[256];
   fusion *f = fusion_create(&fc, err, sizeof(err));
   if (!f) {
@@ -128,7 +135,8 @@ bool RunFusion(int n, int face, int rotate, Stages *st) {
 }
 
 const char *kStage[FUSION_NSTAGES] = {"front", "score (Eq. 1)", "calib",
-                                      "normals", "select (Eq. 2)", "TOTAL"};
+                                      "normals", "select (Eq. 2, other views)",
+                                      "smooth (fixed-lag)", "TOTAL"};
 
 }  // namespace
 
@@ -138,12 +146,15 @@ int main(int argc, char **argv) {
   std::printf("bench_fusion: 4 cameras 640x480, walk, %d framesets per run "
               "(this VM's wall tails are noisy: CPU time beside them)\n\n", n);
 
-  Stages nf, fd, all;
-  if (!RunFusion(n, 0, 1, &nf) || !RunFusion(n, 1, 1, &fd) ||
-      !RunFusion(n / 3, 1, 0, &all))
+  Stages nf, rec, fd, all;
+  if (!RunFusion(n, 0, 1, &nf) || !RunFusion(n, 0, 1, &rec, 1) ||
+      !RunFusion(n, 1, 1, &fd) || !RunFusion(n / 3, 1, 0, &all))
     return 1;
-  std::printf("fusion WITHOUT face detection (hints):\n");
+  std::printf("fusion WITHOUT face detection (hints), live profile:\n");
   for (int k = 0; k < FUSION_NSTAGES; k++) Print(kStage[k], nf.w[k], nf.c[k]);
+  std::printf("\nfusion WITHOUT face detection, recording profile "
+              "(smooth_lookahead = 4):\n");
+  for (int k = 0; k < FUSION_NSTAGES; k++) Print(kStage[k], rec.w[k], rec.c[k]);
   std::printf("\nfusion WITH the face test (ROI, budget of 4 cascade runs, "
               "median %.0f / max %.0f runs per frameset):\n",
               fd.cascades.Pct(0.5), fd.cascades.Pct(1.0));
@@ -291,8 +302,10 @@ int main(int argc, char **argv) {
               fw.Pct(0.5) / fd.w[FUSION_STAGE_FRONT].Pct(0.5));
   std::printf("  kd-tree normals %.2f ms vs projective windows %.3f ms: %.0fx\n",
               kw.Pct(0.5), pw.Pct(0.5), kw.Pct(0.5) / pw.Pct(0.5));
-  std::printf("targets: fusion without face detection p99 %.3f ms (<= 1 ms); "
-              "face test p99 %.3f ms (<= 8 ms) per frameset\n",
-              nf.w[FUSION_STAGE_TOTAL].Pct(0.99), fd.w[FUSION_STAGE_FRONT].Pct(0.99));
+  std::printf("targets: fusion without face detection p99 %.3f ms live, %.3f "
+              "ms recording (<= 1 ms); face test p99 %.3f ms (<= 8 ms) per "
+              "frameset\n",
+              nf.w[FUSION_STAGE_TOTAL].Pct(0.99), rec.w[FUSION_STAGE_TOTAL].Pct(0.99),
+              fd.w[FUSION_STAGE_FRONT].Pct(0.99));
   return 0;
 }

@@ -66,6 +66,10 @@ int main(void)
 	    "not an INI line", "key = value");
 	bad("unknown [fusion] key", "[fusion]\nsigmaa = 1.2\n", "test.conf:2:",
 	    "[fusion] sigmaa = '1.2'", "unknown key");
+	bad("fusion look-ahead out of range", "[fusion]\nsmooth_lookahead = 9\n",
+	    "test.conf:2:", "[fusion] smooth_lookahead = '9'", "0 (live: off) to 8");
+	bad("side and back views without the blend", "[fusion]\nall_views = 1\n",
+	    "test.conf", "all_views = 1 with blend = 0", "expected blend = 1");
 	bad("bad [sim] value", "[sim]\ncameras = nine\n", "test.conf:2:",
 	    "[sim] cameras = 'nine'", "expected");
 	bad("unknown [sim] key", "[sim]\ncamras = 4\n", "test.conf:2:",

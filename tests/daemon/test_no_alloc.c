@@ -49,7 +49,7 @@ static void reexec(char **argv)
 	exit(1);
 }
 
-static struct loop *make_loop(int face_detection)
+static struct loop *make_loop(int face_detection, int lookahead)
 {
 	static struct conf c;
 	char err[512], why[128];
@@ -70,6 +70,12 @@ static struct loop *make_loop(int face_detection)
 	c.fusion.smoothing = 0.4f;
 	c.fusion.relative_filter = 1;
 	c.fusion.coherence = 0.6f;
+	c.fusion.blend_margin = 1.0f;
+	c.fusion.all_views = 1;
+	if (lookahead) {	/* the recording profile */
+		c.fusion.smooth_lookahead = lookahead;
+		c.fusion.smoothing = 0.0f;
+	}
 	l = loop_create(&c, err, sizeof(err));
 	if (!l)
 		printf("# loop_create: %s\n", err);
@@ -103,7 +109,7 @@ int main(int argc, char **argv)
 	free(p);
 	CHECK(get() - before == 1, "positive control: one malloc counted");
 
-	l = make_loop(0);
+	l = make_loop(0, 0);
 	if (!CHECK(l != NULL, "loop over the simulated rig created"))
 		return test_done();
 	n = loop_run_framesets(l, WARMUP);
@@ -123,8 +129,29 @@ int main(int argc, char **argv)
 	      "(counted %ld)", FRAMESETS, after - before);
 	loop_destroy(l);
 
+	/* The recording profile: skeletons 4 framesets late; the first 4
+	 * framesets publish nothing, and that is no error. */
+	l = make_loop(0, 4);
+	if (CHECK(l != NULL, "loop with smooth_lookahead = 4 created")) {
+		n = loop_run_framesets(l, WARMUP);
+		loop_get_stats(l, &st);
+		CHECK(st.fusion_errors == 0 && st.published == n - 4,
+		      "look-ahead: %lld published of %lld framesets, %lld "
+		      "fusion errors", (long long)st.published, (long long)n,
+		      (long long)st.fusion_errors);
+		before = get();
+		arm(1);
+		n = loop_run_framesets(l, FRAMESETS);
+		arm(0);
+		after = get();
+		CHECK(after - before == 0, "look-ahead: zero heap allocations "
+		      "over %lld framesets (counted %ld)", (long long)n,
+		      after - before);
+		loop_destroy(l);
+	}
+
 	/* Face detection, measured separately. */
-	l = make_loop(1);
+	l = make_loop(1, 0);
 	if (l) {
 		loop_run_framesets(l, 30);
 		before = get();

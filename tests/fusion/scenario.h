@@ -3,11 +3,13 @@
 #ifndef MOCAP_TESTS_FUSION_SCENARIO_H
 #define MOCAP_TESTS_FUSION_SCENARIO_H
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "drivers/sim/sim.h"
 #include "fusion/cloud.h"
@@ -22,6 +24,10 @@ struct ScenarioResult {
   int back_frames[MOCAP_MAX_CAMERAS] = {};   // sim: mirrored skeleton
   int back_judged[MOCAP_MAX_CAMERAS] = {};   // ... and judged not front
   int uni_missing = 0;                       // unified joints with camera -1
+  // all_views: camera-framesets used as side / back views, and those whose
+  // use contradicts the sim's skeleton (a side view that was mirrored, a
+  // back view that was not): each would put a limb on the wrong side.
+  int side_views = 0, back_views = 0, wrong_views = 0;
 };
 
 // opts: extra "key=value" pairs for the simulator, separated by spaces;
@@ -47,7 +53,7 @@ static inline bool RunScenario(const char *scenario, int ncams, int frames,
   so.ncameras = ncams;
   so.width = width;
   so.height = width * 3 / 4;
-  so.frames = frames;
+  so.frames = frames + 16;  // room for the look-ahead (at most 8 + 8)
   so.seed = seed;
   const char *build = std::getenv("BUILD");
   std::snprintf(so.face_image, sizeof(so.face_image), "%s/share/face.ppm",
@@ -101,9 +107,16 @@ static inline bool RunScenario(const char *scenario, int ncams, int frames,
   cloud.Init(static_cast<size_t>(ncams) * so.width * so.height);
   mocap::EvalOptions eo;
   eo.cloud_stride = 2;
-  bool first = true;
   res->ncams = ncams;
-  for (int i = 0; i < frames; i++) {
+  ev->Init(20, ncams, nullptr, eo);
+  // Each frameset's evaluation data waits until fusion outputs its unified
+  // skeleton, face_lookahead + smooth_lookahead steps later; `frames`
+  // framesets are evaluated, so that many steps more are run.
+  const int lag = fc.face_lookahead + fc.smooth_lookahead;
+  mocap::EvalHold hold;
+  hold.Init(lag);
+  std::vector<uint8_t> back(static_cast<size_t>(frames + lag) * MOCAP_MAX_CAMERAS);
+  for (int i = 0; i < frames + lag; i++) {
     int rc = sim_next(sm, fs, &truth);
     if (rc < 0) break;
     for (int c = 0; c < ncams; c++) sim_extrinsics(sm, c, &truth_pose[c]);
@@ -114,66 +127,74 @@ static inline bool RunScenario(const char *scenario, int ncams, int frames,
         fs->cam[c].face = sim_facing_deg(sm, c) < 75.0 && !miss ? FACE_FRONTAL : FACE_NONE;
       }
     }
-    unified_skeleton u;
-    rc = fusion_step(fu, fs, &u);
-    if (rc < 0) {
-      std::snprintf(res->err, sizeof(res->err), "fusion_step: %d", rc);
-      break;
-    }
-    if (first) {
-      ev->Init(20, ncams, nullptr, eo);
-      first = false;
-    }
     mocap::EvalFrame f;
     f.frame = fs->frame;
     f.have_truth = true;
     f.truth = truth;
-    f.uni = u;
     f.ncams = ncams;
-    mocap::DepthView views[MOCAP_MAX_CAMERAS];
-    int nv = 0;
     for (int c = 0; c < ncams; c++) {
       f.present[c] = fs->present[c];
-      struct fusion_camera_report r;
-      fusion_camera_report(fu, c, &r);
-      f.judged_front[c] = static_cast<uint8_t>(r.front);
       struct sim_cam_truth st;
       sim_camera_truth(sm, c, &st);
       f.facing_deg[c] = static_cast<float>(st.facing_deg);
+      back[static_cast<size_t>(i) * MOCAP_MAX_CAMERAS + c] = static_cast<uint8_t>(st.back_facing);
       if (fs->present[c]) {
-        if (st.back_facing) {
-          res->back_frames[c]++;
-          res->back_judged[c] += !r.front;
-        }
         f.cam[c] = fs->cam[c].skel;
         for (int j = 0; j < 20; j++)
           pose_apply(&truth_pose[c], fs->cam[c].skel.joint[j].pos, f.cam[c].joint[j].pos);
       }
-      // The paper's unified cloud: the front cameras' depth in the world.
-      if (fs->present[c] && r.front && fs->cam[c].depth) {
-        mocap::DepthView &v = views[nv++];
-        v.f = &fs->cam[c];
-        for (int a = 0; a < 3; a++) {
-          for (int b = 0; b < 3; b++)
-            v.r(a, b) = static_cast<float>(truth_pose[c].r[3 * a + b]);
-          v.t(a) = static_cast<float>(truth_pose[c].t[a]);
-        }
-        v.rt = v.r.transpose();
+    }
+    hold.Hold(fs->frame, f, fs->cam, truth_pose);
+    unified_skeleton u;
+    rc = fusion_step(fu, fs, &u);
+    if (rc == -EAGAIN) continue;  // the look-ahead filling
+    if (rc < 0) {
+      std::snprintf(res->err, sizeof(res->err), "fusion_step: %d", rc);
+      break;
+    }
+    // The report is of the frameset fusion processed last.
+    const int64_t processed = fs->frame - fc.face_lookahead;
+    for (int c = 0; c < ncams; c++) {
+      struct fusion_camera_report r;
+      fusion_camera_report(fu, c, &r);
+      hold.Judge(processed, c, r.front != 0);
+      const bool mirrored =
+          processed >= 0 && back[static_cast<size_t>(processed) * MOCAP_MAX_CAMERAS + c];
+      res->side_views += r.view == FUSION_VIEW_SIDE;
+      res->back_views += r.view == FUSION_VIEW_BACK;
+      res->wrong_views += (r.view == FUSION_VIEW_SIDE && mirrored) ||
+                          (r.view == FUSION_VIEW_BACK && !mirrored);
+    }
+    mocap::EvalHold::Slot *out = hold.Find(u.frame);
+    if (!out || u.frame < 0 || u.frame >= frames + lag) {
+      std::snprintf(res->err, sizeof(res->err), "unified frame %lld not held",
+                    static_cast<long long>(u.frame));
+      break;
+    }
+    mocap::EvalFrame &e = out->f;
+    e.uni = u;
+    for (int c = 0; c < ncams; c++) {
+      if (e.present[c] && back[static_cast<size_t>(u.frame) * MOCAP_MAX_CAMERAS + c]) {
+        res->back_frames[c]++;
+        res->back_judged[c] += !e.judged_front[c];
       }
     }
     for (int j = 0; j < 20; j++) res->uni_missing += u.joint[j].camera < 0;
-    // The actor's points: above a floor cut (5 cm over the world's floor
+    // The actor's points of the paper's unified cloud (the front cameras'
+    // depth in the world): above a floor cut (5 cm over the world's floor
     // plane, y = 0) and within 1 m of the unified root's vertical axis (the
     // room's walls and furniture left out); no truth involved.
-    f.cloud = nullptr;
-    f.npoints = 0;
+    mocap::DepthView views[MOCAP_MAX_CAMERAS];
+    const int nv = mocap::EvalHold::FrontViews(*out, views);
+    e.cloud = nullptr;
+    e.npoints = 0;
     if (u.joint[V1_HIP_CENTER].camera >= 0 && nv > 0) {
       const float *root = u.joint[V1_HIP_CENTER].pos;
       cloud.Build(views, nv, cstride, 0.05f, root[0], root[2], 1.0f);
-      f.cloud = cloud.xyz();
-      f.npoints = static_cast<int>(cloud.size());
+      e.cloud = cloud.xyz();
+      e.npoints = static_cast<int>(cloud.size());
     }
-    ev->Add(f);
+    ev->Add(e);
     res->frames++;
   }
   delete fs;

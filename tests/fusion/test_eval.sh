@@ -44,6 +44,17 @@ check "no unified frame with left/right swapped" \
 check "back-facing cameras judged back (100 % on this log)" \
 	sh -c "! grep -E 'back [0-9]+/[0-9]+ \(([0-9]|[1-8][0-9]|9[0-7])\.' '$tmp/report.txt'"
 
+# With look-ahead the unified skeletons come out 4 framesets late: each
+# must be evaluated against its own frameset (truth, cloud), or a walking
+# actor's 4-frameset offset (about 11 cm) would swamp the MPJPE.
+"$BIN/mocap-eval" --fusion smooth_lookahead=4 "$tmp/walk.lcmlog" \
+	>"$tmp/report_la.txt" 2>/dev/null
+uni_la=$(awk '$1 == "unified" && $3 == "/" {print $2}' "$tmp/report_la.txt")
+check "smooth_lookahead = 4: unified MPJPE $uni_la m below the live run's $uni m" \
+	awk -v a="$uni_la" -v b="$uni" 'BEGIN { exit !(a + 0 > 0 && a + 0 < b + 0) }'
+check "smooth_lookahead = 4: no frame left/right swapped" \
+	grep -q "left/right swapped: 0 of" "$tmp/report_la.txt"
+
 # A skeleton-only log: no depth, no colour (cross-view front decision).
 check "mocap-sim writes a skeleton-only log" \
 	"$BIN/mocap-sim" --frames 60 -o "$tmp/skel.lcmlog"

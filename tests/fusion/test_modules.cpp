@@ -20,6 +20,7 @@
 #include "fusion/normals.h"
 #include "fusion/score.h"
 #include "fusion/select.h"
+#include "fusion/smooth.h"
 #include "tests/harness.h"
 
 using namespace mocap;
@@ -275,24 +276,24 @@ static void TestSelect() {
   Candidate c[2] = {{0, JOINT_TRACKED, 4.5f, Vector3f(0, 0, 0)},
                     {1, JOINT_TRACKED, 4.6f, Vector3f(0.01f, 0, 0)}};
   unified_joint out;
-  SelectJoint(p, 3, c, 2, -1, &st, &out);
+  SelectJoint(p, 3, c, 2, nullptr, 0, -1, &st, &out);
   CHECK(out.camera == 1 && out.score == 4.6f && out.pos[0] == 0.01f,
         "selection takes the best Eq. 2 score, carries camera and score");
   p.hysteresis = 0.2f;
   c[0].score = 4.7f;
-  SelectJoint(p, 3, c, 2, -1, &st, &out);
+  SelectJoint(p, 3, c, 2, nullptr, 0, -1, &st, &out);
   CHECK(out.camera == 1, "hysteresis keeps the previous camera within the margin");
   c[0].score = 5.0f;
-  SelectJoint(p, 3, c, 2, -1, &st, &out);
+  SelectJoint(p, 3, c, 2, nullptr, 0, -1, &st, &out);
   CHECK(out.camera == 0, "hysteresis lets a clearly better camera win");
-  SelectJoint(p, 3, c, 0, -1, &st, &out);
+  SelectJoint(p, 3, c, 0, nullptr, 0, -1, &st, &out);
   CHECK(out.camera == -1 && out.state == JOINT_NOT_TRACKED && out.score == 0.0f,
         "no candidate: not tracked, camera -1");
   p.hysteresis = 0;
   p.blend = 1;
   c[0] = {0, JOINT_TRACKED, 4.5f, Vector3f(0, 0, 0)};
   c[1] = {1, JOINT_TRACKED, 4.5f, Vector3f(0.02f, 0, 0)};
-  SelectJoint(p, 4, c, 2, -1, &st, &out);
+  SelectJoint(p, 4, c, 2, nullptr, 0, -1, &st, &out);
   CHECK(std::fabs(out.pos[0] - 0.01f) < 1e-6f, "blend: equal scores average (%g)", out.pos[0]);
 
   // Limb coherence: joint 5 (parent 4) takes the parent's camera while it
@@ -307,14 +308,14 @@ static void TestSelect() {
     Candidate kid[2] = {{0, JOINT_TRACKED, 4.3f, Vector3f(0, 0.7f, 0)},
                         {1, JOINT_TRACKED, 4.6f, Vector3f(0, 0.7f, 0)}};
     unified_joint po, ko;
-    SelectJoint(q, 4, par, 2, -1, &s2, &po);
-    SelectJoint(q, 5, kid, 2, 4, &s2, &ko);
+    SelectJoint(q, 4, par, 2, nullptr, 0, -1, &s2, &po);
+    SelectJoint(q, 5, kid, 2, nullptr, 0, 4, &s2, &ko);
     CHECK(po.camera == 0 && ko.camera == (coh ? 0 : 1),
           "coherence %.1f: the child from camera %d (parent's camera 0, best 1)",
           q.coherence, ko.camera);
     kid[0].score = 3.9f;  // now beyond the margin
-    SelectJoint(q, 4, par, 2, -1, &s2, &po);
-    SelectJoint(q, 5, kid, 2, 4, &s2, &ko);
+    SelectJoint(q, 4, par, 2, nullptr, 0, -1, &s2, &po);
+    SelectJoint(q, 5, kid, 2, nullptr, 0, 4, &s2, &ko);
     CHECK(ko.camera == 1, "coherence %.1f: a parent camera 0.7 below the best "
           "loses (camera %d)", q.coherence, ko.camera);
   }
@@ -339,8 +340,8 @@ static void TestSelect() {
       Candidate par[1] = {{0, JOINT_TRACKED, 4.0f, Vector3f(0, y, 0)}};
       Candidate kid[1] = {{0, JOINT_TRACKED, 4.0f, Vector3f(0, y - 0.4f, 0)}};
       unified_joint po, ko;
-      SelectJoint(q, 4, par, 1, -1, &s2, &po);
-      SelectJoint(q, 5, kid, fr < 10 ? 0 : 1, 4, &s2, &ko);
+      SelectJoint(q, 4, par, 1, nullptr, 0, -1, &s2, &po);
+      SelectJoint(q, 5, kid, fr < 10 ? 0 : 1, nullptr, 0, 4, &s2, &ko);
       if (fr < 10) continue;
       Vector3f d(ko.pos[0] - po.pos[0], ko.pos[1] - po.pos[1], ko.pos[2] - po.pos[2]);
       worst = std::max(worst, std::fabs(d.norm() - 0.4f));
@@ -352,6 +353,218 @@ static void TestSelect() {
       CHECK(worst > 0.005f, "absolute filter (the control): the same joint "
             "lags and stretches the bone (worst %.4f m)", worst);
   }
+}
+
+// Side and back views (all_views) in the selection: blended, taken when
+// the front camera's sample jumps away from the joint's path (a tracking
+// failure) while the other view stays on it, and when no front camera has
+// the joint.
+static void TestOtherViews() {
+  SelectParams p;
+  p.blend = 1;
+  p.blend_margin = 1.0f;
+  unified_joint out;
+  {
+    SelectState st;
+    st.Reset();
+    Candidate f[1] = {{0, JOINT_TRACKED, 4.5f, Vector3f(0, 1, 0)}};
+    Candidate o[2] = {{2, JOINT_TRACKED, 3.0f, Vector3f(0.04f, 1, 0)},
+                      {3, JOINT_TRACKED, 3.0f, Vector3f(0.5f, 1, 0)}};
+    SelectJoint(p, 3, f, 1, o, 2, -1, &st, &out);
+    CHECK(out.camera == 0 && std::fabs(out.pos[0] - 0.02f) < 1e-5f,
+          "other views: one within the gate is averaged in at the best's "
+          "weight, one 50 cm off is not (x = %.4f, camera %d)", out.pos[0],
+          out.camera);
+    SelectJoint(p, 3, f, 1, nullptr, 0, -1, &st, &out);
+    CHECK(out.pos[0] == 0.0f, "control: without other views the front sample");
+  }
+  for (int with_other = 0; with_other < 2; with_other++) {
+    SelectState st;
+    st.Reset();
+    float err = 0.0f;
+    for (int fr = 0; fr < 20; fr++) {
+      const float x = 0.01f * fr;  // the joint's true path, 30 cm/s
+      const bool fail = fr >= 10 && fr < 15;
+      Candidate f[1] = {{0, JOINT_TRACKED, 4.5f, Vector3f(x + (fail ? 0.3f : 0.0f), 1, 0)}};
+      Candidate o[1] = {{2, JOINT_TRACKED, 3.0f, Vector3f(x, 1, 0)}};
+      SelectJoint(p, 3, f, 1, o, with_other, -1, &st, &out);
+      if (fail) err = std::max(err, std::fabs(out.pos[0] - x));
+    }
+    if (with_other)
+      CHECK(err < 0.001f, "other views: a front sample thrown 30 cm for 5 "
+            "framesets loses to the view that stays on the path (worst %.3f m)", err);
+    else
+      CHECK(err > 0.25f, "control: the front camera alone follows its failure "
+            "(worst %.3f m)", err);
+  }
+  // Below the root the bone decides too: a child thrown 30 cm off its
+  // path with its bone stretched loses to the other view; one that moved
+  // as far around its parent, the bone kept (a fast kick, not a failure),
+  // stays, though the other view sits on the prediction.
+  for (int kept_bone = 0; kept_bone < 2; kept_bone++) {
+    SelectState st;
+    st.Reset();
+    unified_joint po, ko;
+    Candidate par[1] = {{0, JOINT_TRACKED, 4.5f, Vector3f(0, 1, 0)}};
+    Candidate kid[1] = {{0, JOINT_TRACKED, 4.5f, Vector3f(0, 0.6f, 0)}};
+    for (int fr = 0; fr < 3; fr++) {  // history: bone 0.4 m, at rest
+      SelectJoint(p, 4, par, 1, nullptr, 0, -1, &st, &po);
+      SelectJoint(p, 5, kid, 1, nullptr, 0, 4, &st, &ko);
+    }
+    // Thrown: 30 cm sideways (bone 0.5 m); kicked: 30 cm along the circle
+    // of radius 0.4 round the parent.
+    kid[0].pos = kept_bone ? Vector3f(0.2646f, 0.7f, 0) : Vector3f(0.3f, 0.6f, 0);
+    Candidate o[1] = {{2, JOINT_TRACKED, 3.0f, Vector3f(0, 0.55f, 0)}};
+    SelectJoint(p, 4, par, 1, nullptr, 0, -1, &st, &po);
+    SelectJoint(p, 5, kid, 1, o, 1, 4, &st, &ko);
+    if (kept_bone)
+      CHECK(ko.camera == 0, "other views: a child that moved far but kept "
+            "its bone stays with its camera (camera %d)", ko.camera);
+    else
+      CHECK(ko.camera == 2, "other views: a child thrown off with its bone "
+            "stretched goes to the other view (camera %d)", ko.camera);
+  }
+  {
+    SelectState st;
+    st.Reset();
+    Candidate o[2] = {{2, JOINT_INFERRED, 3.5f, Vector3f(1, 1, 0)},
+                      {3, JOINT_TRACKED, 3.0f, Vector3f(0, 1, 0)}};
+    SelectJoint(p, 3, nullptr, 0, o, 2, -1, &st, &out);
+    CHECK(out.camera == 3 && out.state == JOINT_TRACKED,
+          "other views: no front sample, the TRACKED other view (camera %d)",
+          out.camera);
+    SelectJoint(p, 3, nullptr, 0, o, 1, -1, &st, &out);
+    CHECK(out.camera == -1 && out.state == JOINT_NOT_TRACKED,
+          "other views: an INFERRED other view alone is not used");
+  }
+}
+
+// The fixed-lag smoother: L framesets late, exact on a quadratic path,
+// averages jitter, leaves out a short failure and a missing sample.
+static void TestSmoother() {
+  FixedLagSmoother sm;
+  CHECK(sm.Init(9, 20) == -EINVAL && sm.Init(-1, 20) == -EINVAL,
+        "smoother: lag outside 0..8 is refused");
+  CHECK(sm.Init(4, 20) == 0, "smoother: lag 4");
+  auto path = [](long t, int j) {  // a joint's path, a parabola per axis
+    const double x = t / 30.0;
+    return Vector3f(static_cast<float>(0.3 + 0.8 * x - 0.6 * x * x + 0.01 * j),
+                    static_cast<float>(1.0 + 0.2 * x),
+                    static_cast<float>(2.0 - 0.5 * x * x));
+  };
+  unified_skeleton in, out;
+  std::memset(&in, 0, sizeof(in));
+  in.layout = 20;
+  int early = 0, wrong_frame = 0;
+  double exact = 0.0;
+  for (long t = 0; t < 40; t++) {
+    in.frame = t;
+    for (int j = 0; j < 20; j++) {
+      Vector3f p = path(t, j);
+      for (int k = 0; k < 3; k++) in.joint[j].pos[k] = p[k];
+      in.joint[j].camera = 0;
+      in.joint[j].state = JOINT_TRACKED;
+    }
+    int r = sm.Push(in, &out);
+    if (t < 4) {
+      early += r != 0;
+      continue;
+    }
+    wrong_frame += r != 1 || out.frame != t - 4;
+    for (int j = 0; j < 20; j++) {
+      Vector3f q(out.joint[j].pos[0], out.joint[j].pos[1], out.joint[j].pos[2]);
+      exact = std::max(exact, static_cast<double>((q - path(t - 4, j)).norm()));
+    }
+  }
+  CHECK(early == 0 && wrong_frame == 0,
+        "smoother: nothing for the first 4 framesets, then frameset t - 4 "
+        "(%d early, %d wrong)", early, wrong_frame);
+  CHECK(exact < 1e-4, "smoother: a quadratic path comes out as it went in "
+        "(worst %.2g m)", exact);
+
+  // Jitter: 1 cm per axis; a 5-frameset failure of 30 cm on joint 7; joint
+  // 9 missing every third frameset.
+  sm.Init(4, 20);
+  uint64_t lcg = 12345;
+  auto gauss = [&lcg]() {
+    double s = 0;
+    for (int i = 0; i < 12; i++) {
+      lcg = lcg * 6364136223846793005ull + 1442695040888963407ull;
+      s += static_cast<double>(lcg >> 11) / 9007199254740992.0;
+    }
+    return static_cast<float>(s - 6.0);
+  };
+  double raw2 = 0, sm2 = 0, fail_worst = 0;
+  long n = 0;
+  int missing_kept = 1;
+  std::vector<unified_skeleton> sent;
+  for (long t = 0; t < 300; t++) {
+    in.frame = t;
+    for (int j = 0; j < 20; j++) {
+      Vector3f p = path(t % 60, j);
+      for (int k = 0; k < 3; k++) in.joint[j].pos[k] = p[k] + 0.01f * gauss();
+      if (j == 7 && t >= 100 && t < 102) in.joint[j].pos[0] += 0.3f;
+      in.joint[j].camera = j == 9 && t % 3 == 0 ? -1 : 0;
+    }
+    sent.push_back(in);
+    if (!sm.Push(in, &out)) continue;
+    const long c = t - 4;
+    for (int j = 0; j < 20; j++) {
+      Vector3f truth = path(c % 60, j);
+      Vector3f q(out.joint[j].pos[0], out.joint[j].pos[1], out.joint[j].pos[2]);
+      Vector3f r(sent[c].joint[j].pos[0], sent[c].joint[j].pos[1], sent[c].joint[j].pos[2]);
+      if (j == 9 && sent[c].joint[j].camera < 0) {
+        missing_kept &= out.joint[j].camera == -1 && q == r;
+        continue;
+      }
+      if (j == 7 && c >= 96 && c < 106) {
+        fail_worst = std::max(fail_worst, static_cast<double>((q - truth).norm()));
+        continue;
+      }
+      // Skip the path's wrap-around (t % 60) where it is not smooth.
+      if (c % 60 < 4 || c % 60 > 55) continue;
+      raw2 += (r - truth).squaredNorm();
+      sm2 += (q - truth).squaredNorm();
+      n++;
+    }
+  }
+  const double raw_rms = std::sqrt(raw2 / n), sm_rms = std::sqrt(sm2 / n);
+  CHECK(sm_rms < 0.6 * raw_rms, "smoother: jitter rms %.2f mm -> %.2f mm (below 0.6 x)",
+        raw_rms * 1000, sm_rms * 1000);
+  CHECK(fail_worst < 0.03, "smoother: a 2-frameset 30 cm failure is left out "
+        "(worst %.3f m in its window)", fail_worst);
+  CHECK(missing_kept, "smoother: a frameset without the joint keeps it "
+        "missing, untouched");
+  // The control: one fit, no outlier test; the failure pulls the curve.
+  for (int robust = 0; robust < 2; robust++) {
+    sm.Init(4, 20, 1.0f, robust ? 0.05f : 0.0f);  // no reset: the outlier test alone
+    double worst = 0.0;
+    for (long t = 0; t < 60; t++) {
+      in.frame = t;
+      for (int j = 0; j < 20; j++) {
+        Vector3f q = path(t, j);
+        for (int k = 0; k < 3; k++) in.joint[j].pos[k] = q[k];
+        if (t >= 30 && t < 32) in.joint[j].pos[0] += 0.3f;
+        in.joint[j].camera = 0;
+      }
+      if (!sm.Push(in, &out)) continue;
+      for (int j = 0; j < 20; j++) {
+        Vector3f q(out.joint[j].pos[0], out.joint[j].pos[1], out.joint[j].pos[2]);
+        worst = std::max(worst, static_cast<double>((q - path(t - 4, j)).norm()));
+      }
+    }
+    if (robust)
+      CHECK(worst < 0.005, "smoother: the outlier test alone keeps the "
+            "curve within 5 mm through the failure (worst %.4f m)", worst);
+    else
+      CHECK(worst > 0.05, "control: one plain fit is dragged by the failure "
+            "(worst %.3f m)", worst);
+  }
+  sm.Init(0, 20);
+  in.frame = 7;
+  CHECK(sm.Push(in, &out) == 1 && out.frame == 7 &&
+            std::memcmp(&in, &out, sizeof(in)) == 0,
+        "smoother: lag 0 passes each skeleton through");
 }
 
 static void TestFront() {
@@ -466,6 +679,8 @@ int main() {
   TestCalib();
   TestNormals();
   TestSelect();
+  TestOtherViews();
+  TestSmoother();
   TestFront();
   TestFaceDetector();
   return test_done();

@@ -46,8 +46,12 @@ extern "C" int posix_memalign(void **p, size_t a, size_t n) {
 }
 #endif
 
+// Camera-framesets used as side or back views while counting: the paths
+// all_views adds must run for the count to mean anything.
+static long g_other_views = 0;
+
 static long Run(const char *fopts_calib, int face, int frames, int colour,
-                int width = 320) {
+                int width = 320, int lookahead = 0) {
   sim_options so;
   sim_options_default(&so);
   so.width = width;
@@ -71,6 +75,12 @@ static long Run(const char *fopts_calib, int face, int frames, int colour,
   fc.smoothing = 0.3f;
   fc.coherence = 0.6f;      // every selection path the shipped config runs
   fc.relative_filter = 1;
+  fc.blend_margin = 1.0f;
+  fc.all_views = 1;         // side and back views
+  if (lookahead) {          // the recording profile: the fixed-lag smoother
+    fc.smooth_lookahead = lookahead;
+    fc.smoothing = 0.0f;
+  }
   fusion *fu = fusion_create(&fc, err, sizeof(err));
   if (!fu) {
     printf("# %s\n", err);
@@ -97,6 +107,11 @@ static long Run(const char *fopts_calib, int face, int frames, int colour,
     fusion_step(fu, fs, &u);
     g_armed = 0;
     total += g_allocs;
+    for (int c = 0; c < 4; c++) {
+      struct fusion_camera_report r;
+      if (fusion_camera_report(fu, c, &r) == 0 && r.view >= FUSION_VIEW_SIDE)
+        g_other_views++;
+    }
   }
   delete fs;
   fusion_destroy(fu);
@@ -116,10 +131,15 @@ int main() {
   free(probe);
   CHECK(g_allocs == 1, "the malloc hook counts (%ld)", g_allocs.load());
   long a = Run("static", 0, 1000, 0);
+  CHECK(g_other_views > 100, "the side and back views ran while counted "
+        "(%ld camera-framesets)", g_other_views);
   CHECK(a == 0, "static calibration: 0 heap allocations in 1000 framesets (%ld)", a);
   long b = Run("moving", 0, 1000, 0);
   CHECK(b == 0, "moving calibration (per-frame solves): 0 allocations in 1000 "
         "framesets (%ld)", b);
+  long d = Run("static", 0, 1000, 0, 320, 4);
+  CHECK(d == 0, "the fixed-lag smoother (smooth_lookahead = 4): 0 allocations "
+        "in 1000 framesets (%ld)", d);
   // 640x480, where the face test finds faces (the budgeted ROI search).
   long c = Run("static", 1, 60, 1, 640);
   printf("# face detection (OpenCV detectMultiScale, ROI test, budget of 4 "

@@ -1,16 +1,20 @@
 // test_scenarios.cpp - the paper's three sequences on the simulator, 600
 // framesets each, against ground truth: walk 360 deg and turn with 4
-// cameras, box with 3. What is asserted is what the issue claims:
+// cameras, box with 3, each in two fusion profiles (below). What is
+// asserted is what the issue claims:
 //  - unified bone-length deviation below every camera's, every bone (mean
 //    absolute deviation per frame over each camera's frames; the paper's
 //    |mean - ideal| and the unpaired comparison are printed);
-//  - mean xi_t of the unified skeleton >= 1.02 x the front cameras' xi_r
-//    (boxes tight round the limbs, sized on the truth: eval.h);
+//  - mean xi_t of the unified skeleton >= 1.07 x the front cameras' xi_r
+//    recording, >= 1.03 x live (boxes tight round the limbs, sized on the
+//    truth: eval.h);
 //  - unified MPJPE below the best single camera's, no frame left/right
 //    swapped;
 //  - back-facing cameras (the sim's mirrored skeletons) judged back in
 //    >= 98 % of their frames;
-//  - self-calibration from skeletons within 3 cm and 2 deg of the truth.
+//  - self-calibration from skeletons within 3 cm and 2 deg of the truth;
+//  - and of our own: side and back views are used, never against the way
+//    the tracker saw the body (a back view that was not mirrored).
 // Every scenario runs the REAL face test end to end: the simulator renders
 // 640x480 colour with the real photograph on the head, fusion runs the
 // opencv-data Haar cascades in a head ROI (face_detection = 1, the default
@@ -25,14 +29,31 @@
 #include "tests/fusion/scenario.h"
 #include "tests/harness.h"
 
-static const char *kFusion =
-    "face_detection=1 face_gap_max=30 blend=1 hysteresis=0.3 smoothing=0.4 "
-    "coherence=0.6 relative_filter=1";
+// Two profiles. Live: etc/mocapd.conf's [fusion] (the selection extras,
+// the causal filter, side and back views). Recording: the same with the
+// fixed-lag smoother instead of the causal filter (smooth_lookahead = 4,
+// the skeletons 4 framesets late), for takes analysed afterwards.
+struct Profile {
+  const char *label;
+  const char *fopts;
+  double xi_min;  // asserted mean xi_t / mean xi_r
+};
+#define LIVE_KEYS                                                          \
+  "face_detection=1 face_gap_max=30 blend=1 blend_margin=1 hysteresis=0.3 " \
+  "smoothing=0.4 coherence=0.6 relative_filter=1 all_views=1"
+// The issue's 1.07 (the paper saw 7-10 %) for recordings; live, what was
+// measured over 12 seeds (1.043 at worst) less a margin (docs/fusion.md).
+static const Profile kLive = {"live", LIVE_KEYS, 1.03};
+static const Profile kRecording = {"recording", LIVE_KEYS " smoothing=0 smooth_lookahead=4",
+                                   1.07};
 
-static void CheckScenario(const char *name, int ncams, uint64_t seed) {
+static void CheckScenario(const char *scenario, int ncams, uint64_t seed,
+                          const Profile &pr) {
+  char name[64];
+  std::snprintf(name, sizeof(name), "%s (%s)", scenario, pr.label);
   mocap::Evaluator ev;
   ScenarioResult r;
-  bool ok = RunScenario(name, ncams, 600, seed, "render_colour=1", kFusion, 1,
+  bool ok = RunScenario(scenario, ncams, 600, seed, "render_colour=1", pr.fopts, 1,
                         &ev, &r, nullptr, 0, 640);
   CHECK(ok, "%s: 600 framesets through sim and fusion (%s)", name, r.err);
   if (!ok) return;
@@ -85,15 +106,11 @@ static void CheckScenario(const char *name, int ncams, uint64_t seed) {
         "bone (%d of %d bone x camera pairs not; smallest margin %.4f m)",
         name, worse, pairs, margin);
   double xu = e.MeanXiUnified(), xr = e.MeanXiFront(), xt = e.MeanXiTruth();
-  // The issue asks >= 1.07 (the paper saw 7-10 %); measured here 1.03-1.04
-  // on every seed tried, with the truth's ceiling at 1.10-1.13
-  // (docs/fusion.md). What is asserted is the measured floor, 2 % better
-  // than the front cameras: a unified skeleton no better than an average
-  // front camera (ratio 1.0) fails it.
-  printf("# %s: xi_t / xi_r = %.3f (issue: 1.07; the truth's ceiling %.3f)\n",
-         name, xu / xr, xt / xr);
-  CHECK(xu >= 1.02 * xr, "%s: mean xi_t %.4f >= 1.02 x mean xi_r %.4f (ratio "
-        "%.3f; the truth's ratio %.3f)", name, xu, xr, xu / xr, xt / xr);
+  printf("# %s: xi_t / xi_r = %.3f (the truth's ceiling %.3f)\n", name,
+         xu / xr, xt / xr);
+  CHECK(xu >= pr.xi_min * xr, "%s: mean xi_t %.4f >= %.2f x mean xi_r %.4f "
+        "(ratio %.3f; the truth's ratio %.3f)", name, xu, pr.xi_min, xr, xu / xr,
+        xt / xr);
   double best = 1e9;
   int best_cam = -1;
   for (int c = 0; c < ncams; c++) {
@@ -117,6 +134,10 @@ static void CheckScenario(const char *name, int ncams, uint64_t seed) {
   CHECK(e.Swaps() == 0, "%s: no unified frame with left/right swapped (%d)", name,
         e.Swaps());
   printf("# %s: %d unified joints without a source camera\n", name, r.uni_missing);
+  CHECK(r.side_views + r.back_views > 0 && r.wrong_views == 0,
+        "%s: %d side and %d back views used, none against the way the "
+        "tracker saw the body (%d)", name, r.side_views, r.back_views,
+        r.wrong_views);
   for (int c = 0; c < ncams; c++) {
     if (!r.back_frames[c]) continue;
     double acc = static_cast<double>(r.back_judged[c]) / r.back_frames[c];
@@ -187,9 +208,11 @@ static void CheckSelfCalibration(const char *name, int ncams, uint64_t seed) {
 
 int main() {
   uint64_t seed = test_seed();
-  CheckScenario("walk", 4, seed);
-  CheckScenario("turn", 4, seed + 1);
-  CheckScenario("box", 3, seed + 2);
+  for (const Profile *p : {&kLive, &kRecording}) {
+    CheckScenario("walk", 4, seed, *p);
+    CheckScenario("turn", 4, seed + 1, *p);
+    CheckScenario("box", 3, seed + 2, *p);
+  }
   CheckSelfCalibration("walk", 4, seed + 3);
   return test_done();
 }
