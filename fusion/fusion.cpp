@@ -1188,6 +1188,7 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
 
   for (int c = 0; c < n; c++) {
     struct fusion_camera_report &r = f->report[c];
+    r.frame = fs->frame;
     r.present = fs->present[c];
     r.front = fs->present[c] && front[c];
     r.face = ev[c].face;

@@ -122,7 +122,8 @@ FUSION_API int fusion_get_extrinsics(const struct fusion *f, int camera,
  * L = face_lookahead + smooth_lookahead > 0 the output is the frameset L
  * steps back (its own frame number and utime), and the first L calls
  * return -EAGAIN (*out is then no result). fusion_camera_report describes
- * the frameset processed last: face_lookahead steps back, not L.
+ * the frameset processed last (its .frame): face_lookahead steps back,
+ * not L.
  */
 FUSION_API int fusion_step(struct fusion *f, const struct frameset *fs,
 			   struct unified_skeleton *out);
@@ -139,6 +140,8 @@ enum fusion_view {
 
 /* What fusion decided about one camera in the last step. */
 struct fusion_camera_report {
+	int64_t frame;		/* the frameset this describes (with
+				   face_lookahead, that many steps back) */
 	int present;		/* the camera was in the frameset */
 	int front;		/* judged front-facing */
 	int face;		/* enum face_hint of the detector or hint */

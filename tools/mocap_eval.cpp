@@ -358,11 +358,10 @@ int main(int argc, char **argv) {
     hold.Hold(fs->frame, f, fs->cam, cam_pose);
     if (r == -EAGAIN) return;  // the look-ahead filling
     if (do_fuse) {
-      // The report is of the frameset fusion processed last.
+      // The report is of the frameset fusion processed last (cr.frame).
       for (int c = 0; c < sc.ncams; c++) {
         struct fusion_camera_report cr;
-        if (fusion_camera_report(fu, c, &cr) == 0)
-          hold.Judge(fs->frame - fc.face_lookahead, c, cr.front != 0);
+        if (fusion_camera_report(fu, c, &cr) == 0) hold.Judge(cr.frame, c, cr.front != 0);
       }
     } else {
       // The recording says which cameras contributed: judged front.

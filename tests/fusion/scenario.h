@@ -53,7 +53,7 @@ static inline bool RunScenario(const char *scenario, int ncams, int frames,
   so.ncameras = ncams;
   so.width = width;
   so.height = width * 3 / 4;
-  so.frames = frames + 16;  // room for the look-ahead (at most 8 + 8)
+  so.frames = 0;  // unbounded: the loop below runs the look-ahead's steps more
   so.seed = seed;
   const char *build = std::getenv("BUILD");
   std::snprintf(so.face_image, sizeof(so.face_image), "%s/share/face.ppm",
@@ -152,14 +152,13 @@ static inline bool RunScenario(const char *scenario, int ncams, int frames,
       std::snprintf(res->err, sizeof(res->err), "fusion_step: %d", rc);
       break;
     }
-    // The report is of the frameset fusion processed last.
-    const int64_t processed = fs->frame - fc.face_lookahead;
+    // The report is of the frameset fusion processed last (r.frame).
     for (int c = 0; c < ncams; c++) {
       struct fusion_camera_report r;
       fusion_camera_report(fu, c, &r);
-      hold.Judge(processed, c, r.front != 0);
-      const bool mirrored =
-          processed >= 0 && back[static_cast<size_t>(processed) * MOCAP_MAX_CAMERAS + c];
+      hold.Judge(r.frame, c, r.front != 0);
+      const bool mirrored = r.frame >= 0 && r.frame < frames + lag &&
+                            back[static_cast<size_t>(r.frame) * MOCAP_MAX_CAMERAS + c];
       res->side_views += r.view == FUSION_VIEW_SIDE;
       res->back_views += r.view == FUSION_VIEW_BACK;
       res->wrong_views += (r.view == FUSION_VIEW_SIDE && mirrored) ||

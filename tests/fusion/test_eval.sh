@@ -54,6 +54,15 @@ check "smooth_lookahead = 4: unified MPJPE $uni_la m below the live run's $uni m
 	awk -v a="$uni_la" -v b="$uni" 'BEGIN { exit !(a + 0 > 0 && a + 0 < b + 0) }'
 check "smooth_lookahead = 4: no frame left/right swapped" \
 	grep -q "left/right swapped: 0 of" "$tmp/report_la.txt"
+# face_lookahead = 4: the camera reports describe the frameset 4 back
+# (report.frame), so the judgement and the cloud must go to that one.
+"$BIN/mocap-eval" --fusion face_lookahead=4 "$tmp/walk.lcmlog" \
+	>"$tmp/report_fla.txt" 2>/dev/null
+uni_fla=$(awk '$1 == "unified" && $3 == "/" {print $2}' "$tmp/report_fla.txt")
+check "face_lookahead = 4: unified MPJPE $uni_fla m within 5 mm of the live run's $uni m" \
+	awk -v a="$uni_fla" -v b="$uni" 'BEGIN { d = a - b; exit !(a + 0 > 0 && d < 0.005 && d > -0.005) }'
+check "face_lookahead = 4: back-facing cameras judged back (100 %)" \
+	sh -c "! grep -E 'back [0-9]+/[0-9]+ \(([0-9]|[1-8][0-9]|9[0-7])\.' '$tmp/report_fla.txt'"
 
 # A skeleton-only log: no depth, no colour (cross-view front decision).
 check "mocap-sim writes a skeleton-only log" \
