@@ -19,7 +19,7 @@
 
 #include <lcm/lcm.h>
 
-#include "../fusion/frame.h"
+#include "../model/frame.h"
 
 #include "mocap_calibration_t.h"
 #include "mocap_status_t.h"

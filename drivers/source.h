@@ -18,7 +18,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "../fusion/frame.h"
+#include "../model/frame.h"
 
 #ifdef __cplusplus
 extern "C" {

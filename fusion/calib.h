@@ -19,7 +19,7 @@
 
 #include <Eigen/Core>
 
-#include "frame.h"
+#include "../model/frame.h"
 #include "score.h"
 
 namespace mocap {

@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "frame.h"
+#include "../model/frame.h"
 #include "normals.h"
 
 namespace mocap {

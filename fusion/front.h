@@ -35,7 +35,7 @@
 #include <cstdint>
 #include <memory>
 
-#include "frame.h"
+#include "../model/frame.h"
 
 namespace mocap {
 

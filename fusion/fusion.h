@@ -20,7 +20,7 @@
 
 #include <stddef.h>
 
-#include "frame.h"
+#include "../model/frame.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -21,7 +21,7 @@
 
 #include <Eigen/Core>
 
-#include "frame.h"
+#include "../model/frame.h"
 
 namespace mocap {
 

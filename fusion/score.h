@@ -14,7 +14,7 @@
 
 #include <cstdint>
 
-#include "frame.h"
+#include "../model/frame.h"
 
 namespace mocap {
 

@@ -21,7 +21,7 @@
 #ifndef MOCAP_FUSION_SMOOTH_H
 #define MOCAP_FUSION_SMOOTH_H
 
-#include "frame.h"
+#include "../model/frame.h"
 
 namespace mocap {
 

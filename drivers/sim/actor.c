@@ -6,7 +6,7 @@
  * and the tracker model use.
  *
  * Body frame: x = the actor's left, y = up, z = the way the actor faces;
- * Ry(yaw) takes it to the world frame (fusion/frame.h: y up, floor y = 0),
+ * Ry(yaw) takes it to the world frame (model/frame.h: y up, floor y = 0),
  * so an actor with yaw = azimuth a faces a camera standing at azimuth a.
  */
 #include <errno.h>

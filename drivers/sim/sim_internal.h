@@ -14,8 +14,8 @@
 #include <stdint.h>
 
 #include "sim.h"
-#include "../../fusion/frame.h"
-#include "../../fusion/skeleton.h"
+#include "../../model/frame.h"
+#include "../../model/skeleton.h"
 
 /* ---- rng.c: xoshiro256** seeded by splitmix64; bit-identical everywhere. */
 struct sim_rng {

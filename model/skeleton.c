@@ -1,11 +1,11 @@
-// skeleton.cpp - the joint layouts and bone tables declared in skeleton.h.
+/*
+ * skeleton.c - the joint layouts and bone tables declared in skeleton.h.
+ */
 #include "skeleton.h"
 
-#include <cstring>
+#include <string.h>
 
-namespace {
-
-const char *const kV1Names[SKELETON_LAYOUT_V1] = {
+static const char *const kV1Names[SKELETON_LAYOUT_V1] = {
     "hip_center",     "spine",       "shoulder_center", "head",
     "shoulder_left",  "elbow_left",  "wrist_left",      "hand_left",
     "shoulder_right", "elbow_right", "wrist_right",     "hand_right",
@@ -14,7 +14,7 @@ const char *const kV1Names[SKELETON_LAYOUT_V1] = {
 };
 
 // Bone order is the order of the paper's Table 1.
-const bone kV1Bones[19] = {
+static const struct bone kV1Bones[19] = {
     {V1_HIP_CENTER, V1_SPINE, "pelvis"},
     {V1_SPINE, V1_SHOULDER_CENTER, "spine"},
     {V1_SHOULDER_CENTER, V1_HEAD, "head"},
@@ -37,7 +37,7 @@ const bone kV1Bones[19] = {
 };
 
 // Segment length / stature, same order as kV1Bones (after Drillis & Contini).
-const float kV1Ratio[19] = {
+static const float kV1Ratio[19] = {
     0.100f, 0.188f, 0.112f,                 // pelvis, spine, head
     0.100f, 0.186f, 0.146f, 0.054f,         // left arm
     0.100f, 0.186f, 0.146f, 0.054f,         // right arm
@@ -45,7 +45,7 @@ const float kV1Ratio[19] = {
     0.060f, 0.245f, 0.246f, 0.070f,         // right leg
 };
 
-const uint8_t kV1Mirror[SKELETON_LAYOUT_V1] = {
+static const uint8_t kV1Mirror[SKELETON_LAYOUT_V1] = {
     V1_HIP_CENTER,  V1_SPINE,       V1_SHOULDER_CENTER, V1_HEAD,
     V1_SHOULDER_RIGHT, V1_ELBOW_RIGHT, V1_WRIST_RIGHT,  V1_HAND_RIGHT,
     V1_SHOULDER_LEFT,  V1_ELBOW_LEFT,  V1_WRIST_LEFT,   V1_HAND_LEFT,
@@ -53,7 +53,7 @@ const uint8_t kV1Mirror[SKELETON_LAYOUT_V1] = {
     V1_HIP_LEFT,    V1_KNEE_LEFT,   V1_ANKLE_LEFT,      V1_FOOT_LEFT,
 };
 
-const char *const kV2Names[SKELETON_LAYOUT_V2] = {
+static const char *const kV2Names[SKELETON_LAYOUT_V2] = {
     "spine_base",     "spine_mid",      "neck",           "head",
     "shoulder_left",  "elbow_left",     "wrist_left",     "hand_left",
     "shoulder_right", "elbow_right",    "wrist_right",    "hand_right",
@@ -63,7 +63,7 @@ const char *const kV2Names[SKELETON_LAYOUT_V2] = {
     "thumb_right",
 };
 
-const bone kV2Bones[24] = {
+static const struct bone kV2Bones[24] = {
     {V2_SPINE_BASE, V2_SPINE_MID, "pelvis"},
     {V2_SPINE_MID, V2_SPINE_SHOULDER, "spine"},
     {V2_SPINE_SHOULDER, V2_NECK, "neck"},
@@ -90,7 +90,7 @@ const bone kV2Bones[24] = {
     {V2_ANKLE_RIGHT, V2_FOOT_RIGHT, "right foot"},
 };
 
-const float kV2Ratio[24] = {
+static const float kV2Ratio[24] = {
     0.120f, 0.150f, 0.050f, 0.080f,                   // trunk and head
     0.100f, 0.186f, 0.146f, 0.040f, 0.050f, 0.035f,   // left arm
     0.100f, 0.186f, 0.146f, 0.040f, 0.050f, 0.035f,   // right arm
@@ -98,7 +98,7 @@ const float kV2Ratio[24] = {
     0.060f, 0.245f, 0.246f, 0.070f,                   // right leg
 };
 
-const uint8_t kV2Mirror[SKELETON_LAYOUT_V2] = {
+static const uint8_t kV2Mirror[SKELETON_LAYOUT_V2] = {
     V2_SPINE_BASE, V2_SPINE_MID, V2_NECK, V2_HEAD,
     V2_SHOULDER_RIGHT, V2_ELBOW_RIGHT, V2_WRIST_RIGHT, V2_HAND_RIGHT,
     V2_SHOULDER_LEFT, V2_ELBOW_LEFT, V2_WRIST_LEFT, V2_HAND_LEFT,
@@ -108,36 +108,42 @@ const uint8_t kV2Mirror[SKELETON_LAYOUT_V2] = {
     V2_THUMB_LEFT,
 };
 
-const skeleton_layout kV1 = {
+static const struct skeleton_layout kV1 = {
     SKELETON_LAYOUT_V1, 19, kV1Names, kV1Bones, kV1Mirror,
     V1_HIP_CENTER, V1_SPINE, V1_SHOULDER_CENTER, V1_HEAD,
     V1_SHOULDER_LEFT, V1_SHOULDER_RIGHT, V1_HIP_LEFT, V1_HIP_RIGHT,
 };
 
-const skeleton_layout kV2 = {
+static const struct skeleton_layout kV2 = {
     SKELETON_LAYOUT_V2, 24, kV2Names, kV2Bones, kV2Mirror,
     V2_SPINE_BASE, V2_SPINE_MID, V2_NECK, V2_HEAD,
     V2_SHOULDER_LEFT, V2_SHOULDER_RIGHT, V2_HIP_LEFT, V2_HIP_RIGHT,
 };
 
-}  // namespace
-
-extern "C" const skeleton_layout *skeleton_layout_get(int layout) {
-  if (layout == SKELETON_LAYOUT_V1) return &kV1;
-  if (layout == SKELETON_LAYOUT_V2) return &kV2;
-  return nullptr;
+const struct skeleton_layout *skeleton_layout_get(int layout)
+{
+	if (layout == SKELETON_LAYOUT_V1)
+		return &kV1;
+	if (layout == SKELETON_LAYOUT_V2)
+		return &kV2;
+	return NULL;
 }
 
-extern "C" void skeleton_ideal_bone_lengths(const skeleton_layout *layout,
-                                            float height_m, float *out) {
-  const float *ratio = layout->njoints == SKELETON_LAYOUT_V1 ? kV1Ratio
-                                                             : kV2Ratio;
-  for (int b = 0; b < layout->nbones; b++) out[b] = ratio[b] * height_m;
+void skeleton_ideal_bone_lengths(const struct skeleton_layout *layout,
+				 float height_m, float *out)
+{
+	const float *ratio = layout->njoints == SKELETON_LAYOUT_V1 ? kV1Ratio
+								   : kV2Ratio;
+
+	for (int b = 0; b < layout->nbones; b++)
+		out[b] = ratio[b] * height_m;
 }
 
-extern "C" int skeleton_joint_index(const skeleton_layout *layout,
-                                    const char *name) {
-  for (int j = 0; j < layout->njoints; j++)
-    if (std::strcmp(layout->joint_names[j], name) == 0) return j;
-  return -1;
+int skeleton_joint_index(const struct skeleton_layout *layout,
+			 const char *name)
+{
+	for (int j = 0; j < layout->njoints; j++)
+		if (strcmp(layout->joint_names[j], name) == 0)
+			return j;
+	return -1;
 }
