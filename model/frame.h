@@ -44,10 +44,30 @@ struct pose {
 struct joint_sample {
 	float pos[3];	/* metres, in the frame the skeleton is expressed in */
 	int8_t state;	/* enum joint_state */
+	float conf;	/* 0..1, how sure the tracker is (0: it did not say) */
 };
 
+/*
+ * Whose left and right a camera skeleton's joints are named by.
+ * SKELETON_SENSOR: the Kinect SDK's way: the tracker always fits a frontal
+ * body, so seen from behind the body's left is reported as its right (and
+ * the joints sit on the back surface). SKELETON_BODY: the body's own left
+ * and right whichever way it faces the camera (mocapd's tracker, truth).
+ */
+enum skeleton_convention {
+	SKELETON_SENSOR = 0,
+	SKELETON_BODY = 1,
+};
+
+/*
+ * A skeleton. layout 0 means "no skeleton" (a depth-only camera: a Kinect
+ * on Linux before the tracker ran); then no joint is valid. `confidence` is
+ * the tracker's overall fit quality 0..1 (1 for sensors that do not say).
+ */
 struct skeleton {
-	int layout;	/* 20 or 25: number of valid joints */
+	int layout;	/* 0 (none), 20 or 25: number of valid joints */
+	int8_t convention;	/* enum skeleton_convention */
+	float confidence;
 	struct joint_sample joint[SKELETON_MAX_JOINTS];
 };
 
