@@ -52,7 +52,7 @@ LCM_TYPES := $(wildcard lcm_types/*.lcm)
 GEN_C := $(patsubst lcm_types/%.lcm,$(GEN)/mocap_%.c,$(LCM_TYPES))
 LIB_C := $(filter-out daemon/main.c,$(wildcard daemon/*.c)) \
 	$(wildcard model/*.c drivers/*.c drivers/*/*.c)
-LIB_CXX := $(wildcard fusion/*.cpp)
+LIB_CXX := $(wildcard fusion/*.cpp tracker/*.cpp)
 TOOL_SRC := $(wildcard tools/*.c tools/*.cpp)
 TEST_SRC := $(wildcard tests/*/test_*.c tests/*/test_*.cpp)
 FUZZ_SRC := $(wildcard tests/fuzz/fuzz_*.c)

@@ -1,0 +1,456 @@
+// fit.cpp - see fit.h.
+#include "fit.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace mocap {
+namespace track {
+namespace {
+
+// Closest point of segment a-b to p: parameter t in [0, 1].
+inline float SegParam(const Vec3 &a, const Vec3 &b, const Vec3 &p) {
+  const Vec3 ab = b - a;
+  const float l2 = ab.squaredNorm();
+  if (l2 < 1e-12f) return 0.0f;
+  float t = (p - a).dot(ab) / l2;
+  return t < 0 ? 0 : t > 1 ? 1 : t;
+}
+
+// A weak prior toward a neutral stance, per dof (relative weights): the
+// small joints (wrists, shoulder girdle, ankles) and the twists and sideways
+// bends that a single view sees badly. Flexions (hips, knees, shoulders,
+// elbows, the lean) go where the data says.
+float RestWeight(int d) {
+  switch (d) {
+    case kLumbarSide: return 1.0f;
+    case kLumbarTwist: return 0.5f;
+    case kNeckFlex: return 0.3f;
+    case kNeckSide: return 0.5f;
+    case kNeckTwist: return 1.0f;
+    default: break;
+  }
+  if (d >= kArmL && d < kLegL) {
+    switch ((d - kArmL) % 8) {
+      case kGirdleElev: case kGirdleProt: return 2.0f;
+      case kWristFlex: case kWristDev: return 1.0f;
+      case kShTwist: return 0.3f;
+      default: return 0.0f;
+    }
+  }
+  if (d >= kLegL) {
+    switch ((d - kLegL) % 6) {
+      case kHipAbd: return 0.5f;
+      case kHipTwist: return 1.0f;
+      case kAnkleYaw: return 1.0f;
+      case kAnklePitch: return 0.3f;
+      default: return 0.0f;
+    }
+  }
+  return 0.0f;
+}
+
+}  // namespace
+
+// One linearisation: assign points, accumulate the normal equations (when
+// `build`), return the energy. The pose is not changed.
+float Fitter::Pass(const Scene &sc, const Vec3 *pts, int npts,
+                   const Pose &pred, const FitParams &p, const Pose &pose,
+                   const Shape &shape, float gate, float scale, bool build,
+                   FitStats *st) {
+  body_->Forward(pose, shape, &kin_);
+  nprims_ = body_->Prims(shape, prims_);
+  const int N = kNumDof;
+  if (build) {
+    std::memset(H_, 0, sizeof(H_));
+    std::memset(g_, 0, sizeof(g_));
+  }
+  double e_data = 0;
+  int inl = 0;
+  double rsum = 0;
+  if (st) {
+    for (int k = 0; k < nprims_; k++) st->prim_points[k] = 0, st->prim_dist[k] = 0;
+  }
+  const float s2 = scale * scale;
+  int idx[kNumDof];
+  float jr[kNumDof];
+  // Each capsule's geometry once per pass, with a bounding sphere: a point
+  // farther from the sphere than the best distance so far skips the capsule.
+  struct Geo {
+    Vec3 a, ab, m;
+    float inv_l2, r, R;
+    bool limb;
+  } geo[kMaxPrims];
+  for (int k = 0; k < nprims_; k++) {
+    const Prim &pr = prims_[k];
+    Geo &g = geo[k];
+    g.a = kin_.p[pr.a];
+    g.ab = kin_.p[pr.b] - g.a;
+    const float l2 = g.ab.squaredNorm();
+    g.inv_l2 = l2 > 1e-12f ? 1.0f / l2 : 0.0f;
+    g.r = pr.r;
+    g.m = g.a + 0.5f * g.ab;
+    g.R = 0.5f * std::sqrt(l2) + pr.r;
+    g.limb = pr.part != kPartTorso && pr.part != kPartHead;
+  }
+  for (int i = 0; i < npts; i++) {
+    const Vec3 &x = pts[i];
+    float best = 1e9f, bt = 0, lbest = 1e9f, lt = 0;
+    int bk = -1, lk = -1;
+    for (int k = 0; k < nprims_; k++) {
+      const Geo &g = geo[k];
+      // lower bound of |d|: outside the sphere by this much
+      const float lb = (x - g.m).norm() - g.R;
+      if (lb > std::fabs(best) && (!g.limb || lb > std::fabs(lbest)))
+        continue;
+      const Vec3 ax = x - g.a;
+      float t = ax.dot(g.ab) * g.inv_l2;
+      t = t < 0 ? 0 : t > 1 ? 1 : t;
+      const float d = (ax - t * g.ab).norm() - g.r;
+      if (std::fabs(d) < std::fabs(best)) {
+        best = d;
+        bk = k;
+        bt = t;
+      }
+      if (g.limb && std::fabs(d) < std::fabs(lbest)) {
+        lbest = d;
+        lk = k;
+        lt = t;
+      }
+    }
+    float w;
+    if (bk >= 0 && std::fabs(best) <= gate) {
+      const Prim &pr = prims_[bk];
+      w = 1.0f / (1.0f + best * best / s2);
+      e_data += s2 * std::log1p(best * best / s2);
+      inl++;
+      rsum += std::fabs(best);
+      if (st) {
+        st->prim_points[bk]++;
+        st->prim_dist[bk] += best + pr.r;
+      }
+    } else if (lk >= 0 && p.w_far > 0 && std::fabs(lbest) < p.far_gate) {
+      // Nothing explains this point: the nearest limb is drawn to it, weakly
+      // (a limb the fit lost to the torso comes back to its own points).
+      const float f2 = p.far_scale * p.far_scale;
+      w = p.w_far / (1.0f + lbest * lbest / f2);
+      best = lbest;
+      bk = lk;
+      bt = lt;
+    } else {
+      continue;
+    }
+    const Prim &pr = prims_[bk];
+    if (!build) continue;
+    const Vec3 &a = kin_.p[pr.a], &b = kin_.p[pr.b];
+    const Vec3 c = a + bt * (b - a);
+    Vec3 nrm = x - c;
+    const float nl = nrm.norm();
+    if (nl < 1e-6f) continue;
+    nrm /= nl;
+    // d r / d dof = -n . d c / d dof
+    const uint64_t m = kin_.mask[pr.a] | kin_.mask[pr.b];
+    int nz = 0;
+    for (int d = 0; d < N; d++) {
+      if (!(m >> d & 1)) continue;
+      const Vec3 dc = (1 - bt) * kin_.d[pr.a][d] + bt * kin_.d[pr.b][d];
+      idx[nz] = d;
+      jr[nz] = -nrm.dot(dc);
+      nz++;
+    }
+    for (int u = 0; u < nz; u++) {
+      g_[idx[u]] += w * jr[u] * best;
+      for (int v = u; v < nz; v++) H_[idx[u]][idx[v]] += w * jr[u] * jr[v];
+    }
+  }
+  // Silhouette: axis samples that fall where the camera sees past them.
+  double e_sil = 0;
+  int viol = 0;
+  const float fs[3] = {0.15f, 0.5f, 0.85f};
+  for (int k = 0; k < nprims_; k++) {
+    const Prim &pr = prims_[k];
+    const int ns = pr.a == pr.b ? 1 : 3;
+    // The capsule's outline as the camera sees it: either side of the axis,
+    // perpendicular to it and to the line of sight.
+    Vec3 perp(0, 0, 0);
+    {
+      const Vec3 ax = kin_.p[pr.b] - kin_.p[pr.a];
+      const Vec3 mid = 0.5f * (kin_.p[pr.a] + kin_.p[pr.b]);
+      perp = ax.cross(mid);
+      const float pn = perp.norm();
+      perp = pn > 1e-9f ? Vec3(perp / pn) : Vec3(1, 0, 0);
+      if (pr.a == pr.b) perp = Vec3(mid.z(), 0, -mid.x()).normalized();
+    }
+    for (int s = 0; s < 3 * ns; s++) {
+      const float f = ns == 1 ? 0.0f : fs[s / 3];
+      const float side = (s % 3 == 0) ? 0.0f : (s % 3 == 1 ? 0.8f : -0.8f);
+      const Vec3 X = (1 - f) * kin_.p[pr.a] + f * kin_.p[pr.b] +
+                     side * pr.r * perp;
+      float u, v;
+      if (!sc.Project(X, &u, &v)) continue;
+      const int xi = static_cast<int>(u + 0.5f), yi = static_cast<int>(v + 0.5f);
+      if (xi < 1 || yi < 1 || xi >= sc.w() - 1 || yi >= sc.h() - 1) continue;
+      const int i = yi * sc.w() + xi;
+      const uint64_t m = kin_.mask[pr.a] | kin_.mask[pr.b];
+      if (sc.actor(i)) {
+        // Inside the silhouette the camera must not see past the model's
+        // axis: where it does (everywhere around the axis's pixel, so that
+        // a thin limb's edge over the torso behind it does not count), push
+        // the model back along the ray.
+        if (s % 3 != 0) continue;
+        float zs = 1e9f;
+        for (int dy = -1; dy <= 1; dy++)
+          for (int dx = -1; dx <= 1; dx++) {
+            const float z2 = sc.z(i + dy * sc.w() + dx);
+            zs = std::min(zs, z2 > 0 ? z2 : 1e9f);
+          }
+        if (zs > 1e8f) continue;
+        const float tol = 0.03f + 0.003f * zs * zs;
+        if (zs > X.z() + tol) {
+          const float r = X.z() + tol - zs;  // < 0
+          const float w = p.w_depth;
+          e_sil += w * r * r;
+          viol++;
+          if (build) {
+            int nz = 0;
+            for (int d = 0; d < N; d++) {
+              if (!(m >> d & 1)) continue;
+              idx[nz] = d;
+              jr[nz] = (1 - f) * kin_.d[pr.a][d].z() + f * kin_.d[pr.b][d].z();
+              nz++;
+            }
+            for (int a2 = 0; a2 < nz; a2++) {
+              g_[idx[a2]] += w * jr[a2] * r;
+              for (int b2 = a2; b2 < nz; b2++)
+                H_[idx[a2]][idx[b2]] += w * jr[a2] * jr[b2];
+            }
+          }
+        }
+        continue;
+      }
+      const float zs = sc.z(i);
+      if (zs <= 0) continue;                       // no reading: unknown
+      if (zs < X.z() - pr.r - 0.05f &&
+          sc.label(i) != kPxBackground) continue;  // something nearer hides it
+      const float dpx = sc.dt(i);
+      if (dpx > 1e5f) continue;                    // no silhouette at all
+      const float mpp = X.z() / sc.fx();           // metres per pixel
+      const float r = dpx * mpp;
+      const float w = p.w_sil;
+      e_sil += w * r * r;
+      viol++;
+      if (!build) continue;
+      const float gu = 0.5f * (sc.dt(i + 1) - sc.dt(i - 1));
+      const float gv = 0.5f * (sc.dt(i + sc.w()) - sc.dt(i - sc.w()));
+      const float iz = 1.0f / X.z();
+      // d(u,v)/dX for u = cx - fx x/z, v = cy - fy y/z
+      const Vec3 du(-sc.fx() * iz, 0, sc.fx() * X.x() * iz * iz);
+      const Vec3 dv(0, -sc.fy() * iz, sc.fy() * X.y() * iz * iz);
+      const Vec3 dr = mpp * (gu * du + gv * dv);
+      int nz = 0;
+      for (int d = 0; d < N; d++) {
+        if (!(m >> d & 1)) continue;
+        const Vec3 dX = (1 - f) * kin_.d[pr.a][d] + f * kin_.d[pr.b][d];
+        idx[nz] = d;
+        jr[nz] = dr.dot(dX);
+        nz++;
+      }
+      for (int a2 = 0; a2 < nz; a2++) {
+        g_[idx[a2]] += w * jr[a2] * r;
+        for (int b2 = a2; b2 < nz; b2++)
+          H_[idx[a2]][idx[b2]] += w * jr[a2] * jr[b2];
+      }
+    }
+  }
+  // No limb inside the body: arms against the torso and the head, each leg
+  // against the other. Contact is allowed (a fraction of the limb's own
+  // radius); a limb hidden inside the torso would explain the torso's
+  // points as well as the torso does, and leave its own points unexplained.
+  double e_coll = 0;
+  for (int k = 0; k < nprims_; k++) {
+    const Prim &lp = prims_[k];
+    if (lp.part != kPartArm && lp.part != kPartHand && lp.part != kPartLeg)
+      continue;
+    for (int o = 0; o < nprims_; o++) {
+      const Prim &bp = prims_[o];
+      const bool arm = lp.part == kPartArm || lp.part == kPartHand;
+      if (arm && bp.part != kPartTorso && bp.part != kPartHead) continue;
+      if (arm && bp.bone != 255 && bp.part == kPartTorso) continue;  // shoulders
+      if (!arm) {
+        // legs: only against the other leg's capsules
+        if (bp.part != kPartLeg) continue;
+        const bool lleft = body_->layout()->bones[lp.bone].name[0] == 'l';
+        const bool bleft = body_->layout()->bones[bp.bone].name[0] == 'l';
+        if (lleft == bleft || k > o) continue;
+      }
+      for (int s = 0; s < 3; s++) {
+        const float f = 0.25f + 0.375f * s;  // 0.25, 0.625, 1.0
+        const Vec3 X = (1 - f) * kin_.p[lp.a] + f * kin_.p[lp.b];
+        const Vec3 &a = kin_.p[bp.a], &b = kin_.p[bp.b];
+        const float t = SegParam(a, b, X);
+        const Vec3 c = a + t * (b - a);
+        Vec3 n = X - c;
+        const float d = n.norm();
+        const float dmin = bp.r + 0.5f * lp.r;
+        if (d >= dmin || d < 1e-6f) continue;
+        n /= d;
+        const float r = dmin - d;
+        const float w = p.w_collide;
+        e_coll += w * r * r;
+        if (!build) continue;
+        const uint64_t m = kin_.mask[lp.a] | kin_.mask[lp.b] |
+                           kin_.mask[bp.a] | kin_.mask[bp.b];
+        int nz = 0;
+        for (int dd = 0; dd < N; dd++) {
+          if (!(m >> dd & 1)) continue;
+          const Vec3 dX = (1 - f) * kin_.d[lp.a][dd] + f * kin_.d[lp.b][dd];
+          const Vec3 dc = (1 - t) * kin_.d[bp.a][dd] + t * kin_.d[bp.b][dd];
+          idx[nz] = dd;
+          jr[nz] = -n.dot(dX - dc);
+          nz++;
+        }
+        for (int a2 = 0; a2 < nz; a2++) {
+          g_[idx[a2]] += w * jr[a2] * r;
+          for (int b2 = a2; b2 < nz; b2++)
+            H_[idx[a2]][idx[b2]] += w * jr[a2] * jr[b2];
+        }
+      }
+    }
+  }
+  // Body ends toward the depth's geodesic ends (robust: a wrong match costs
+  // a bounded amount).
+  double e_tip = 0;
+  for (int k = 0; k < p.ntips; k++) {
+    const TipTarget &tt = p.tips[k];
+    const Vec3 &X = kin_.p[tt.point];
+    Vec3 n = X - tt.target;
+    const float d = n.norm();
+    if (d <= tt.r || d < 1e-6f) continue;
+    n /= d;
+    const float r = d - tt.r;
+    const float sc2 = 0.15f * 0.15f;
+    const float w = p.w_tip / (1.0f + r * r / sc2);
+    e_tip += p.w_tip * sc2 * std::log1p(r * r / sc2);
+    if (!build) continue;
+    const uint64_t m = kin_.mask[tt.point];
+    int nz = 0;
+    for (int d2 = 0; d2 < N; d2++) {
+      if (!(m >> d2 & 1)) continue;
+      idx[nz] = d2;
+      jr[nz] = n.dot(kin_.d[tt.point][d2]);
+      nz++;
+    }
+    for (int a2 = 0; a2 < nz; a2++) {
+      g_[idx[a2]] += w * jr[a2] * r;
+      for (int b2 = a2; b2 < nz; b2++)
+        H_[idx[a2]][idx[b2]] += w * jr[a2] * jr[b2];
+    }
+  }
+  // Priors, scaled by the number of points so they weigh the same whatever
+  // the person's size in the image.
+  const double np = std::max(1, inl);
+  double e_rest = 0;
+  for (int d = kLumbarFlex; d < N; d++) {
+    if (RestWeight(d) > 0) {
+      const double w = p.w_rest * RestWeight(d) * np * 1e-3;
+      e_rest += w * pose.q[d] * pose.q[d];
+      if (build) {
+        g_[d] += w * pose.q[d];
+        H_[d][d] += w;
+      }
+    }
+    if (build && p.w_temporal > 0) {
+      const double w = p.w_temporal * np * 1e-3;
+      g_[d] += w * (pose.q[d] - pred.q[d]);
+      H_[d][d] += w;
+    }
+  }
+  if (build && p.w_temporal > 0) {
+    const double w = p.w_temporal * np * 1e-3 * 10;
+    const Vec3 dt = pose.t - pred.t;
+    for (int i = 0; i < 3; i++) {
+      g_[kTx + i] += w * dt[i];
+      H_[kTx + i][kTx + i] += w;
+    }
+    // rotation: the small angle from pred to pose, about camera axes
+    const Mat3 dR = pose.R * pred.R.transpose();
+    const Vec3 rv(dR(2, 1) - dR(1, 2), dR(0, 2) - dR(2, 0),
+                  dR(1, 0) - dR(0, 1));
+    for (int i = 0; i < 3; i++) {
+      g_[kRx + i] += w * 0.5 * rv[i];
+      H_[kRx + i][kRx + i] += w;
+    }
+  }
+  if (st) {
+    st->inliers = inl;
+    st->residual_m = inl ? static_cast<float>(rsum / inl) : 0.0f;
+    st->sil_violations = viol;
+    for (int k = 0; k < nprims_; k++)
+      if (st->prim_points[k]) st->prim_dist[k] /= st->prim_points[k];
+  }
+  // Unexplained points cost as much as a point at the gate.
+  const double e_out = static_cast<double>(npts - inl) * s2 *
+                       std::log1p(gate * gate / s2);
+  const float e = static_cast<float>((e_data + e_out + e_sil + e_rest +
+                                      e_coll + e_tip) /
+                                     std::max(1, npts));
+  if (st) st->energy = e;
+  return e;
+}
+
+void Fitter::Fit(const Scene &sc, const Vec3 *pts, int npts, const Pose &pred,
+                 const FitParams &p, Pose *pose, Shape *shape, FitStats *st) {
+  const int N = kNumDof;
+  for (int it = 0; it < p.iterations; it++) {
+    const float a = p.iterations > 1
+                        ? static_cast<float>(it) / (p.iterations - 1)
+                        : 1.0f;
+    const float gate = p.gate0 + a * (p.gate1 - p.gate0);
+    const float scale = p.scale0 + a * (p.scale1 - p.scale0);
+    Pass(sc, pts, npts, pred, p, *pose, *shape, gate, scale, true, nullptr);
+    // Symmetric fill, damping, solve (fixed size: no allocation).
+    Eigen::Matrix<double, kNumDof, kNumDof> A;
+    Eigen::Matrix<double, kNumDof, 1> b;
+    for (int i = 0; i < N; i++) {
+      for (int j = i; j < N; j++) A(i, j) = A(j, i) = H_[i][j];
+      b(i) = -g_[i];
+    }
+    for (int i = 0; i < N; i++)
+      A(i, i) += p.damping * (1.0 + A(i, i)) + 1e-6;
+    Eigen::LDLT<Eigen::Matrix<double, kNumDof, kNumDof>> ldlt(A);
+    const Eigen::Matrix<double, kNumDof, 1> x = ldlt.solve(b);
+    float dx[kNumDof];
+    bool ok = true;
+    for (int i = 0; i < N; i++) {
+      dx[i] = static_cast<float>(x(i));
+      if (!std::isfinite(dx[i])) ok = false;
+    }
+    if (!ok) break;
+    // Bound the step: at most 15 cm and 0.5 rad per iteration.
+    float tmax = 0, amax = 0;
+    for (int i = 0; i < 3; i++) tmax = std::max(tmax, std::fabs(dx[i]));
+    for (int i = 3; i < N; i++) amax = std::max(amax, std::fabs(dx[i]));
+    const float k = std::min(1.0f, std::min(0.15f / std::max(tmax, 1e-9f),
+                                            0.5f / std::max(amax, 1e-9f)));
+    for (int i = 0; i < N; i++) dx[i] *= k;
+    Pose next;
+    Body::Apply(*pose, dx, &next);
+    *pose = next;
+  }
+  if (st)
+    Pass(sc, pts, npts, pred, p, *pose, *shape, p.gate1, p.scale1, false, st);
+}
+
+float Fitter::Energy(const Scene &sc, const Vec3 *pts, int npts,
+                     const Pose &pose, const Shape &shape, const FitParams &p,
+                     FitStats *st) {
+  FitStats tmp;
+  return Pass(sc, pts, npts, pose, p, pose, shape, p.gate1, p.scale1, false,
+              st ? st : &tmp);
+}
+
+}  // namespace track
+}  // namespace mocap

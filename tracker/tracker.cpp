@@ -1,0 +1,863 @@
+// tracker.cpp - the tracker's pipeline behind tracker.h: scene, the actor's
+// region, acquisition from the silhouette, the per-frame fit, loss and
+// re-acquisition, the skeleton it reports.
+#include "tracker.h"
+
+#include "debug.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <new>
+
+#include "body.h"
+#include "extremity.h"
+#include "fit.h"
+#include "scene.h"
+
+using mocap::track::Body;
+using mocap::track::FitParams;
+using mocap::track::FitStats;
+using mocap::track::Fitter;
+using mocap::track::Kinematics;
+using mocap::track::Mat3;
+using mocap::track::Pose;
+using mocap::track::Prim;
+using mocap::track::Scene;
+using mocap::track::Shape;
+using mocap::track::Vec3;
+namespace tk = mocap::track;
+
+namespace {
+
+constexpr int kMaxPts = 4096;
+constexpr int kLostFrames = 4;        // frames without the region: lost
+constexpr float kMinInlierFrac = 0.6f;  // of the region's points explained
+constexpr float kSuspectEnergy = 2.0e-4f;  // a fit this poor gets more challengers
+
+int64_t ThreadCpuUs() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
+}
+
+Mat3 YawFrame(const Vec3 &up, const Vec3 &forward) {
+  Vec3 z = forward - forward.dot(up) * up;
+  z.normalize();
+  const Vec3 x = up.cross(z);
+  Mat3 R;
+  R.col(0) = x;
+  R.col(1) = up;
+  R.col(2) = z;
+  return R;
+}
+
+}  // namespace
+
+struct tracker {
+  tracker_config cfg;
+  const skeleton_layout *lay = nullptr;
+  Scene scene;
+  Body body;
+  Fitter fitter;
+  Shape shape;
+  Pose pose, prev;
+  bool have_prev = false;
+  int state = TRACKER_SEARCHING;
+  int lost = 0;
+  int seen_candidate = 0;
+  int acquisitions = 0, losses = 0;
+  int64_t frames_tracked = 0;
+  int ch_next = 0;           // the challengers' rota
+  int challenges_won = 0;
+  int bad_fit = 0;           // frames in a row the model explained too little
+  FitParams base;            // the fit's weights (DEVTUNE: from the env)
+  tk::Extremities ends;
+  tk::Extremity ext[tk::kMaxExtremities];
+  int next = 0;
+  tk::TipTarget tips[tk::kMaxTips];
+  int ntips = 0;
+  float top_ratio = 1.0f;    // head top over stature in the model's own rest
+  Vec3 *pts = nullptr;       // the actor's points (kMaxPts)
+  int npts = 0;
+  FitStats st;
+  Kinematics kin;            // scratch for forward kinematics
+  float colour_cue = 0;      // +1 face seen, -1 back of the head seen
+  bool have_colour_cue = false;
+  int region_px = 0, others = 0;
+};
+
+namespace {
+
+// The model's own head top over stature in its rest pose (so that a
+// measured top of head gives the model's stature).
+float TopRatio(tracker *t) {
+  Shape s;
+  tk::DefaultShape(t->lay, 1.0f, &s);
+  Pose p;
+  Kinematics *k = &t->kin;
+  t->body.Forward(p, s, k);
+  float lo = 1e9f;
+  for (int sd = 0; sd < 2; sd++) {
+    lo = std::min(lo, k->p[t->body.leg(sd, 2)].y() - 0.045f);
+    lo = std::min(lo, k->p[t->body.leg(sd, 3)].y() - 0.02f);
+  }
+  const float top = k->p[tk::kHeadCentre].y() + s.head_r;
+  return top - lo;
+}
+
+void NotTracked(const tracker *t, skeleton *out) {
+  std::memset(out, 0, sizeof(*out));
+  out->layout = t->lay->njoints;
+  out->convention = SKELETON_BODY;
+  out->confidence = 0;
+}
+
+// Face (skin) against the back of the head (hair) in the colour image, in
+// a disc around the head's projection: +1 all skin, -1 all hair.
+bool ColourCue(tracker *t, const camera_frame &f, const Vec3 &head,
+               float head_r, float *cue) {
+  if (!f.colour || !t->cfg.use_colour) return false;
+  float p[3] = {head.x(), head.y(), head.z()}, u, v;
+  if (camera_project(&f.k, p, &u, &v) < 0) return false;
+  const float rpx = 0.6f * head_r * f.k.fx / head.z();
+  const int r = std::max(2, static_cast<int>(rpx));
+  const int step = std::max(1, r / 5);
+  int skin = 0, hair = 0;
+  for (int dy = -r; dy <= r; dy += step)
+    for (int dx = -r; dx <= r; dx += step) {
+      if (dx * dx + dy * dy > r * r) continue;
+      const int x = static_cast<int>(u) + dx, y = static_cast<int>(v) + dy;
+      if (x < 0 || y < 0 || x >= f.k.width || y >= f.k.height) continue;
+      const size_t i = static_cast<size_t>(y) * f.k.width + x;
+      if (f.depth) {
+        const float z = f.depth[i] * 0.001f;
+        if (z <= 0 || std::fabs(z - head.z()) > 0.25f) continue;
+      }
+      const int R = f.colour[3 * i], G = f.colour[3 * i + 1],
+                B = f.colour[3 * i + 2];
+      const int mx = std::max(R, std::max(G, B)),
+                mn = std::min(R, std::min(G, B));
+      // Kovac et al.'s skin rule; dark and unsaturated is hair.
+      if (R > 95 && G > 40 && B > 20 && mx - mn > 15 && R > G && R > B &&
+          R - G > 15)
+        skin++;
+      else if (R + G + B < 220)
+        hair++;
+    }
+  if (skin + hair < 6) return false;
+  *cue = static_cast<float>(skin - hair) / static_cast<float>(skin + hair);
+  return true;
+}
+
+// Angle between the body's forward and the direction to the camera.
+float FacingDeg(const Pose &p, const Vec3 &up) {
+  Vec3 fw = p.R.col(2);
+  fw -= fw.dot(up) * up;
+  Vec3 to = -p.t;
+  to -= to.dot(up) * up;
+  if (fw.norm() < 1e-6f || to.norm() < 1e-6f) return -1;
+  const float c = fw.normalized().dot(to.normalized());
+  return std::acos(std::max(-1.0f, std::min(1.0f, c))) * 57.2957795f;
+}
+
+// The colour cue as an energy: a face seen makes a pose that turns its back
+// to the camera cost more, and the back of a head the other way round.
+float CueEnergy(const tracker *t, const Pose &p) {
+  if (!t->have_colour_cue) return 0;
+  const float f = FacingDeg(p, t->scene.up());
+  if (f < 0) return 0;
+  const float c = std::cos(f / 57.2957795f);
+  return t->base.w_cue * std::max(0.0f, -t->colour_cue * c);
+}
+
+void CollectPoints(tracker *t) {
+  const Scene &sc = t->scene;
+  const int n = sc.w() * sc.h();
+  int cnt = 0;
+  for (int i = 0; i < n; i++) cnt += sc.actor(i);
+  t->region_px = cnt;
+  const int want = std::min(t->cfg.max_points, kMaxPts);
+  const int step = std::max(1, (cnt + want - 1) / want);
+  int k = 0, m = 0;
+  for (int i = 0; i < n && m < want; i++) {
+    if (!sc.actor(i)) continue;
+    if (k++ % step == 0) t->pts[m++] = sc.xyz(i);
+  }
+  t->npts = m;
+}
+
+// Choose the actor's region: the one nearest the predicted root while
+// tracking; when searching, the person nearest the optical axis.
+int ChooseRegion(tracker *t) {
+  const Scene &sc = t->scene;
+  int best = -1;
+  float bd = 1e9f;
+  t->others = 0;
+  if (t->state != TRACKER_SEARCHING) {
+    const Vec3 root = t->pose.t;
+    for (int r = 0; r < sc.nregions(); r++) {
+      const tk::Region &g = sc.region(r);
+      if (g.npix < t->cfg.min_region_px / 2) continue;
+      const Vec3 d = g.centroid - root;
+      const float dh = (d - d.dot(sc.up()) * sc.up()).norm();
+      if (dh < 0.8f && dh < bd) {
+        bd = dh;
+        best = r;
+      }
+    }
+  } else {
+    for (int r = 0; r < sc.nregions(); r++) {
+      const tk::Region &g = sc.region(r);
+      if (!g.person || g.border) continue;
+      const float lateral = std::fabs(g.plan[0]) + 0.1f * g.plan[1];
+      if (lateral < bd) {
+        bd = lateral;
+        best = r;
+      }
+    }
+  }
+  for (int r = 0; r < sc.nregions(); r++)
+    if (r != best && sc.region(r).person) t->others++;
+  return best;
+}
+
+// Match the model's ends (head, hands, feet) at `pose` to the depth's
+// geodesic ends: nearest pairs first, each within its gate.
+void MatchEnds(tracker *t, const Pose &pose) {
+  t->body.Forward(pose, t->shape, &t->kin);
+  int pt[5];
+  float gate[5], rad[5];
+  // The head is left out: it is always where the torso says, and a hand
+  // raised to the face (a boxer's guard) would be matched to it.
+  pt[0] = tk::kHeadCentre;
+  gate[0] = 0.0f;
+  rad[0] = t->shape.head_r;
+  for (int sd = 0; sd < 2; sd++) {
+    pt[1 + sd] = t->body.arm(sd, 3);
+    gate[1 + sd] = 0.45f;
+    rad[1 + sd] = t->shape.rad[t->body.bone_of(t->body.arm(sd, 2),
+                                                t->body.arm(sd, 3))];
+    pt[3 + sd] = t->body.leg(sd, 3);
+    gate[3 + sd] = 0.35f;
+    rad[3 + sd] = t->shape.rad[t->body.bone_of(t->body.leg(sd, 2),
+                                                t->body.leg(sd, 3))];
+  }
+  bool used_e[tk::kMaxExtremities] = {}, used_p[5] = {};
+  t->ntips = 0;
+  // An end the model already explains (on some capsule's surface) says
+  // nothing new: a hand resting on the thigh makes an "end" mid-thigh.
+  Prim prims[tk::kMaxPrims];
+  const int np = t->body.Prims(t->shape, prims);
+  for (int e = 0; e < t->next; e++) {
+    const Vec3 &x = t->ext[e].p;
+    for (int k = 0; k < np && !used_e[e]; k++) {
+      const Vec3 &a = t->kin.p[prims[k].a], &b = t->kin.p[prims[k].b];
+      const Vec3 ab = b - a;
+      const float l2 = ab.squaredNorm();
+      float u = l2 > 1e-12f ? (x - a).dot(ab) / l2 : 0.0f;
+      u = u < 0 ? 0 : u > 1 ? 1 : u;
+      if ((x - (a + u * ab)).norm() - prims[k].r < 0.06f) used_e[e] = true;
+    }
+  }
+  for (int round = 0; round < 5; round++) {
+    int be = -1, bp = -1;
+    float bd = 1e9f;
+    for (int e = 0; e < t->next; e++) {
+      if (used_e[e]) continue;
+      for (int k = 0; k < 5; k++) {
+        if (used_p[k]) continue;
+        const float d = (t->kin.p[pt[k]] - t->ext[e].p).norm();
+        if (d < gate[k] && d < bd) {
+          bd = d;
+          be = e;
+          bp = k;
+        }
+      }
+    }
+    if (be < 0) break;
+    used_e[be] = used_p[bp] = true;
+    tk::TipTarget &tt = t->tips[t->ntips++];
+    tt.point = pt[bp];
+    tt.target = t->ext[be].p;
+    tt.r = rad[bp] + 0.02f;
+  }
+}
+
+Pose Predict(const tracker *t) {
+  if (!t->have_prev) return t->pose;
+  Pose p = t->pose;
+  const float k = 0.7f;
+  p.t = t->pose.t + k * (t->pose.t - t->prev.t);
+  for (int i = tk::kLumbarFlex; i < tk::kNumDof; i++)
+    p.q[i] = t->pose.q[i] + k * (t->pose.q[i] - t->prev.q[i]);
+  const Mat3 dR = t->pose.R * t->prev.R.transpose();
+  Eigen::AngleAxisf aa(dR);
+  p.R = Eigen::AngleAxisf(k * aa.angle(), aa.axis()).toRotationMatrix() *
+        t->pose.R;
+  tk::ClampPose(&p);
+  return p;
+}
+
+// Acquisition: the body model placed on the region's silhouette under a few
+// hypotheses of facing and arm pose; the best fit wins.
+void Acquire(tracker *t, const tk::Region &g) {
+  const Scene &sc = t->scene;
+  const Vec3 up = sc.up();
+  const float top = g.top_m > 0.5f ? g.top_m : 1.7f;
+  tk::DefaultShape(t->lay, std::min(2.3f, std::max(1.0f, top / t->top_ratio)),
+                   &t->shape);
+  // The hip centre: the points at hip height, pushed back from the
+  // surface the camera sees toward the body's axis.
+  Vec3 hip = Vec3::Zero();
+  int n = 0;
+  const float h0 = 0.45f * top, h1 = 0.62f * top;
+  for (int i = 0; i < t->npts; i++) {
+    const float hgt = sc.Height(t->pts[i]);
+    if (hgt > h0 && hgt < h1) {
+      hip += t->pts[i];
+      n++;
+    }
+  }
+  hip = n ? Vec3(hip / static_cast<float>(n)) : g.centroid;
+  Vec3 away = hip;
+  away -= away.dot(up) * up;
+  away.normalize();
+  hip += 0.08f * away;
+  // the hip centre's height in the rest pose of this shape
+  {
+    Pose rest;
+    t->body.Forward(rest, t->shape, &t->kin);
+    float lo = 1e9f;
+    for (int sd = 0; sd < 2; sd++)
+      lo = std::min(lo, t->kin.p[t->body.leg(sd, 2)].y() - 0.045f);
+    hip += (-lo - sc.Height(hip)) * up;
+  }
+  struct Hyp {
+    Pose p;
+    float e;
+  };
+  Hyp hyp[24];
+  int nh = 0;
+  FitParams coarse = t->base;
+  coarse.iterations = 4;
+  coarse.w_temporal = 0;
+  coarse.gate0 = 0.4f;
+  coarse.gate1 = 0.2f;
+  coarse.scale0 = coarse.scale1 = 0.06f;
+  const Vec3 to_cam = -hip;
+  for (int yaw = 0; yaw < 8; yaw++) {
+    const float a = yaw * static_cast<float>(M_PI) / 4;
+    const Vec3 fw = Eigen::AngleAxisf(a, up) * to_cam;
+    for (int arms = 0; arms < 3; arms++) {
+      Pose p;
+      p.t = hip;
+      p.R = YawFrame(up, fw);
+      for (int sd = 0; sd < 2; sd++) {
+        const int a0 = tk::kArmL + 8 * sd;
+        if (arms == 0) {
+          p.q[a0 + tk::kShAbd] = 0.15f;
+          p.q[a0 + tk::kElbow] = 0.2f;
+        } else if (arms == 1) {
+          p.q[a0 + tk::kShFlex] = 0.7f;
+          p.q[a0 + tk::kShAbd] = 0.25f;
+          p.q[a0 + tk::kElbow] = 1.9f;
+        } else {
+          p.q[a0 + tk::kShAbd] = 1.2f;
+          p.q[a0 + tk::kElbow] = 0.3f;
+        }
+      }
+      t->fitter.Fit(sc, t->pts, t->npts, p, coarse, &p, &t->shape, nullptr);
+      hyp[nh].p = p;
+      hyp[nh].e = t->fitter.Energy(sc, t->pts, t->npts, p, t->shape, coarse,
+                                   nullptr) + CueEnergy(t, p);
+      nh++;
+    }
+  }
+  std::sort(hyp, hyp + nh,
+            [](const Hyp &a, const Hyp &b) { return a.e < b.e; });
+  FitParams fine = t->base;
+  fine.iterations = 10;
+  fine.w_temporal = 0;
+  int bi = 0;
+  float be = 1e9f;
+  for (int h = 0; h < 3 && h < nh; h++) {
+    t->fitter.Fit(sc, t->pts, t->npts, hyp[h].p, fine, &hyp[h].p, &t->shape,
+                  nullptr);
+    const float e = t->fitter.Energy(sc, t->pts, t->npts, hyp[h].p, t->shape,
+                                     fine, nullptr) + CueEnergy(t, hyp[h].p);
+    if (e < be) {
+      be = e;
+      bi = h;
+    }
+  }
+  t->pose = hyp[bi].p;
+  t->have_prev = false;
+  t->state = TRACKER_TRACKING;
+  t->acquisitions++;
+  t->frames_tracked = 0;
+}
+
+// Challengers: the fit can settle in a wrong minimum (turned by a few tens
+// of degrees with the legs crossed, an arm lost to the torso, front for
+// back). Each frame a few alternatives to the tracked pose are fitted to the
+// same frame, from a rota (the mirror hypothesis, the body turned either
+// way, limbs back to neutral), and the best replaces the tracked pose if it
+// explains the frame clearly better. The mirror hypothesis explains the
+// silhouette about as well: the joints' limits (knees and elbows bend one
+// way, feet point forward) and the colour cue tell front from back.
+void Challengers(tracker *t, int n, const FitParams &base) {
+  const Scene &sc = t->scene;
+  FitParams p = base;
+  p.iterations = 5;
+  p.w_temporal = 0;
+  const float em = t->fitter.Energy(sc, t->pts, t->npts, t->pose, t->shape,
+                                    p, nullptr) + CueEnergy(t, t->pose);
+  Pose best;
+  float be = 1e9f;
+  for (int k = 0; k < n; k++) {
+    Pose h = t->pose;
+    const int which = t->ch_next++ % 12;
+    const Vec3 up = sc.up();
+    auto yaw = [&](float deg) {
+      h.R = Eigen::AngleAxisf(deg / 57.2957795f, up).toRotationMatrix() *
+            t->pose.R;
+    };
+    auto arm = [&](int sd, float flex, float abd, float elbow) {
+      const int a0 = tk::kArmL + 8 * sd;
+      for (int d = 0; d < 8; d++) h.q[a0 + d] = 0;
+      h.q[a0 + tk::kShFlex] = flex;
+      h.q[a0 + tk::kShAbd] = abd;
+      h.q[a0 + tk::kElbow] = elbow;
+    };
+    switch (which) {
+      case 0: case 4: case 8: tk::FlipPose(t->pose, up, &h); break;
+      case 1: yaw(30); break;
+      case 2: yaw(-30); break;
+      case 5: yaw(60); break;
+      case 6: yaw(-60); break;
+      case 3: case 9: arm(which == 9, 0.1f, 0.15f, 0.3f); break;  // down
+      case 7: case 11: arm(which == 11, 0.7f, 0.25f, 1.9f); break;  // guard
+      case 10:  // legs straight
+        for (int sd = 0; sd < 2; sd++)
+          for (int d = 0; d < 6; d++) h.q[tk::kLegL + 6 * sd + d] = 0;
+        break;
+      default: break;
+    }
+    MatchEnds(t, h);
+    FitParams q = p;
+    q.tips = t->tips;
+    q.ntips = t->ntips;
+    t->fitter.Fit(sc, t->pts, t->npts, h, q, &h, &t->shape, nullptr);
+    const float e = t->fitter.Energy(sc, t->pts, t->npts, h, t->shape, p,
+                                     nullptr) + CueEnergy(t, h);
+    if (e < be) {
+      be = e;
+      best = h;
+    }
+  }
+  if (be < 0.85f * em) {
+    t->pose = best;
+    t->have_prev = false;
+    t->challenges_won++;
+  }
+}
+
+// Joint states from what the camera sees at each joint, and the joints'
+// positions from the fitted model.
+void Report(tracker *t, skeleton *out) {
+  const Scene &sc = t->scene;
+  NotTracked(t, out);
+  float rj[SKELETON_MAX_JOINTS];
+  for (int j = 0; j < SKELETON_MAX_JOINTS; j++) rj[j] = 0.05f;
+  for (int b = 0; b < t->lay->nbones; b++) {
+    const int c = t->lay->bones[b].child;
+    if (t->shape.rad[b] > 0) rj[c] = t->shape.rad[b];
+  }
+  rj[t->lay->root] = t->shape.torso_r;
+  Kinematics &kin = t->kin;
+  t->body.Forward(t->pose, t->shape, &kin);
+  const float quality = std::max(0.0f, std::min(1.0f,
+      1.0f - (t->st.residual_m - 0.01f) / 0.04f));
+  out->confidence = quality * std::min(1.0f, t->st.inliers /
+                                                 std::max(1.0f, 0.6f * t->npts));
+  for (int j = 0; j < t->lay->njoints; j++) {
+    const Vec3 &X = kin.p[j];
+    joint_sample &js = out->joint[j];
+    js.pos[0] = X.x();
+    js.pos[1] = X.y();
+    js.pos[2] = X.z();
+    float u, v;
+    if (!sc.Project(X, &u, &v)) continue;
+    const int xi = static_cast<int>(u + 0.5f), yi = static_cast<int>(v + 0.5f);
+    if (xi < 0 || yi < 0 || xi >= sc.w() || yi >= sc.h()) continue;
+    // Seen if the camera's depth there is the joint's surface; hidden
+    // (INFERRED) if something nearer covers it or nothing is there.
+    const int i = yi * sc.w() + xi;
+    const float zs = sc.z(i);
+    const float ze = X.z() - rj[j];
+    const float tol = 0.06f + 0.004f * X.z() * X.z();
+    if (zs > 0 && sc.actor(i) && std::fabs(zs - ze) < tol + rj[j]) {
+      js.state = JOINT_TRACKED;
+      js.conf = 0.5f + 0.5f * quality;
+    } else {
+      js.state = JOINT_INFERRED;
+      js.conf = 0.3f * quality;
+    }
+  }
+}
+
+}  // namespace
+
+extern "C" {
+
+TRACKER_API void tracker_config_default(struct tracker_config *c, int layout) {
+  std::memset(c, 0, sizeof(*c));
+  c->layout = layout == SKELETON_LAYOUT_V2 ? SKELETON_LAYOUT_V2
+                                           : SKELETON_LAYOUT_V1;
+  c->work_width = 160;
+  c->max_points = 700;
+  c->iterations = 8;
+  c->max_range_m = 5.5f;
+  c->learn_s = 2.0f;
+  c->use_colour = 1;
+  c->min_region_px = 120;
+}
+
+namespace {
+
+int ParseLong(const char *v, long lo, long hi, long *out) {
+  char *end;
+  errno = 0;
+  const long x = std::strtol(v, &end, 10);
+  if (errno || end == v || *end || x < lo || x > hi) return -EINVAL;
+  *out = x;
+  return 0;
+}
+
+int ParseFloat(const char *v, double lo, double hi, double *out) {
+  char *end;
+  errno = 0;
+  const double x = std::strtod(v, &end);
+  if (errno || end == v || *end || !std::isfinite(x) || x < lo || x > hi)
+    return -EINVAL;
+  *out = x;
+  return 0;
+}
+
+}  // namespace
+
+TRACKER_API int tracker_config_set(struct tracker_config *c, const char *key,
+                                   const char *value, char *why,
+                                   size_t whylen) {
+  long l;
+  double d;
+  if (!std::strcmp(key, "work_width")) {
+    if (ParseLong(value, 80, 320, &l) < 0) {
+      std::snprintf(why, whylen, "an integer between 80 and 320 (pixels)");
+      return -EINVAL;
+    }
+    c->work_width = static_cast<int>(l);
+  } else if (!std::strcmp(key, "max_points")) {
+    if (ParseLong(value, 100, kMaxPts, &l) < 0) {
+      std::snprintf(why, whylen, "an integer between 100 and %d", kMaxPts);
+      return -EINVAL;
+    }
+    c->max_points = static_cast<int>(l);
+  } else if (!std::strcmp(key, "iterations")) {
+    if (ParseLong(value, 1, 50, &l) < 0) {
+      std::snprintf(why, whylen, "an integer between 1 and 50");
+      return -EINVAL;
+    }
+    c->iterations = static_cast<int>(l);
+  } else if (!std::strcmp(key, "max_range")) {
+    if (ParseFloat(value, 1.0, 8.0, &d) < 0) {
+      std::snprintf(why, whylen, "a distance between 1 and 8 (metres)");
+      return -EINVAL;
+    }
+    c->max_range_m = static_cast<float>(d);
+  } else if (!std::strcmp(key, "learn_s")) {
+    if (ParseFloat(value, 0.0, 60.0, &d) < 0) {
+      std::snprintf(why, whylen, "seconds between 0 and 60");
+      return -EINVAL;
+    }
+    c->learn_s = static_cast<float>(d);
+  } else if (!std::strcmp(key, "use_colour")) {
+    if (!std::strcmp(value, "yes") || !std::strcmp(value, "1"))
+      c->use_colour = 1;
+    else if (!std::strcmp(value, "no") || !std::strcmp(value, "0"))
+      c->use_colour = 0;
+    else {
+      std::snprintf(why, whylen, "yes or no");
+      return -EINVAL;
+    }
+  } else if (!std::strcmp(key, "min_region_px")) {
+    if (ParseLong(value, 10, 100000, &l) < 0) {
+      std::snprintf(why, whylen, "an integer between 10 and 100000");
+      return -EINVAL;
+    }
+    c->min_region_px = static_cast<int>(l);
+  } else {
+    return -ENOENT;
+  }
+  return 0;
+}
+
+TRACKER_API int tracker_config_check(const struct tracker_config *c, char *why,
+                                     size_t whylen) {
+  if (!skeleton_layout_get(c->layout)) {
+    std::snprintf(why, whylen, "layout %d: expected 20 or 25", c->layout);
+    return -EINVAL;
+  }
+  if (c->work_width < 80 || c->work_width > 320 || c->max_points < 100 ||
+      c->max_points > kMaxPts || c->iterations < 1 || c->iterations > 50 ||
+      !(c->max_range_m >= 1 && c->max_range_m <= 8)) {
+    std::snprintf(why, whylen, "work_width 80..320, max_points 100..%d, "
+                  "iterations 1..50, max_range 1..8 m", kMaxPts);
+    return -EINVAL;
+  }
+  return 0;
+}
+
+TRACKER_API struct tracker *tracker_create(const struct tracker_config *c,
+                                           char *err, size_t errlen) {
+  char why[160];
+  if (tracker_config_check(c, why, sizeof(why)) < 0) {
+    std::snprintf(err, errlen, "tracker: %s", why);
+    return nullptr;
+  }
+  tracker *t = new (std::nothrow) tracker;
+  if (!t) {
+    std::snprintf(err, errlen, "tracker: out of memory");
+    return nullptr;
+  }
+  t->cfg = *c;
+  t->lay = skeleton_layout_get(c->layout);
+  t->body.Init(t->lay);
+  t->fitter.Init(&t->body);
+  t->pts = new (std::nothrow) Vec3[kMaxPts];
+  bool ok = t->pts != nullptr;
+  try {
+    t->ends.Init(4 * c->work_width * c->work_width);
+    ok = ok && t->scene.Init(TRACKER_MAX_WIDTH, TRACKER_MAX_HEIGHT,
+                             c->work_width, c->max_range_m, c->min_region_px);
+  } catch (...) {
+    ok = false;
+  }
+  if (!ok) {
+    std::snprintf(err, errlen, "tracker: out of memory");
+    tracker_destroy(t);
+    return nullptr;
+  }
+  t->top_ratio = TopRatio(t);
+  // DEVTUNE
+  {
+    struct { const char *n; float *v; } kv[] = {
+        {"TRK_SIL", &t->base.w_sil}, {"TRK_DEPTH", &t->base.w_depth},
+        {"TRK_COLL", &t->base.w_collide}, {"TRK_TEMP", &t->base.w_temporal},
+        {"TRK_REST", &t->base.w_rest}, {"TRK_GATE1", &t->base.gate1},
+        {"TRK_GATE0", &t->base.gate0}, {"TRK_SCALE1", &t->base.scale1},
+        {"TRK_SCALE0", &t->base.scale0}, {"TRK_DAMP", &t->base.damping},
+        {"TRK_TIP", &t->base.w_tip}, {"TRK_FAR", &t->base.w_far},
+        {"TRK_FARGATE", &t->base.far_gate}, {"TRK_CUE", &t->base.w_cue}};
+    for (auto &e : kv)
+      if (const char *v = std::getenv(e.n)) *e.v = static_cast<float>(std::atof(v));
+  }
+  tk::DefaultShape(t->lay, 1.75f, &t->shape);
+  return t;
+}
+
+TRACKER_API void tracker_destroy(struct tracker *t) {
+  if (!t) return;
+  delete[] t->pts;
+  delete t;
+}
+
+TRACKER_API int tracker_debug_ends(const struct tracker *t, float (*pos)[3],
+                                   int *matched, int max) {
+  int n = std::min(max, t->next);
+  for (int e = 0; e < n; e++) {
+    pos[e][0] = t->ext[e].p.x();
+    pos[e][1] = t->ext[e].p.y();
+    pos[e][2] = t->ext[e].p.z();
+    matched[e] = -1;
+    for (int k = 0; k < t->ntips; k++)
+      if ((t->tips[k].target - t->ext[e].p).norm() < 1e-6f)
+        matched[e] = t->tips[k].point;
+  }
+  return n;
+}
+
+TRACKER_API int tracker_debug_energy(struct tracker *t,
+                                     const struct skeleton *truth,
+                                     float *mine, float *theirs) {
+  if (t->state != TRACKER_TRACKING) return -EINVAL;
+  FitParams p = t->base;
+  p.w_rest = 0;  // the posed truth's wrists and ankles are not ours
+  *mine = t->fitter.Energy(t->scene, t->pts, t->npts, t->pose, t->shape, p,
+                           nullptr);
+  // Pose the model on the truth: every joint a target, no depth points.
+  tk::TipTarget tt[SKELETON_MAX_JOINTS];
+  const int nj = std::min(t->lay->njoints, tk::kMaxTips * 5);
+  for (int j = 0; j < nj; j++) {
+    tt[j].point = j;
+    tt[j].target = Vec3(truth->joint[j].pos[0], truth->joint[j].pos[1],
+                        truth->joint[j].pos[2]);
+    tt[j].r = 0;
+  }
+  FitParams q = t->base;
+  q.tips = tt;
+  q.ntips = nj;
+  q.w_tip = 1e4f;
+  q.iterations = 60;
+  q.w_temporal = 0;
+  q.w_sil = q.w_depth = q.w_collide = q.w_far = 0;
+  Pose p2;
+  p2.t = tt[t->lay->root].target;
+  {
+    Vec3 x = tt[t->lay->hip_left].target - tt[t->lay->hip_right].target;
+    Vec3 y = tt[t->lay->spine].target - tt[t->lay->root].target;
+    x.normalize();
+    y = (y - y.dot(x) * x).normalized();
+    p2.R.col(0) = x;
+    p2.R.col(1) = y;
+    p2.R.col(2) = x.cross(y);
+  }
+  t->fitter.Fit(t->scene, t->pts, 0, p2, q, &p2, &t->shape, nullptr);
+  *theirs = t->fitter.Energy(t->scene, t->pts, t->npts, p2, t->shape, p,
+                             nullptr);
+  if (std::getenv("TRK_DBGPOSE")) {
+    t->body.Forward(p2, t->shape, &t->kin);
+    double e = 0;
+    for (int j = 0; j < nj; j++) e += (t->kin.p[j] - tt[j].target).norm();
+    FitStats a, b;
+    t->fitter.Energy(t->scene, t->pts, t->npts, t->pose, t->shape, p, &a);
+    t->fitter.Energy(t->scene, t->pts, t->npts, p2, t->shape, p, &b);
+    std::fprintf(stderr, "truth-pose fit %.3f m; mine in %d res %.3f sil %d; truth in %d res %.3f sil %d\n",
+                 e / nj, a.inliers, a.residual_m, a.sil_violations, b.inliers, b.residual_m, b.sil_violations);
+  }
+  return 0;
+}
+
+TRACKER_API void tracker_reset(struct tracker *t) {
+  t->scene.Reset();
+  t->state = TRACKER_SEARCHING;
+  t->have_prev = false;
+  t->lost = 0;
+}
+
+TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
+                             struct skeleton *out,
+                             struct tracker_report *rep) {
+  const int64_t c0 = ThreadCpuUs();
+  int rc = 0;
+  try {
+    if (!in || !in->depth || in->k.width <= 0 || in->k.height <= 0 ||
+        in->k.width > TRACKER_MAX_WIDTH || in->k.height > TRACKER_MAX_HEIGHT ||
+        !t->scene.Prepare(*in)) {
+      NotTracked(t, out);
+      rc = -EINVAL;
+    } else {
+      const int r = ChooseRegion(t);
+      t->scene.Commit(r, nullptr, 0);
+      CollectPoints(t);
+      if (r < 0 || t->npts < 30) {
+        if (t->state != TRACKER_SEARCHING && ++t->lost >= kLostFrames) {
+          t->state = TRACKER_SEARCHING;
+          t->losses++;
+        }
+        t->seen_candidate = 0;
+        NotTracked(t, out);
+      } else if (t->state == TRACKER_SEARCHING) {
+        // A person must be there two frames running before we fit one.
+        if (++t->seen_candidate >= 2) {
+          t->have_colour_cue = false;
+          Acquire(t, t->scene.region(r));
+          t->lost = 0;
+          t->fitter.Energy(t->scene, t->pts, t->npts, t->pose, t->shape,
+                           FitParams(), &t->st);
+          Report(t, out);
+        } else {
+          NotTracked(t, out);
+        }
+      } else {
+        t->lost = 0;
+        FitParams p = t->base;
+        p.iterations = t->cfg.iterations;
+        const Pose pred = Predict(t);
+        Pose cur = pred;
+        t->body.Forward(pred, t->shape, &t->kin);
+        t->next = t->ends.Find(t->scene, t->kin.p[t->lay->spine], t->ext);
+        MatchEnds(t, pred);
+        p.tips = t->tips;
+        p.ntips = t->ntips;
+        t->fitter.Fit(t->scene, t->pts, t->npts, pred, p, &cur, &t->shape,
+                      &t->st);
+        t->prev = t->pose;
+        t->have_prev = true;
+        t->pose = cur;
+        t->frames_tracked++;
+        // the colour cue at the head
+        t->body.Forward(t->pose, t->shape, &t->kin);
+        float cue;
+        t->have_colour_cue = ColourCue(t, *in, t->kin.p[tk::kHeadCentre],
+                                       t->shape.head_r, &cue);
+        if (t->have_colour_cue) t->colour_cue = cue;
+        {
+          FitParams q = t->base;
+          q.tips = nullptr;
+          q.ntips = 0;
+          Challengers(t, t->st.energy > kSuspectEnergy ? 3 : 1, q);
+        }
+        // Lost the body inside its region (a fit gone astray): start over
+        // from the silhouette.
+        if (t->st.inliers < kMinInlierFrac * t->npts) {
+          if (++t->bad_fit >= 3) {
+            Acquire(t, t->scene.region(r));
+            t->fitter.Energy(t->scene, t->pts, t->npts, t->pose, t->shape,
+                             FitParams(), &t->st);
+            t->bad_fit = 0;
+          }
+        } else {
+          t->bad_fit = 0;
+        }
+        Report(t, out);
+      }
+    }
+  } catch (...) {
+    NotTracked(t, out);
+    rc = -ENOMEM;
+  }
+  if (rep) {
+    std::memset(rep, 0, sizeof(*rep));
+    rep->state = t->state;
+    rep->acquisitions = t->acquisitions;
+    rep->losses = t->losses;
+    rep->residual_m = t->st.residual_m;
+    rep->points = t->npts;
+    rep->inliers = t->st.inliers;
+    rep->colour_cue = t->have_colour_cue ? t->colour_cue : -9;
+    rep->silhouette_misses = t->st.sil_violations;
+    rep->region_px = t->region_px;
+    rep->others = t->others;
+    rep->height_m = t->shape.stature;
+    rep->facing_deg = t->state == TRACKER_TRACKING
+                          ? FacingDeg(t->pose, t->scene.up())
+                          : -1.0f;
+    rep->floor_known = t->scene.floor_known();
+    const Vec3 &u = t->scene.up();
+    rep->floor[0] = u.x();
+    rep->floor[1] = u.y();
+    rep->floor[2] = u.z();
+    rep->floor[3] = t->scene.floor_d();
+    rep->cost_us = ThreadCpuUs() - c0;
+  }
+  return rc;
+}
+
+}  // extern "C"
