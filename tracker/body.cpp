@@ -9,6 +9,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <algorithm>
 #include <cstring>
 
 namespace mocap {
@@ -215,6 +216,37 @@ void Body::Init(const skeleton_layout *lay) {
     b_spine_ = bone_of(V1_SPINE, V1_SHOULDER_CENTER);
     b_head_ = bone_of(V1_SHOULDER_CENTER, V1_HEAD);
   }
+  // Length groups: a bone and its mirror image share one.
+  nlen_ = 0;
+  for (int b = 0; b < lay->nbones; b++) {
+    const char *n = lay->bones[b].name;
+    const char *base = !std::strncmp(n, "left ", 5) ? n + 5
+                       : !std::strncmp(n, "right ", 6) ? n + 6 : n;
+    len_group_[b] = -1;
+    for (int o = 0; o < b && len_group_[b] < 0; o++) {
+      const char *m = lay->bones[o].name;
+      const char *mb = !std::strncmp(m, "left ", 5) ? m + 5
+                       : !std::strncmp(m, "right ", 6) ? m + 6 : m;
+      if (!std::strcmp(base, mb)) len_group_[b] = len_group_[o];
+    }
+    if (len_group_[b] < 0 && nlen_ < kMaxLenGroups) len_group_[b] = nlen_++;
+  }
+  // Bones from the root to each point (a point moves along every one of
+  // them when that bone grows).
+  for (int i = 0; i < kNumPoints; i++) anc_[i] = 0;
+  for (int j = 0; j < lay->njoints; j++) {
+    int c = j;
+    for (int guard = 0; guard < SKELETON_MAX_JOINTS && c != lay->root; guard++) {
+      int pb = -1;
+      for (int b = 0; b < lay->nbones; b++)
+        if (lay->bones[b].child == c) pb = b;
+      if (pb < 0) break;
+      anc_[j] |= 1u << pb;
+      c = lay->bones[pb].parent;
+    }
+  }
+  anc_[kTorsoTopL] = anc_[kTorsoTopR] = anc_[top_];
+  anc_[kHeadCentre] = anc_[lay->head];
   for (int sd = 0; sd < 2; sd++) {
     b_sh_[sd] = bone_of(top_, arm_[sd][0]);
     b_ua_[sd] = bone_of(arm_[sd][0], arm_[sd][1]);
@@ -393,6 +425,35 @@ void Body::Forward(const Pose &pose, const Shape &shape, Kinematics *k) const {
     A = A * Rx(-(kFootRest + q[l0 + kAnklePitch]));
     ft.R = A;
     Place(k, leg_[sd][3], an + L[b_foot_[sd]] * (A * down), ft);
+  }
+  // d point / d length: the bone's direction, for every bone on the way.
+  Vec3 dir[SKELETON_MAX_BONES];
+  for (int b = 0; b < lay_->nbones; b++) {
+    const Vec3 v = k->p[lay_->bones[b].child] - k->p[lay_->bones[b].parent];
+    const float n = v.norm();
+    dir[b] = n > 1e-9f ? Vec3(v / n) : Vec3::Zero();
+  }
+  for (int i = 0; i < kNumPoints; i++) {
+    if (i >= lay_->njoints && i < SKELETON_MAX_JOINTS) continue;
+    for (uint32_t m = anc_[i]; m; m &= m - 1) {
+      const int b = __builtin_ctz(m);
+      const int g = len_group_[b];
+      if (g < 0) continue;
+      k->d[i][kNumDof + g] += dir[b];
+      k->mask[i] |= 1ull << (kNumDof + g);
+    }
+  }
+}
+
+void Body::ApplyLengths(const float *dl, Shape *s) const {
+  float ref[SKELETON_MAX_BONES];
+  skeleton_ideal_bone_lengths(lay_, s->stature, ref);
+  for (int b = 0; b < lay_->nbones; b++) {
+    const int g = len_group_[b];
+    if (g < 0) continue;
+    float l = s->len[b] + dl[g];
+    l = std::max(0.75f * ref[b], std::min(1.25f * ref[b], l));
+    s->len[b] = l;
   }
 }
 

@@ -60,6 +60,12 @@ enum Part { kPartTorso = 0, kPartHead, kPartArm, kPartLeg, kPartHand, kPartFoot 
 
 constexpr int kMaxPrims = 32;
 
+// Bone lengths as parameters of the fit while the shape is learned: one per
+// bone, left and right tied (the body is symmetric), after the pose dofs.
+constexpr int kMaxLenGroups = 16;
+constexpr int kNumParams = kNumDof + kMaxLenGroups;
+static_assert(kNumParams <= 64, "parameters fit a 64-bit mask");
+
 // The body's dimensions. Estimated from the depth (tracker/shape.*), never
 // read from the simulator.
 struct Shape {
@@ -96,8 +102,8 @@ void FlipPose(const Pose &in, const Vec3 &up, Pose *out);
 // derivatives d point / d dof (zero where the dof does not move the point).
 struct Kinematics {
   Vec3 p[kNumPoints];
-  Vec3 d[kNumPoints][kNumDof];
-  uint64_t mask[kNumPoints];    // bit k: dof k moves the point
+  Vec3 d[kNumPoints][kNumParams];  // then d point / d length group
+  uint64_t mask[kNumPoints];    // bit k: parameter k moves the point
   Mat3 frame_upper;             // upper torso orientation (camera frame)
   Mat3 frame_head;
 };
@@ -118,6 +124,12 @@ class Body {
   int arm(int side, int k) const { return arm_[side][k]; }
   int leg(int side, int k) const { return leg_[side][k]; }
   int bone_of(int parent, int child) const;
+  // Length groups: bones that share a length (left and right).
+  int nlen() const { return nlen_; }
+  int len_group(int bone) const { return len_group_[bone]; }
+  // Add increments dl[nlen()] to the shape's bone lengths, kept within
+  // 25 % of the proportions for its stature.
+  void ApplyLengths(const float *dl, Shape *s) const;
 
  private:
   const skeleton_layout *lay_ = nullptr;
@@ -128,6 +140,9 @@ class Body {
   int b_sh_[2] = {}, b_ua_[2] = {}, b_fa_[2] = {}, b_hand_[2] = {};
   int b_hip_[2] = {}, b_ul_[2] = {}, b_ll_[2] = {}, b_foot_[2] = {};
   int b_tip_[2] = {-1, -1}, b_thumb_[2] = {-1, -1};
+  int nlen_ = 0;
+  int len_group_[SKELETON_MAX_BONES] = {};
+  uint32_t anc_[kNumPoints] = {};   // bones between the root and a point
 };
 
 }  // namespace track

@@ -63,7 +63,8 @@ float Fitter::Pass(const Scene &sc, const Vec3 *pts, int npts,
                    FitStats *st) {
   body_->Forward(pose, shape, &kin_);
   nprims_ = body_->Prims(shape, prims_);
-  const int N = kNumDof;
+  const int N = kNumDof + (p.learn_lengths ? body_->nlen() : 0);
+  const uint64_t live = N >= 64 ? ~0ull : (1ull << N) - 1;
   if (build) {
     std::memset(H_, 0, sizeof(H_));
     std::memset(g_, 0, sizeof(g_));
@@ -75,8 +76,8 @@ float Fitter::Pass(const Scene &sc, const Vec3 *pts, int npts,
     for (int k = 0; k < nprims_; k++) st->prim_points[k] = 0, st->prim_dist[k] = 0;
   }
   const float s2 = scale * scale;
-  int idx[kNumDof];
-  float jr[kNumDof];
+  int idx[kNumParams];
+  float jr[kNumParams];
   // Each capsule's geometry once per pass, with a bounding sphere: a point
   // farther from the sphere than the best distance so far skips the capsule.
   struct Geo {
@@ -128,7 +129,9 @@ float Fitter::Pass(const Scene &sc, const Vec3 *pts, int npts,
       e_data += s2 * std::log1p(best * best / s2);
       inl++;
       rsum += std::fabs(best);
-      if (st) {
+      // For the radius: points near the surface (a window symmetric about
+      // it, so the mean is not dragged by neighbours) along the middle.
+      if (st && std::fabs(best) < 0.03f && bt > 0.15f && bt < 0.85f) {
         st->prim_points[bk]++;
         st->prim_dist[bk] += best + pr.r;
       }
@@ -154,8 +157,8 @@ float Fitter::Pass(const Scene &sc, const Vec3 *pts, int npts,
     // d r / d dof = -n . d c / d dof
     const uint64_t m = kin_.mask[pr.a] | kin_.mask[pr.b];
     int nz = 0;
-    for (int d = 0; d < N; d++) {
-      if (!(m >> d & 1)) continue;
+    for (uint64_t bits = m & live; bits; bits &= bits - 1) {
+      const int d = __builtin_ctzll(bits);
       const Vec3 dc = (1 - bt) * kin_.d[pr.a][d] + bt * kin_.d[pr.b][d];
       idx[nz] = d;
       jr[nz] = -nrm.dot(dc);
@@ -216,8 +219,8 @@ float Fitter::Pass(const Scene &sc, const Vec3 *pts, int npts,
           viol++;
           if (build) {
             int nz = 0;
-            for (int d = 0; d < N; d++) {
-              if (!(m >> d & 1)) continue;
+            for (uint64_t bits = m & live; bits; bits &= bits - 1) {
+              const int d = __builtin_ctzll(bits);
               idx[nz] = d;
               jr[nz] = (1 - f) * kin_.d[pr.a][d].z() + f * kin_.d[pr.b][d].z();
               nz++;
@@ -251,8 +254,8 @@ float Fitter::Pass(const Scene &sc, const Vec3 *pts, int npts,
       const Vec3 dv(0, -sc.fy() * iz, sc.fy() * X.y() * iz * iz);
       const Vec3 dr = mpp * (gu * du + gv * dv);
       int nz = 0;
-      for (int d = 0; d < N; d++) {
-        if (!(m >> d & 1)) continue;
+      for (uint64_t bits = m & live; bits; bits &= bits - 1) {
+        const int d = __builtin_ctzll(bits);
         const Vec3 dX = (1 - f) * kin_.d[pr.a][d] + f * kin_.d[pr.b][d];
         idx[nz] = d;
         jr[nz] = dr.dot(dX);
@@ -304,8 +307,8 @@ float Fitter::Pass(const Scene &sc, const Vec3 *pts, int npts,
         const uint64_t m = kin_.mask[lp.a] | kin_.mask[lp.b] |
                            kin_.mask[bp.a] | kin_.mask[bp.b];
         int nz = 0;
-        for (int dd = 0; dd < N; dd++) {
-          if (!(m >> dd & 1)) continue;
+        for (uint64_t bits = m & live; bits; bits &= bits - 1) {
+          const int dd = __builtin_ctzll(bits);
           const Vec3 dX = (1 - f) * kin_.d[lp.a][dd] + f * kin_.d[lp.b][dd];
           const Vec3 dc = (1 - t) * kin_.d[bp.a][dd] + t * kin_.d[bp.b][dd];
           idx[nz] = dd;
@@ -337,8 +340,8 @@ float Fitter::Pass(const Scene &sc, const Vec3 *pts, int npts,
     if (!build) continue;
     const uint64_t m = kin_.mask[tt.point];
     int nz = 0;
-    for (int d2 = 0; d2 < N; d2++) {
-      if (!(m >> d2 & 1)) continue;
+    for (uint64_t bits = m & live; bits; bits &= bits - 1) {
+      const int d2 = __builtin_ctzll(bits);
       idx[nz] = d2;
       jr[nz] = n.dot(kin_.d[tt.point][d2]);
       nz++;
@@ -366,6 +369,23 @@ float Fitter::Pass(const Scene &sc, const Vec3 *pts, int npts,
       const double w = p.w_temporal * np * 1e-3;
       g_[d] += w * (pose.q[d] - pred.q[d]);
       H_[d][d] += w;
+    }
+  }
+  if (build && p.learn_lengths) {
+    // Lengths stay near where this fit started (they are learned over many
+    // frames) and, weakly, near the proportions of the stature.
+    float ref[SKELETON_MAX_BONES];
+    skeleton_ideal_bone_lengths(body_->layout(), shape.stature, ref);
+    bool seen[kMaxLenGroups] = {};
+    for (int b = 0; b < body_->layout()->nbones; b++) {
+      const int g = body_->len_group(b);
+      if (g < 0 || seen[g]) continue;
+      seen[g] = true;
+      const double w = p.w_length * np * 1e-3;
+      const double w0 = 0.05 * w;
+      g_[kNumDof + g] += w * (shape.len[b] - len_start_[b]) +
+                         w0 * (shape.len[b] - ref[b]);
+      H_[kNumDof + g][kNumDof + g] += w + w0;
     }
   }
   if (build && p.w_temporal > 0) {
@@ -403,7 +423,8 @@ float Fitter::Pass(const Scene &sc, const Vec3 *pts, int npts,
 
 void Fitter::Fit(const Scene &sc, const Vec3 *pts, int npts, const Pose &pred,
                  const FitParams &p, Pose *pose, Shape *shape, FitStats *st) {
-  const int N = kNumDof;
+  const int N = kNumParams;
+  std::memcpy(len_start_, shape->len, sizeof(len_start_));
   for (int it = 0; it < p.iterations; it++) {
     const float a = p.iterations > 1
                         ? static_cast<float>(it) / (p.iterations - 1)
@@ -412,17 +433,17 @@ void Fitter::Fit(const Scene &sc, const Vec3 *pts, int npts, const Pose &pred,
     const float scale = p.scale0 + a * (p.scale1 - p.scale0);
     Pass(sc, pts, npts, pred, p, *pose, *shape, gate, scale, true, nullptr);
     // Symmetric fill, damping, solve (fixed size: no allocation).
-    Eigen::Matrix<double, kNumDof, kNumDof> A;
-    Eigen::Matrix<double, kNumDof, 1> b;
+    Eigen::Matrix<double, kNumParams, kNumParams> A;
+    Eigen::Matrix<double, kNumParams, 1> b;
     for (int i = 0; i < N; i++) {
       for (int j = i; j < N; j++) A(i, j) = A(j, i) = H_[i][j];
       b(i) = -g_[i];
     }
     for (int i = 0; i < N; i++)
       A(i, i) += p.damping * (1.0 + A(i, i)) + 1e-6;
-    Eigen::LDLT<Eigen::Matrix<double, kNumDof, kNumDof>> ldlt(A);
-    const Eigen::Matrix<double, kNumDof, 1> x = ldlt.solve(b);
-    float dx[kNumDof];
+    Eigen::LDLT<Eigen::Matrix<double, kNumParams, kNumParams>> ldlt(A);
+    const Eigen::Matrix<double, kNumParams, 1> x = ldlt.solve(b);
+    float dx[kNumParams];
     bool ok = true;
     for (int i = 0; i < N; i++) {
       dx[i] = static_cast<float>(x(i));
@@ -431,14 +452,19 @@ void Fitter::Fit(const Scene &sc, const Vec3 *pts, int npts, const Pose &pred,
     if (!ok) break;
     // Bound the step: at most 15 cm and 0.5 rad per iteration.
     float tmax = 0, amax = 0;
+    float lmax = 0;
     for (int i = 0; i < 3; i++) tmax = std::max(tmax, std::fabs(dx[i]));
-    for (int i = 3; i < N; i++) amax = std::max(amax, std::fabs(dx[i]));
+    for (int i = 3; i < kNumDof; i++) amax = std::max(amax, std::fabs(dx[i]));
+    for (int i = kNumDof; i < N; i++) lmax = std::max(lmax, std::fabs(dx[i]));
     const float k = std::min(1.0f, std::min(0.15f / std::max(tmax, 1e-9f),
                                             0.5f / std::max(amax, 1e-9f)));
-    for (int i = 0; i < N; i++) dx[i] *= k;
+    for (int i = 0; i < kNumDof; i++) dx[i] *= k;
+    const float kl = std::min(1.0f, 0.02f / std::max(lmax, 1e-9f));
+    for (int i = kNumDof; i < N; i++) dx[i] *= kl;
     Pose next;
     Body::Apply(*pose, dx, &next);
     *pose = next;
+    if (p.learn_lengths) body_->ApplyLengths(dx + kNumDof, shape);
   }
   if (st)
     Pass(sc, pts, npts, pred, p, *pose, *shape, p.gate1, p.scale1, false, st);

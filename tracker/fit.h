@@ -51,7 +51,7 @@ struct FitParams {
   float w_rest = 0.5f;                    // rest prior on small joints
   float damping = 1e-3f;
   bool learn_lengths = false;             // bone lengths join the fit
-  float w_length = 4.0f;                  // their prior toward the estimate
+  float w_length = 2000.0f;               // their prior toward the estimate
 };
 
 struct FitStats {
@@ -59,8 +59,8 @@ struct FitStats {
   float residual_m = 0;    // robust mean |distance| of inlier points
   int inliers = 0;
   int sil_violations = 0;  // axis samples in free space
-  int prim_points[kMaxPrims] = {};  // inlier points per primitive
-  float prim_dist[kMaxPrims] = {};  // their mean distance to the axis
+  int prim_points[kMaxPrims] = {};  // points near each capsule's surface,
+  float prim_dist[kMaxPrims] = {};  // their mean distance to its axis
 };
 
 class Fitter {
@@ -86,14 +86,9 @@ class Fitter {
   Prim prims_[kMaxPrims];
   int nprims_ = 0;
   // normal equations: pose dofs, then (while learning) bone-length groups
-  static constexpr int kMaxLen = 12;
-  static constexpr int kN = kNumDof + kMaxLen;
-  double H_[kN][kN];
-  double g_[kN];
-  int nlen_ = 0;
-  int len_group_[SKELETON_MAX_BONES] = {};  // bone -> length group, -1 none
-  Vec3 dlen_[kNumPoints][kMaxLen];          // d point / d length group
-  uint32_t lmask_[kNumPoints] = {};
+  double H_[kNumParams][kNumParams];
+  double g_[kNumParams];
+  float len_start_[SKELETON_MAX_BONES] = {};  // lengths when Fit() began
 };
 
 }  // namespace track

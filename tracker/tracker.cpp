@@ -73,6 +73,7 @@ struct tracker {
   int seen_candidate = 0;
   int acquisitions = 0, losses = 0;
   int64_t frames_tracked = 0;
+  int64_t frames_learned = 0;  // frames the shape was learned from
   int ch_next = 0;           // the challengers' rota
   int challenges_won = 0;
   int bad_fit = 0;           // frames in a row the model explained too little
@@ -306,12 +307,18 @@ Pose Predict(const tracker *t) {
 
 // Acquisition: the body model placed on the region's silhouette under a few
 // hypotheses of facing and arm pose; the best fit wins.
-void Acquire(tracker *t, const tk::Region &g) {
+void Acquire(tracker *t, const tk::Region &g, bool new_person) {
   const Scene &sc = t->scene;
   const Vec3 up = sc.up();
   const float top = g.top_m > 0.5f ? g.top_m : 1.7f;
-  tk::DefaultShape(t->lay, std::min(2.3f, std::max(1.0f, top / t->top_ratio)),
-                   &t->shape);
+  if (new_person) {
+    // A stature from the top of the head, generic proportions for it; the
+    // lengths and radii are then learned from the depth (LearnShape).
+    tk::DefaultShape(t->lay,
+                     std::min(2.3f, std::max(1.0f, top / t->top_ratio)),
+                     &t->shape);
+    t->frames_learned = 0;
+  }
   // The hip centre: the points at hip height, pushed back from the
   // surface the camera sees toward the body's axis.
   Vec3 hip = Vec3::Zero();
@@ -401,6 +408,49 @@ void Acquire(tracker *t, const tk::Region &g) {
   t->state = TRACKER_TRACKING;
   t->acquisitions++;
   t->frames_tracked = 0;
+}
+
+// Radii from the points each capsule explained: their mean distance from
+// its axis, a running mean, left and right together.
+void LearnRadii(tracker *t, float rate) {
+  Prim prims[tk::kMaxPrims];
+  const int np = t->body.Prims(t->shape, prims);
+  Shape ref;
+  tk::DefaultShape(t->lay, t->shape.stature, &ref);
+  float sum[tk::kMaxLenGroups] = {};
+  int cnt[tk::kMaxLenGroups] = {};
+  float tsum = 0, hsum = 0;
+  int tcnt = 0, hcnt = 0;
+  for (int k = 0; k < np; k++) {
+    if (t->st.prim_points[k] < 20) continue;
+    const float d = t->st.prim_dist[k];
+    if (prims[k].bone != 255) {
+      const int g = t->body.len_group(prims[k].bone);
+      if (g >= 0) sum[g] += d, cnt[g]++;
+    } else if (prims[k].part == tk::kPartTorso) {
+      tsum += d, tcnt++;
+    } else {
+      hsum += d, hcnt++;
+    }
+  }
+  auto blend = [&](float cur, float meas, float r0) {
+    const float v = cur + rate * (meas - cur);
+    return std::max(0.6f * r0, std::min(1.6f * r0, v));
+  };
+  for (int b = 0; b < t->lay->nbones; b++) {
+    const int g = t->body.len_group(b);
+    if (g < 0 || !cnt[g] || t->shape.rad[b] <= 0) continue;
+    t->shape.rad[b] = blend(t->shape.rad[b], sum[g] / cnt[g], ref.rad[b]);
+  }
+  if (tcnt) t->shape.torso_r = blend(t->shape.torso_r, tsum / tcnt, ref.torso_r);
+  if (std::getenv("TRK_DBGRAD")) {
+    std::fprintf(stderr, "radii:");
+    for (int b = 0; b < t->lay->nbones; b++) std::fprintf(stderr, " %.3f", t->shape.rad[b]);
+    std::fprintf(stderr, " torso %.3f head %.3f | ", t->shape.torso_r, t->shape.head_r);
+    for (int k = 0; k < np; k++) std::fprintf(stderr, " %d:%.3f", t->st.prim_points[k], t->st.prim_dist[k]);
+    std::fprintf(stderr, "\n");
+  }
+  if (hcnt) t->shape.head_r = blend(t->shape.head_r, hsum / hcnt, ref.head_r);
 }
 
 // Challengers: the fit can settle in a wrong minimum (turned by a few tens
@@ -664,7 +714,8 @@ TRACKER_API struct tracker *tracker_create(const struct tracker_config *c,
         {"TRK_GATE0", &t->base.gate0}, {"TRK_SCALE1", &t->base.scale1},
         {"TRK_SCALE0", &t->base.scale0}, {"TRK_DAMP", &t->base.damping},
         {"TRK_TIP", &t->base.w_tip}, {"TRK_FAR", &t->base.w_far},
-        {"TRK_FARGATE", &t->base.far_gate}, {"TRK_CUE", &t->base.w_cue}};
+        {"TRK_FARGATE", &t->base.far_gate}, {"TRK_CUE", &t->base.w_cue},
+        {"TRK_WLEN", &t->base.w_length}};
     for (auto &e : kv)
       if (const char *v = std::getenv(e.n)) *e.v = static_cast<float>(std::atof(v));
   }
@@ -777,7 +828,7 @@ TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
         // A person must be there two frames running before we fit one.
         if (++t->seen_candidate >= 2) {
           t->have_colour_cue = false;
-          Acquire(t, t->scene.region(r));
+          Acquire(t, t->scene.region(r), true);
           t->lost = 0;
           t->fitter.Energy(t->scene, t->pts, t->npts, t->pose, t->shape,
                            FitParams(), &t->st);
@@ -789,6 +840,15 @@ TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
         t->lost = 0;
         FitParams p = t->base;
         p.iterations = t->cfg.iterations;
+        // The shape: learned every frame for learn_s, then refined now and
+        // then (every 10th frame, held more firmly).
+        const int64_t learn_frames =
+            static_cast<int64_t>(t->cfg.learn_s * 30.0f);
+        const bool learning = t->frames_learned < learn_frames;
+        if ((learning || t->frames_tracked % 10 == 0) && !std::getenv("TRK_NOLEARN")) {
+          p.learn_lengths = !std::getenv("TRK_NOLEN");
+          if (!learning) p.w_length *= 4.0f;
+        }
         const Pose pred = Predict(t);
         Pose cur = pred;
         t->body.Forward(pred, t->shape, &t->kin);
@@ -802,6 +862,10 @@ TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
         t->have_prev = true;
         t->pose = cur;
         t->frames_tracked++;
+        if (p.learn_lengths && !std::getenv("TRK_NORAD"))
+          LearnRadii(t, learning ? 0.05f : 0.01f);
+        if (learning && t->st.inliers > kMinInlierFrac * t->npts)
+          t->frames_learned++;
         // the colour cue at the head
         t->body.Forward(t->pose, t->shape, &t->kin);
         float cue;
@@ -818,7 +882,7 @@ TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
         // from the silhouette.
         if (t->st.inliers < kMinInlierFrac * t->npts) {
           if (++t->bad_fit >= 3) {
-            Acquire(t, t->scene.region(r));
+            Acquire(t, t->scene.region(r), false);
             t->fitter.Energy(t->scene, t->pts, t->npts, t->pose, t->shape,
                              FitParams(), &t->st);
             t->bad_fit = 0;
