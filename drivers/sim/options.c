@@ -63,6 +63,7 @@ void sim_options_default(struct sim_options *o)
 	o->face_image[0] = '\0';
 	o->walk_radius_m = 0.7;
 	o->facing_deg = NAN;
+	o->sensor_skeleton = 1;
 }
 
 static int get_int(const char *v, long long lo, long long hi, long long *out,
@@ -248,6 +249,7 @@ int sim_options_set(struct sim_options *o, const char *key,
 	BOOL("render_depth", render_depth)
 	BOOL("render_colour", render_colour)
 	BOOL("render_color", render_colour)
+	BOOL("sensor_skeleton", sensor_skeleton)
 	INT("start_utime", start_utime, 0, INT64_MAX / 2)
 #undef INT
 #undef DBL

@@ -145,6 +145,8 @@ void sim_sensor_skeleton(struct sim *s, int c, double dt)
 		memcpy(rep[j], p, sizeof(p));
 	}
 	cam->skel.layout = l->njoints;
+	cam->skel.convention = SKELETON_SENSOR;
+	cam->skel.confidence = 1;
 	memset(cam->skel.joint, 0, sizeof(cam->skel.joint));
 	for (int j = 0; j < l->njoints; j++) {
 		pose_apply_inverse(&cam->pose, rep[j], cam->skel.joint[j].pos);

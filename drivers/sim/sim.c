@@ -282,7 +282,11 @@ int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth)
 		f->sequence = s->frame;
 		f->camera = c;
 		f->k = s->k;
-		f->skel = cam->skel;
+		/* sensor_skeleton = no: a Kinect on Linux gives none (the
+		 * memset above left layout 0); the model still ran, so the
+		 * draws and the images are the same either way. */
+		if (s->o.sensor_skeleton)
+			f->skel = cam->skel;
 		f->face = FACE_UNKNOWN;
 		f->depth = s->o.render_depth ? cam->depth : NULL;
 		f->colour = s->o.render_colour ? cam->colour : NULL;
@@ -290,6 +294,8 @@ int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth)
 	if (truth) {
 		memset(truth, 0, sizeof(*truth));
 		truth->layout = l->njoints;
+		truth->convention = SKELETON_BODY;
+		truth->confidence = 1;
 		for (int j = 0; j < l->njoints; j++) {
 			memcpy(truth->joint[j].pos, s->actor.joint[j], 12);
 			truth->joint[j].state = JOINT_TRACKED;
@@ -304,6 +310,14 @@ int sim_extrinsics(const struct sim *s, int camera, struct pose *out)
 	if (!s || camera < 0 || camera >= s->ncams)
 		return -EINVAL;
 	*out = s->cam[camera].pose;
+	return 0;
+}
+
+int sim_kinect_skeleton(const struct sim *s, int camera, struct skeleton *out)
+{
+	if (!s || camera < 0 || camera >= s->ncams || !out)
+		return -EINVAL;
+	*out = s->cam[camera].skel;
 	return 0;
 }
 

@@ -55,6 +55,9 @@ struct sim_options {
 					   auto (box: away from the last camera) */
 	double view_noise;		/* side views: jitter and failures x
 					   (1 + view_noise sin^2(facing)) */
+	/* Added for the depth-only tracker (docs/simulator.md). */
+	int sensor_skeleton;		/* 0: frames carry no skeleton (layout
+					   0), as a Kinect on Linux */
 };
 
 /* Fill *o with the defaults (4 cameras, walk, 640x480, seed 1). */
@@ -88,13 +91,25 @@ void sim_destroy(struct sim *s);			/* accepts NULL */
 /*
  * Render the next frameset into *fs. fs->cam[c].depth / .colour point into
  * the sim's own buffers, valid until the next sim_next() or sim_destroy().
- * Dropped frames have fs->present[c] = 0. *truth (may be NULL) receives the
- * world-frame ground truth at the frameset's instant (all joints TRACKED).
+ * Dropped frames have fs->present[c] = 0. Each frame's skeleton is the
+ * Kinect-like one (SKELETON_SENSOR, confidence 1), or none (layout 0) with
+ * sensor_skeleton = no. *truth (may be NULL) receives the world-frame
+ * ground truth at the frameset's instant (SKELETON_BODY, confidence 1, all
+ * joints TRACKED).
  * fs->frame = 0, 1, 2, ...; fs->utime = start + frame * period, and each
  * camera's utime adds its clock offset. Returns 0, or -ENODATA after
  * o->frames framesets (frames = 0: endless). Never allocates.
  */
 int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth);
+
+/*
+ * The Kinect-like skeleton camera c computed for the last frameset, in the
+ * camera frame, exactly as a frame carries it with sensor_skeleton = yes
+ * (also for dropped frames, and also with sensor_skeleton = no, when the
+ * frames carry none: the same draws, so images and truth do not change).
+ * Layout 0 before the first sim_next(). 0 or -EINVAL for a bad camera.
+ */
+int sim_kinect_skeleton(const struct sim *s, int camera, struct skeleton *out);
 
 /* True extrinsics (world from camera) at the last frameset. 0 or -EINVAL. */
 int sim_extrinsics(const struct sim *s, int camera, struct pose *out);

@@ -233,6 +233,89 @@ static void test_stream(uint64_t seed)
 	sim_destroy(s);
 }
 
+/*
+ * sensor_skeleton = no: every frame carries layout 0, while depth, colour,
+ * truth and the Kinect-like skeleton kept for tests are byte for byte those
+ * of sensor_skeleton = yes (the same draws).
+ */
+static void test_no_sensor_skeleton(uint64_t seed)
+{
+	struct sim_options o;
+	char err[256], why[128];
+	struct sim *a, *b;
+	struct frameset fa, fb;
+	struct skeleton ta, tb, k;
+	long frames = 0, empty = 0, same_img = 0, same_truth = 0;
+	long kin_same = 0, kin_frames = 0, conv_ok = 0, present = 0;
+
+	sim_options_default(&o);
+	face_path(&o);
+	o.seed = seed;
+	o.width = 160;
+	o.height = 120;
+	o.frames = 45;
+	o.start_utime = 1000000;
+	o.drop_rate = 0.05;
+	a = sim_create(&o, err, sizeof(err));
+	CHECK(sim_options_set(&o, "sensor_skeleton", "no", why,
+			      sizeof(why)) == 0 && !o.sensor_skeleton,
+	      "sensor_skeleton = no parsed");
+	b = sim_create(&o, err, sizeof(err));
+	if (!CHECK(a && b, "rigs with and without the sensor skeleton")) {
+		sim_destroy(a);
+		sim_destroy(b);
+		return;
+	}
+	while (sim_next(a, &fa, &ta) == 0 && sim_next(b, &fb, &tb) == 0) {
+		frames++;
+		same_truth += !memcmp(&ta, &tb, sizeof(ta));
+		conv_ok += ta.convention == SKELETON_BODY &&
+			   ta.confidence == 1.0f;
+		for (int c = 0; c < fa.ncameras; c++) {
+			const struct camera_frame *x = &fa.cam[c], *y = &fb.cam[c];
+			int zeroed = 1;
+
+			if (fa.present[c] != fb.present[c])
+				continue;
+			if (!fa.present[c])
+				continue;
+			present++;
+			for (int j = 0; j < SKELETON_MAX_JOINTS; j++)
+				if (y->skel.joint[j].state ||
+				    y->skel.joint[j].pos[0] ||
+				    y->skel.joint[j].pos[1] ||
+				    y->skel.joint[j].pos[2])
+					zeroed = 0;
+			empty += y->skel.layout == 0 && zeroed;
+			same_img += !memcmp(x->depth, y->depth, 160 * 120 * 2) &&
+				    !memcmp(x->colour, y->colour,
+					    160 * 120 * 3);
+			kin_frames++;
+			kin_same += sim_kinect_skeleton(b, c, &k) == 0 &&
+				    !memcmp(&k, &x->skel, sizeof(k)) &&
+				    x->skel.layout == 20 &&
+				    x->skel.convention == SKELETON_SENSOR &&
+				    x->skel.confidence == 1.0f;
+		}
+	}
+	CHECK(frames == 45 && present > 150, "45 framesets each (%ld frames)",
+	      present);
+	CHECK(empty == present, "sensor_skeleton = no: every frame has layout "
+	      "0 and zeroed joints (%ld/%ld)", empty, present);
+	CHECK(same_img == present, "depth and colour identical with and "
+	      "without the sensor skeleton (%ld/%ld)", same_img, present);
+	CHECK(same_truth == frames && conv_ok == frames, "truth identical, "
+	      "SKELETON_BODY, confidence 1 (%ld/%ld)", same_truth, frames);
+	CHECK(kin_same == kin_frames, "sim_kinect_skeleton() of the no-skeleton "
+	      "rig is what the other rig's frames carry (SKELETON_SENSOR, "
+	      "confidence 1) (%ld/%ld)", kin_same, kin_frames);
+	CHECK(sim_kinect_skeleton(b, 4, &k) == -EINVAL &&
+	      sim_kinect_skeleton(b, -1, &k) == -EINVAL,
+	      "sim_kinect_skeleton of a bad camera: -EINVAL");
+	sim_destroy(a);
+	sim_destroy(b);
+}
+
 static void test_source(void)
 {
 	struct sim_options o;
@@ -348,6 +431,7 @@ int main(void)
 	test_create_errors();
 	test_determinism(seed);
 	test_stream(seed);
+	test_no_sensor_skeleton(seed);
 	test_source();
 	test_tool();
 	return test_done();
