@@ -48,6 +48,8 @@ void sim_options_default(struct sim_options *o)
 	o->camera_height_m = 1.0;
 	for (int i = 0; i < MOCAP_MAX_CAMERAS; i++) {
 		o->camera_azimuth_deg[i] = NAN;
+		o->camera_heights_m[i] = NAN;
+		o->camera_tilt_deg[i] = NAN;
 		o->clock_offset_us[i] = offsets[i];
 	}
 	o->handheld_camera = -1;
@@ -281,6 +283,23 @@ int sim_options_set(struct sim_options *o, const char *key,
 			o->camera_azimuth_deg[c] = c < n ? list[c] : NAN;
 		return 0;
 	}
+	if (!strcmp(key, "camera_heights") || !strcmp(key, "camera_tilts")) {
+		int h = key[7] == 'h';
+		double *dst = h ? o->camera_heights_m : o->camera_tilt_deg;
+
+		if (!strcmp(value, "auto")) {
+			for (int c = 0; c < MOCAP_MAX_CAMERAS; c++)
+				dst[c] = NAN;
+			return 0;
+		}
+		rc = h ? get_list(value, 0.2, 2.8, list, &n, why, whylen) :
+			 get_list(value, -25.0, 25.0, list, &n, why, whylen);
+		if (rc)
+			return rc;
+		for (int c = 0; c < MOCAP_MAX_CAMERAS; c++)
+			dst[c] = c < n ? list[c] : NAN;
+		return 0;
+	}
 	if (!strcmp(key, "clock_offsets_us")) {
 		rc = get_list(value, -1e6, 1e6, list, &n, why, whylen);
 		if (rc)
@@ -392,6 +411,30 @@ int sim_options_check(const struct sim_options *o, char *why, size_t whylen)
 		if (nset && nset < o->ncameras) {
 			snprintf(why, whylen, "camera_azimuths with one value "
 				 "per camera (cameras = %d), not %d values",
+				 o->ncameras, nset);
+			return -EINVAL;
+		}
+	}
+	for (int k = 0; k < 2; k++) {
+		const double *v = k ? o->camera_tilt_deg : o->camera_heights_m;
+		double lo = k ? -25 : 0.2, hi = k ? 25 : 2.8;
+		int nset = 0;
+
+		for (int c = 0; c < MOCAP_MAX_CAMERAS; c++) {
+			if (isnan(v[c]))
+				continue;
+			nset++;
+			if (!(v[c] >= lo && v[c] <= hi)) {
+				snprintf(why, whylen, "%s within %g..%g, not %g "
+					 "for camera %d", k ? "camera_tilts" :
+					 "camera_heights", lo, hi, v[c], c);
+				return -EINVAL;
+			}
+		}
+		if (nset && nset < o->ncameras) {
+			snprintf(why, whylen, "%s with one value per camera "
+				 "(cameras = %d), not %d values",
+				 k ? "camera_tilts" : "camera_heights",
 				 o->ncameras, nset);
 			return -EINVAL;
 		}

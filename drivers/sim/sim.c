@@ -42,10 +42,32 @@ static void look_at(struct pose *p, const double c[3], const double tg[3])
 	}
 }
 
+/*
+ * Pitch a camera by `deg` about its own x axis (+ down), keeping it
+ * upright: z' = cos z - sin y, y' = cos y + sin z, x unchanged.
+ */
+static void pitch(struct pose *p, double deg)
+{
+	double th = deg * M_PI / 180, c = cos(th), sn = sin(th);
+
+	for (int i = 0; i < 3; i++) {
+		double y = p->r[3 * i + 1], z = p->r[3 * i + 2];
+
+		p->r[3 * i + 1] = c * y + sn * z;
+		p->r[3 * i + 2] = c * z - sn * y;
+	}
+}
+
+/*
+ * Camera c's pose at time t: on the rig circle at its azimuth and height,
+ * looking at the capture centre, then pitched by its tilt.
+ */
 static void mount(const struct sim *s, int c, double t, struct pose *p)
 {
 	double a = s->az_deg[c] * M_PI / 180, R = s->o.rig_radius_m;
-	double pos[3] = {R * sin(a), s->o.camera_height_m, R * cos(a)};
+	double hc = isnan(s->o.camera_heights_m[c]) ? s->o.camera_height_m :
+		    s->o.camera_heights_m[c];
+	double pos[3] = {R * sin(a), hc, R * cos(a)};
 	double tg[3] = {0, 0.9 * s->o.actor_height_m / 1.75, 0};
 
 	if (s->o.handheld_camera == c) {
@@ -59,6 +81,8 @@ static void mount(const struct sim *s, int c, double t, struct pose *p)
 		tg[1] += 0.04 * sin(2 * M_PI * 0.27 * t);
 	}
 	look_at(p, pos, tg);
+	if (!isnan(s->o.camera_tilt_deg[c]) && s->o.camera_tilt_deg[c] != 0)
+		pitch(p, s->o.camera_tilt_deg[c]);
 }
 
 static int access_ok(const char *path)

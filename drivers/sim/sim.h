@@ -58,6 +58,10 @@ struct sim_options {
 	/* Added for the depth-only tracker (docs/simulator.md). */
 	int sensor_skeleton;		/* 0: frames carry no skeleton (layout
 					   0), as a Kinect on Linux */
+	double camera_heights_m[MOCAP_MAX_CAMERAS];	/* NAN = camera_height */
+	double camera_tilt_deg[MOCAP_MAX_CAMERAS];	/* pitch from the look-at
+							   direction, + down;
+							   NAN = 0 */
 };
 
 /* Fill *o with the defaults (4 cameras, walk, 640x480, seed 1). */

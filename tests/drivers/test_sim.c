@@ -234,6 +234,62 @@ static void test_stream(uint64_t seed)
 }
 
 /*
+ * Per-camera heights and tilts: each camera stands at its height, aims at
+ * the capture centre and is then pitched by its tilt (+ down), upright.
+ */
+static void test_rig_heights_tilts(void)
+{
+	static const double hgt[3] = {0.6, 1.4, 2.2}, tilt[3] = {0, 10, -15};
+	struct sim_options o;
+	char err[256], why[192];
+	struct sim *s;
+	int bad = 0;
+
+	sim_options_default(&o);
+	o.render_depth = o.render_colour = 0;
+	o.ncameras = 3;
+	CHECK(sim_options_set(&o, "camera_tilts", "0,30", why, sizeof(why)) ==
+	      -EINVAL && strstr(why, "between -25 and 25"),
+	      "camera_tilts beyond 25 deg rejected: %s", why);
+	CHECK(sim_options_set(&o, "camera_heights", "0.6,1.4", why,
+			      sizeof(why)) == 0 &&
+	      sim_options_check(&o, why, sizeof(why)) == -EINVAL &&
+	      strstr(why, "camera_heights"), "2 heights for 3 cameras: %s",
+	      why);
+	if (!CHECK(sim_options_set(&o, "camera_heights", "0.6, 1.4, 2.2", why,
+				   sizeof(why)) == 0 &&
+		   sim_options_set(&o, "camera_tilts", "0,10,-15", why,
+				   sizeof(why)) == 0,
+		   "camera_heights and camera_tilts lists parsed"))
+		return;
+	s = sim_create(&o, err, sizeof(err));
+	if (!CHECK(s, "rig with per-camera heights and tilts: %s",
+		   s ? "ok" : err))
+		return;
+	for (int c = 0; c < 3; c++) {
+		struct pose p;
+		double fx, fy, fz, want, got, horiz, aim;
+
+		sim_extrinsics(s, c, &p);
+		fx = p.r[2], fy = p.r[5], fz = p.r[8];
+		horiz = hypot(p.t[0], p.t[2]);
+		want = atan2(0.9 - hgt[c], horiz) * 180 / M_PI - tilt[c];
+		got = asin(fy) * 180 / M_PI;
+		/* the optical axis still points at the centre's vertical */
+		aim = fx * p.t[2] - fz * p.t[0];
+		if (fabs(p.t[1] - hgt[c]) > 1e-9 || fabs(got - want) > 1e-6 ||
+		    fabs(p.r[3]) > 1e-9 || fabs(aim) > 1e-9 ||
+		    fx * p.t[0] + fz * p.t[2] >= 0)
+			bad++;
+		printf("# camera %d: height %.2f m, pitch %.2f deg (want "
+		       "%.2f)\n", c, p.t[1], got, want);
+	}
+	CHECK(bad == 0, "extrinsics: configured heights, pitch = elevation "
+	      "of the centre - tilt, no roll, aimed at the centre");
+	sim_destroy(s);
+}
+
+/*
  * sensor_skeleton = no: every frame carries layout 0, while depth, colour,
  * truth and the Kinect-like skeleton kept for tests are byte for byte those
  * of sensor_skeleton = yes (the same draws).
@@ -431,6 +487,7 @@ int main(void)
 	test_create_errors();
 	test_determinism(seed);
 	test_stream(seed);
+	test_rig_heights_tilts();
 	test_no_sensor_skeleton(seed);
 	test_source();
 	test_tool();
