@@ -65,7 +65,7 @@ int sim_actor_init(struct sim_actor *a, const struct sim_options *o,
 		   const double *cam_az_deg, int ncams)
 {
 	const struct skeleton_layout *l = skeleton_layout_get(o->layout);
-	float s;
+	float s, g, gh;
 
 	memset(a, 0, sizeof(*a));
 	if (!l)
@@ -75,6 +75,9 @@ int sim_actor_init(struct sim_actor *a, const struct sim_options *o,
 	if (a->scenario < 0)
 		return -EINVAL;
 	a->scale = s = (float)(o->actor_height_m / 1.75);
+	/* girth widens the limbs and the torso; the skull grows less */
+	a->girth = g = (float)o->girth;
+	a->head_girth = gh = 1.0f + 0.3f * (g - 1.0f);
 	skeleton_ideal_bone_lengths(l, (float)o->actor_height_m, a->bone_len);
 	for (int b = 0; b < l->nbones; b++) {
 		const char *n = l->bones[b].name;
@@ -108,7 +111,7 @@ int sim_actor_init(struct sim_actor *a, const struct sim_options *o,
 		} else if (has(n, "foot")) {
 			r = 0.04f, m = MAT_SHOES;
 		}
-		a->bone_r[b] = r * s;
+		a->bone_r[b] = r * s * g;
 		a->bone_mat[b] = m;
 	}
 	a->ankle_h = 0.075f * s;
@@ -140,12 +143,12 @@ int sim_actor_init(struct sim_actor *a, const struct sim_options *o,
 		    j == l->hip_left || j == l->hip_right) {
 			a->own_prims[j] |= 3u << a->torso_prim0;
 			if (l->mirror[j] == j)
-				r = 0.105f * s;
+				r = 0.105f * s * g;
 		}
 		if (j == l->head || j == l->neck)
 			a->own_prims[j] |= 1u << a->head_prim;
 		if (j == l->head)
-			r = 0.095f * s;
+			r = 0.095f * s * gh;
 		a->joint_r[j] = r;
 		a->limb_of[j] = -1;
 		if (has(n, "elbow") || has(n, "wrist") || has(n, "hand") ||
@@ -324,7 +327,7 @@ void sim_actor_pose(struct sim_actor *a, double t)
 	struct pose_params p;
 	float (*J)[3] = a->joint;
 	float up[3], top[3], d[3], tmp[3];
-	float s = a->scale;
+	float s = a->scale, g = a->girth, gh = a->head_girth;
 	int v2 = l->njoints == SKELETON_LAYOUT_V2;
 	int arm[2][4], leg[2][4];	/* shoulder/elbow/wrist/hand, hip.. */
 	int top_j;
@@ -404,7 +407,7 @@ void sim_actor_pose(struct sim_actor *a, double t)
 
 		/* torso capsules in the body frame before the yaw */
 		for (int sd = 0; sd < 2; sd++) {
-			double w = (sd ? -0.065 : 0.065) * s;
+			double w = (sd ? -0.065 : 0.065) * s * g;
 
 			v3set(torso[sd][0], w, -0.03 * s, 0);
 			trunk(d, p.lean, w, 0, 0);
@@ -450,7 +453,7 @@ void sim_actor_pose(struct sim_actor *a, double t)
 				q->material = MAT_SHIRT;
 				memcpy(q->a, torso[sd][0], 12);
 				memcpy(q->b, torso[sd][1], 12);
-				q->r = 0.105f * s;
+				q->r = 0.105f * s * g;
 			}
 			{
 				struct sim_prim *q = &a->prim[k++];
@@ -460,11 +463,12 @@ void sim_actor_pose(struct sim_actor *a, double t)
 				memcpy(q->a, J[l->head], 12);
 				q->a[1] += 0.01f * s;
 				memcpy(a->head_c, q->a, 12);
-				v3set(q->axes, 0.075 * s, 0.105 * s, 0.095 * s);
+				v3set(q->axes, 0.075 * s * gh, 0.105 * s * gh,
+				      0.095 * s * gh);
 				v3set(q->rot + 0, cy, 0, -sy);
 				v3set(q->rot + 3, 0, 1, 0);
 				v3set(q->rot + 6, sy, 0, cy);
-				q->r = 0.105f * s;
+				q->r = 0.105f * s * gh;
 			}
 		}
 	}

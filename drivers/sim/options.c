@@ -25,6 +25,36 @@ int sim_scenario_parse(const char *name)
 	return -1;
 }
 
+/*
+ * Body presets: height, girth and limb proportions that go together
+ * (average is the nominal actor). The tracker must cope with all of them.
+ */
+static const struct {
+	const char *name;
+	double height, girth, leg, arm;
+} body_presets[] = {
+	{"average", 1.75, 1.0, 1.0, 1.0},
+	{"petite", 1.55, 0.85, 0.97, 0.98},
+	{"slim", 1.85, 0.78, 1.04, 1.03},
+	{"broad", 1.95, 1.3, 0.96, 1.0},
+};
+
+int sim_body_preset(const char *name, double *height, double *girth,
+		    double *leg_ratio, double *arm_ratio)
+{
+	for (size_t i = 0; i < sizeof(body_presets) / sizeof(*body_presets);
+	     i++) {
+		if (strcmp(name, body_presets[i].name))
+			continue;
+		*height = body_presets[i].height;
+		*girth = body_presets[i].girth;
+		*leg_ratio = body_presets[i].leg;
+		*arm_ratio = body_presets[i].arm;
+		return 0;
+	}
+	return -1;
+}
+
 void sim_options_default(struct sim_options *o)
 {
 	static const int64_t offsets[MOCAP_MAX_CAMERAS] = {
@@ -66,6 +96,7 @@ void sim_options_default(struct sim_options *o)
 	o->walk_radius_m = 0.7;
 	o->facing_deg = NAN;
 	o->sensor_skeleton = 1;
+	o->girth = 1.0;
 }
 
 static int get_int(const char *v, long long lo, long long hi, long long *out,
@@ -232,6 +263,7 @@ int sim_options_set(struct sim_options *o, const char *key,
 	DBL("speed", speed, 0.05, 5.0)
 	DBL("actor_height", actor_height_m, 1.0, 2.3)
 	DBL("actor_height_m", actor_height_m, 1.0, 2.3)
+	DBL("girth", girth, 0.6, 1.6)
 	DBL("arm_ratio", arm_ratio, 0.7, 1.3)
 	DBL("leg_ratio", leg_ratio, 0.7, 1.3)
 	DBL("rig_radius", rig_radius_m, 1.0, 3.3)
@@ -256,6 +288,17 @@ int sim_options_set(struct sim_options *o, const char *key,
 #undef INT
 #undef DBL
 #undef BOOL
+	/* A preset sets the shape keys now; keys that come later override
+	 * it, as any INI key overrides an earlier one. */
+	if (!strcmp(key, "body")) {
+		if (sim_body_preset(value, &o->actor_height_m, &o->girth,
+				    &o->leg_ratio, &o->arm_ratio) < 0) {
+			snprintf(why, whylen,
+				 "one of average, petite, slim, broad");
+			return -EINVAL;
+		}
+		return 0;
+	}
 	if (!strcmp(key, "facing") || !strcmp(key, "facing_deg")) {
 		if (!strcmp(value, "auto")) {
 			o->facing_deg = NAN;
@@ -378,9 +421,10 @@ int sim_options_check(const struct sim_options *o, char *why, size_t whylen)
 	if (!(o->speed >= 0.05 && o->speed <= 5.0) ||
 	    !(o->actor_height_m >= 1.0 && o->actor_height_m <= 2.3) ||
 	    !(o->arm_ratio >= 0.7 && o->arm_ratio <= 1.3) ||
-	    !(o->leg_ratio >= 0.7 && o->leg_ratio <= 1.3)) {
+	    !(o->leg_ratio >= 0.7 && o->leg_ratio <= 1.3) ||
+	    !(o->girth >= 0.6 && o->girth <= 1.6)) {
 		snprintf(why, whylen, "speed 0.05..5, actor_height 1..2.3 m, "
-			 "arm_ratio and leg_ratio 0.7..1.3");
+			 "arm_ratio and leg_ratio 0.7..1.3, girth 0.6..1.6");
 		return -EINVAL;
 	}
 	if (!(o->rig_radius_m >= 1.0 && o->rig_radius_m <= 3.3)) {

@@ -96,7 +96,7 @@ static int load_face(struct sim *s, char *err, size_t errlen)
 	char path[SIM_PATH_LEN + 32];
 	const char *env = getenv("MOCAP_FACE_IMAGE");
 	const char *build = getenv("BUILD");
-	float half_w = 0.9f * 0.075f * s->actor.scale;
+	float half_w = 0.9f * 0.075f * s->actor.scale * s->actor.head_girth;
 	float ppm = s->k.fx / 1.5f;
 
 	if (s->o.face_image[0])

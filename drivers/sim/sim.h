@@ -62,6 +62,8 @@ struct sim_options {
 	double camera_tilt_deg[MOCAP_MAX_CAMERAS];	/* pitch from the look-at
 							   direction, + down;
 							   NAN = 0 */
+	double girth;			/* body radii, torso width and depth
+					   factor (head 0.3x as much), 1 */
 };
 
 /* Fill *o with the defaults (4 cameras, walk, 640x480, seed 1). */

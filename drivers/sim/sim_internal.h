@@ -50,6 +50,7 @@ struct sim_actor {
 	const struct skeleton_layout *lay;
 	int scenario;				/* enum sim_scenario */
 	float scale;				/* height / 1.75 m */
+	float girth, head_girth;		/* radius factors, 1 = nominal */
 	float bone_len[SKELETON_MAX_BONES];
 	float bone_r[SKELETON_MAX_BONES];	/* capsule radius, 0 = none */
 	int bone_mat[SKELETON_MAX_BONES];
@@ -77,6 +78,9 @@ struct sim_actor {
 enum sim_scenario { SC_WALK, SC_TURN, SC_BOX, SC_IDLE, SC_CROUCH };
 
 int sim_scenario_parse(const char *name);	/* enum or -1 */
+/* A body preset's shape: height (m), girth, leg and arm ratios. 0, -1. */
+int sim_body_preset(const char *name, double *height, double *girth,
+		    double *leg_ratio, double *arm_ratio);
 int sim_actor_init(struct sim_actor *a, const struct sim_options *o,
 		   const double *cam_az_deg, int ncams);
 void sim_actor_pose(struct sim_actor *a, double t);	/* t: scenario s */

@@ -5,6 +5,7 @@
  * failures (more under fast motion), and depth at each visible joint equal
  * to the rendered surface within the noise model.
  */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -444,6 +445,124 @@ static void test_depth(uint64_t seed)
 	}
 }
 
+/* Silhouette width (m) of camera c's body pixels along the image row
+ * through world point w, contiguous around its projection. */
+static double body_width(const struct sim *s, int c, const float w[3])
+{
+	struct intrinsics k = sim_intrinsics(s);
+	struct pose e;
+	float p[3], u, v, z, zsum = 0;
+	int body, x0, x1, n = 0;
+
+	sim_extrinsics(s, c, &e);
+	pose_apply_inverse(&e, w, p);
+	if (camera_project(&k, p, &u, &v))
+		return 0;
+	for (x0 = (int)lrintf(u); x0 > 0; x0--) {
+		sim_surface_z(s, c, (float)(x0 - 1), roundf(v), &z, &body);
+		if (!body)
+			break;
+	}
+	for (x1 = (int)lrintf(u); x1 < k.width - 1; x1++) {
+		sim_surface_z(s, c, (float)(x1 + 1), roundf(v), &z, &body);
+		if (!body)
+			break;
+		zsum += z;
+		n++;
+	}
+	return n ? (x1 - x0 + 1) * (zsum / n) / k.fx : 0;
+}
+
+static float seglen(const struct skeleton *t, int a, int b)
+{
+	return dist(t->joint[a].pos, t->joint[b].pos);
+}
+
+/*
+ * Body presets: height, limb proportions and girth measured on the truth
+ * skeleton and the rendered surface, against the average actor; keys
+ * after `body` override it.
+ */
+static void test_body_presets(void)
+{
+	static const struct {
+		const char *name;
+		double h, g, leg, arm;
+	} pre[] = {
+		{"average", 1.75, 1.0, 1.0, 1.0},
+		{"petite", 1.55, 0.85, 0.97, 0.98},
+		{"slim", 1.85, 0.78, 1.04, 1.03},
+		{"broad", 1.95, 1.3, 0.96, 1.0},
+	};
+	double ref_spine = 0, ref_thigh = 0, ref_fore = 0, ref_head = 0;
+	double ref_w = 0;
+	struct sim_options o;
+	char why[128];
+
+	for (size_t i = 0; i < sizeof(pre) / sizeof(pre[0]); i++) {
+		struct sim *s = make("idle", 1, 1, 0, "body", pre[i].name);
+		struct frameset fs;
+		struct skeleton t;
+		double spine, thigh, fore, head, w, sc;
+		float mid[3];
+
+		if (!CHECK(s && sim_next(s, &fs, &t) == 0, "body = %s rig",
+			   pre[i].name)) {
+			sim_destroy(s);
+			continue;
+		}
+		spine = seglen(&t, V1_HIP_CENTER, V1_SHOULDER_CENTER);
+		thigh = (seglen(&t, V1_HIP_LEFT, V1_KNEE_LEFT) +
+			 seglen(&t, V1_KNEE_LEFT, V1_ANKLE_LEFT)) / 2;
+		fore = (seglen(&t, V1_SHOULDER_LEFT, V1_ELBOW_LEFT) +
+			seglen(&t, V1_ELBOW_LEFT, V1_WRIST_LEFT)) / 2;
+		head = t.joint[V1_HEAD].pos[1];
+		for (int k = 0; k < 3; k++)
+			mid[k] = (t.joint[V1_HIP_LEFT].pos[k] +
+				  t.joint[V1_KNEE_LEFT].pos[k]) / 2;
+		w = body_width(s, 0, mid);
+		sim_destroy(s);
+		if (i == 0) {
+			ref_spine = spine, ref_thigh = thigh, ref_fore = fore;
+			ref_head = head, ref_w = w;
+		}
+		sc = pre[i].h / 1.75;
+		printf("# body %-7s: head at %.3f m, spine %.3f, leg bones "
+		       "%.3f, arm bones %.3f, thigh width %.3f m\n",
+		       pre[i].name, head, spine, thigh, fore, w);
+		CHECK(fabs(spine / ref_spine - sc) < 0.005 &&
+		      fabs(thigh / ref_thigh - sc * pre[i].leg) < 0.005 &&
+		      fabs(fore / ref_fore - sc * pre[i].arm) < 0.005,
+		      "body = %s: truth bone lengths scale as configured "
+		      "(spine %.3f, legs %.3f, arms %.3f of average's; want "
+		      "%.3f, %.3f, %.3f)", pre[i].name, spine / ref_spine,
+		      thigh / ref_thigh, fore / ref_fore, sc, sc * pre[i].leg,
+		      sc * pre[i].arm);
+		CHECK(fabs(head / ref_head - sc) < 0.04, "body = %s: truth "
+		      "head height %.3f m, %.3f of average's (height ratio "
+		      "%.3f)", pre[i].name, head, head / ref_head, sc);
+		CHECK(w > 0 && fabs(w / ref_w - sc * pre[i].g) < 0.08 * sc *
+		      pre[i].g, "body = %s: rendered thigh %.1f cm wide, %.2f "
+		      "of average's (height x girth %.2f)", pre[i].name,
+		      100 * w, w / ref_w, sc * pre[i].g);
+	}
+	sim_options_default(&o);
+	CHECK(sim_options_set(&o, "body", "broad", why, sizeof(why)) == 0 &&
+	      sim_options_set(&o, "actor_height", "1.8", why,
+			      sizeof(why)) == 0 &&
+	      o.actor_height_m == 1.8 && o.girth == 1.3 && o.leg_ratio == 0.96,
+	      "a key after body overrides the preset's value");
+	CHECK(sim_options_set(&o, "girth", "1.1", why, sizeof(why)) == 0 &&
+	      sim_options_set(&o, "body", "petite", why, sizeof(why)) == 0 &&
+	      o.actor_height_m == 1.55 && o.girth == 0.85,
+	      "body after a key sets every shape key");
+	CHECK(sim_options_set(&o, "body", "giant", why, sizeof(why)) ==
+	      -EINVAL && strstr(why, "average, petite, slim, broad"),
+	      "unknown body rejected: %s", why);
+	CHECK(sim_options_set(&o, "girth", "2", why, sizeof(why)) == -EINVAL,
+	      "girth 2 rejected: %s", why);
+}
+
 int main(void)
 {
 	uint64_t seed = test_seed();
@@ -454,5 +573,6 @@ int main(void)
 	test_out_of_view(seed);
 	test_failures(seed);
 	test_depth(seed);
+	test_body_presets();
 	return test_done();
 }
