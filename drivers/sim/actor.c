@@ -17,13 +17,6 @@
 
 #define PI 3.14159265358979323846
 
-/* Pose parameters, angles in radians; [0] = left side, [1] = right. */
-struct pose_params {
-	double x, z, yaw, lean;
-	double sh_flex[2], sh_abd[2], elbow[2];
-	double hip_flex[2], hip_abd[2], knee[2];
-};
-
 static void v3set(float *o, double x, double y, double z)
 {
 	o[0] = (float)x;
@@ -62,7 +55,7 @@ static int has(const char *s, const char *w)
 }
 
 int sim_actor_init(struct sim_actor *a, const struct sim_options *o,
-		   const double *cam_az_deg, int ncams)
+		   const double *cam_az_deg, int ncams, int role)
 {
 	const struct skeleton_layout *l = skeleton_layout_get(o->layout);
 	float s, g, gh;
@@ -71,6 +64,7 @@ int sim_actor_init(struct sim_actor *a, const struct sim_options *o,
 	if (!l)
 		return -EINVAL;
 	a->lay = l;
+	a->role = role;
 	a->scenario = sim_scenario_parse(o->scenario);
 	if (a->scenario < 0)
 		return -EINVAL;
@@ -177,6 +171,8 @@ int sim_actor_init(struct sim_actor *a, const struct sim_options *o,
 	a->punch_next = 0.3 + 0.4 * sim_rng_uniform(&a->rng);
 	a->punch_t0 = -10;
 	a->punch_side = (int)(sim_rng_next(&a->rng) & 1);
+	if (a->scenario >= SC_LEAVE)
+		sim_motion_init(a, o, cam_az_deg, ncams);
 	sim_actor_pose(a, 0);
 	return 0;
 }
@@ -196,7 +192,7 @@ static double lerp(double a, double b, double t)
 }
 
 /* The scenarios: pose parameters at scenario time t (seconds * speed). */
-static void scenario(struct sim_actor *a, double t, struct pose_params *p)
+static void scenario(struct sim_actor *a, double t, struct sim_pose_params *p)
 {
 	memset(p, 0, sizeof(*p));
 	for (int i = 0; i < 2; i++) {
@@ -301,6 +297,9 @@ static void scenario(struct sim_actor *a, double t, struct pose_params *p)
 		}
 		break;
 	}
+	default:
+		sim_motion(a, t, p);
+		break;
 	}
 }
 
@@ -324,7 +323,7 @@ static void trunk(float *o, double lean, double x, double y, double z)
 void sim_actor_pose(struct sim_actor *a, double t)
 {
 	const struct skeleton_layout *l = a->lay;
-	struct pose_params p;
+	struct sim_pose_params p;
 	float (*J)[3] = a->joint;
 	float up[3], top[3], d[3], tmp[3];
 	float s = a->scale, g = a->girth, gh = a->head_girth;

@@ -12,9 +12,14 @@
 
 #include "sim_internal.h"
 
+/* In enum sim_scenario's order. */
 static const char *const scenario_names[] = {
 	"walk", "turn", "box", "idle", "crouch",
+	"leave", "spin", "figure8", "dance", "reach",
 };
+#define SCENARIO_LIST "walk, turn, box, idle, crouch, leave, spin, " \
+	"figure8, dance, reach"
+
 
 int sim_scenario_parse(const char *name)
 {
@@ -202,8 +207,7 @@ int sim_options_set(struct sim_options *o, const char *key,
 	}
 	if (!strcmp(key, "scenario")) {
 		if (sim_scenario_parse(value) < 0) {
-			snprintf(why, whylen,
-				 "one of walk, turn, box, idle, crouch");
+			snprintf(why, whylen, "one of " SCENARIO_LIST);
 			return -EINVAL;
 		}
 		snprintf(o->scenario, sizeof(o->scenario), "%s", value);
@@ -389,8 +393,8 @@ int sim_options_check(const struct sim_options *o, char *why, size_t whylen)
 		whylen = sizeof(dummy);
 	}
 	if (sim_scenario_parse(o->scenario) < 0) {
-		snprintf(why, whylen, "scenario to be one of walk, turn, box, "
-			 "idle, crouch, not '%.16s'", o->scenario);
+		snprintf(why, whylen, "scenario to be one of " SCENARIO_LIST
+			 ", not '%.16s'", o->scenario);
 		return -EINVAL;
 	}
 	if (o->ncameras < 1 || o->ncameras > MOCAP_MAX_CAMERAS) {
@@ -440,7 +444,8 @@ int sim_options_check(const struct sim_options *o, char *why, size_t whylen)
 	}
 	if (!(o->walk_radius_m >= 0.0 &&
 	      (o->walk_radius_m <= o->rig_radius_m - 0.8 ||
-	       strcmp(o->scenario, "walk")))) {
+	       (strcmp(o->scenario, "walk") &&
+		strcmp(o->scenario, "leave"))))) {
 		snprintf(why, whylen, "walk_radius between 0 and rig_radius - "
 			 "0.8 m (%g), not %g", o->rig_radius_m - 0.8,
 			 o->walk_radius_m);

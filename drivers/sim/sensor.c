@@ -13,8 +13,9 @@
  *  - tracking failures: a limb jumps 20-50 cm for 3-8 frames, still
  *    TRACKED; failure_rate per camera-second, scaled up by the speed of the
  *    hands and feet;
- *  - joints outside the image or nearer than 0.5 m: NOT_TRACKED; fewer than
- *    6 joints in view: the whole skeleton is lost.
+ *  - joints outside the image, nearer than 0.5 m or beyond a wall (the room
+ *    hides them): NOT_TRACKED; fewer than 6 joints in view: the whole
+ *    skeleton is lost.
  */
 #include <math.h>
 #include <string.h>
@@ -118,9 +119,10 @@ void sim_sensor_skeleton(struct sim *s, int c, double dt)
 				p[i] += d[i] / n * a->joint_r[src];
 		}
 		pose_apply_inverse(&cam->pose, p, pc);
+		/* a joint beyond a wall is hidden by the room (leave) */
 		if (pc[2] < SIM_MIN_Z || camera_project(&s->k, pc, &u, &v) ||
 		    u < 0 || v < 0 || u >= (float)s->k.width ||
-		    v >= (float)s->k.height) {
+		    v >= (float)s->k.height || sim_outside_room(a->joint[src])) {
 			state[j] = JOINT_NOT_TRACKED;
 		} else {
 			inview++;

@@ -157,7 +157,7 @@ struct sim *sim_create(const struct sim_options *o, char *err, size_t errlen)
 		sim_rng_seed(&cam->rng_skel, o->seed, 100 + (uint64_t)c);
 		sim_rng_seed(&cam->rng_img, o->seed, 200 + (uint64_t)c);
 	}
-	if (sim_actor_init(&s->actor, o, s->az_deg, s->ncams) < 0) {
+	if (sim_actor_init(&s->actor, o, s->az_deg, s->ncams, 0) < 0) {
 		snprintf(err, errlen, "sim: cannot build the actor for layout "
 			 "%d, scenario '%s'", o->layout, o->scenario);
 		goto fail;
@@ -273,6 +273,7 @@ int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth)
 		s->speed[j] = s->frame ? sqrtf(v3dot(d, d)) / (float)dt : 0;
 	}
 	memcpy(s->prev_joint, s->actor.joint, sizeof(s->prev_joint));
+	s->actor_in = sim_body_in_room(&s->actor);
 	if (s->o.handheld_camera >= 0)
 		mount(s, s->o.handheld_camera, t,
 		      &s->cam[s->o.handheld_camera].pose);
@@ -320,9 +321,13 @@ int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth)
 		truth->layout = l->njoints;
 		truth->convention = SKELETON_BODY;
 		truth->confidence = 1;
+		/* joints beyond a wall (leave) are nowhere to be seen:
+		 * NOT_TRACKED, at their true place */
 		for (int j = 0; j < l->njoints; j++) {
 			memcpy(truth->joint[j].pos, s->actor.joint[j], 12);
-			truth->joint[j].state = JOINT_TRACKED;
+			truth->joint[j].state =
+				sim_outside_room(s->actor.joint[j]) ?
+				JOINT_NOT_TRACKED : JOINT_TRACKED;
 		}
 	}
 	s->frame++;
@@ -335,6 +340,39 @@ int sim_extrinsics(const struct sim *s, int camera, struct pose *out)
 		return -EINVAL;
 	*out = s->cam[camera].pose;
 	return 0;
+}
+
+/*
+ * Does any of the body's surface reach into the room? Each primitive's
+ * bounding box against the walls: beyond them the room hides it.
+ */
+int sim_body_in_room(const struct sim_actor *a)
+{
+	for (int k = 0; k < a->nprims; k++) {
+		const struct sim_prim *p = &a->prim[k];
+		float e = p->kind == PRIM_CAPSULE ? p->r :
+			  fmaxf(p->axes[0], fmaxf(p->axes[1], p->axes[2]));
+		int in = 1;
+
+		for (int i = 0; i < 3; i += 2) {
+			float lo = p->a[i], hi = p->a[i];
+
+			if (p->kind == PRIM_CAPSULE) {
+				lo = fminf(lo, p->b[i]);
+				hi = fmaxf(hi, p->b[i]);
+			}
+			if (lo - e >= SIM_ROOM_HALF || hi + e <= -SIM_ROOM_HALF)
+				in = 0;
+		}
+		if (in)
+			return 1;
+	}
+	return 0;
+}
+
+int sim_actor_present(const struct sim *s)
+{
+	return s->actor_in;
 }
 
 int sim_kinect_skeleton(const struct sim *s, int camera, struct skeleton *out)

@@ -26,7 +26,8 @@ extern "C" {
 #define SIM_PATH_LEN 256
 
 struct sim_options {
-	char scenario[SIM_SCENARIO_LEN];	/* walk, turn, box, idle, crouch */
+	char scenario[SIM_SCENARIO_LEN];	/* walk, turn, box, idle, crouch,
+					   leave, spin, figure8, dance, reach */
 	uint64_t seed;
 	int ncameras;			/* 1..MOCAP_MAX_CAMERAS */
 	int width, height;		/* 640x480, 320x240 or 160x120 */
@@ -100,8 +101,8 @@ void sim_destroy(struct sim *s);			/* accepts NULL */
  * Dropped frames have fs->present[c] = 0. Each frame's skeleton is the
  * Kinect-like one (SKELETON_SENSOR, confidence 1), or none (layout 0) with
  * sensor_skeleton = no. *truth (may be NULL) receives the world-frame
- * ground truth at the frameset's instant (SKELETON_BODY, confidence 1, all
- * joints TRACKED).
+ * ground truth at the frameset's instant (SKELETON_BODY, confidence 1, the
+ * joints TRACKED but those beyond a wall, NOT_TRACKED).
  * fs->frame = 0, 1, 2, ...; fs->utime = start + frame * period, and each
  * camera's utime adds its clock offset. Returns 0, or -ENODATA after
  * o->frames framesets (frames = 0: endless). Never allocates.
@@ -116,6 +117,12 @@ int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth);
  * Layout 0 before the first sim_next(). 0 or -EINVAL for a bad camera.
  */
 int sim_kinect_skeleton(const struct sim *s, int camera, struct skeleton *out);
+
+/*
+ * 1 when some of the actor is inside the room at the last frameset (so a
+ * body pixel could be seen), 0 while it is away beyond the walls (leave).
+ */
+int sim_actor_present(const struct sim *s);
 
 /* True extrinsics (world from camera) at the last frameset. 0 or -EINVAL. */
 int sim_extrinsics(const struct sim *s, int camera, struct pose *out);

@@ -46,8 +46,30 @@ struct sim_prim {
 	float rot[9];		/* ellipsoid: rows = local axes in world */
 };
 
+/* Pose parameters, angles in radians; [0] = left side, [1] = right. */
+struct sim_pose_params {
+	double x, z, yaw, lean;
+	double sh_flex[2], sh_abd[2], elbow[2];
+	double hip_flex[2], hip_abd[2], knee[2];
+};
+
+/* Arc length of a planar curve at n + 1 evenly spaced parameters. */
+#define SIM_ARC_N 128
+struct sim_arc {
+	int n;
+	float s[SIM_ARC_N + 1];	/* cumulative length, m */
+	double len;
+};
+
+/* A planar cubic Bezier (world x, z) with its arc-length table. */
+struct sim_cubic {
+	double p[4][2];
+	struct sim_arc arc;
+};
+
 struct sim_actor {
 	const struct skeleton_layout *lay;
+	int role;				/* 0 the actor, 1 the bystander */
 	int scenario;				/* enum sim_scenario */
 	float scale;				/* height / 1.75 m */
 	float girth, head_girth;		/* radius factors, 1 = nominal */
@@ -66,6 +88,25 @@ struct sim_actor {
 	double punch_t0, punch_next;
 	int punch_side;
 	struct sim_rng rng;
+	/* the newer scenarios (motion.c): their own stream of events */
+	struct sim_rng rng_ev;
+	double ev_t0, ev_next, ev_dur, ev_yaw0, ev_yaw1, ev_amp;
+	int ev_kind, ev_side;
+	double beat;				/* dance: s per beat */
+	double rig_radius;
+	struct sim_arc f8;			/* figure8: the path's length */
+	double f8_size, f8_rot, f8_s0;
+	/* leave: walk the circle, out through a door, back (motion.c) */
+	int lv_seg;				/* enum in motion.c */
+	double lv_t0, lv_t1;			/* segment start and end, s */
+	double lv_al0, lv_d0;			/* circle angle, distance */
+	double lv_door[2], lv_n[2], lv_psi;	/* door, outward normal, yaw */
+	double lv_len;				/* path length of the segment */
+	struct sim_cubic lv_cub;
+	/* the bystander's straight crossing (motion.c) */
+	double ln_m[2], ln_w[2];		/* closest point, unit direction */
+	double ln_tmid, ln_tin, ln_tout, ln_v;
+	int ln_k, ln_cam;
 	/* the pose at the current instant */
 	float joint[SKELETON_MAX_JOINTS][3];	/* world, m */
 	float yaw;				/* facing azimuth, rad */
@@ -75,15 +116,30 @@ struct sim_actor {
 	int torso_prim0, head_prim;
 };
 
-enum sim_scenario { SC_WALK, SC_TURN, SC_BOX, SC_IDLE, SC_CROUCH };
+enum sim_scenario {
+	SC_WALK, SC_TURN, SC_BOX, SC_IDLE, SC_CROUCH,
+	SC_LEAVE, SC_SPIN, SC_FIGURE8, SC_DANCE, SC_REACH,
+	SC_LINE,	/* the bystander's crossing, not a [sim] scenario */
+};
 
 int sim_scenario_parse(const char *name);	/* enum or -1 */
 /* A body preset's shape: height (m), girth, leg and arm ratios. 0, -1. */
 int sim_body_preset(const char *name, double *height, double *girth,
 		    double *leg_ratio, double *arm_ratio);
 int sim_actor_init(struct sim_actor *a, const struct sim_options *o,
-		   const double *cam_az_deg, int ncams);
+		   const double *cam_az_deg, int ncams, int role);
 void sim_actor_pose(struct sim_actor *a, double t);	/* t: scenario s */
+
+/* ---- motion.c: the scenarios added after the first five */
+void sim_motion_init(struct sim_actor *a, const struct sim_options *o,
+		     const double *cam_az_deg, int ncams);
+void sim_motion(struct sim_actor *a, double t, struct sim_pose_params *p);
+/*
+ * Plan the bystander's crossings: called before each pose with the
+ * scenario time; reads a copy of the actor to predict where it will be.
+ */
+void sim_bystander_plan(struct sim_actor *by, const struct sim_actor *actor,
+			const struct pose *cams, int ncams, double t);
 
 /*
  * First hit of a ray (origin o, unit direction d) with prim p, as ray
@@ -151,6 +207,7 @@ struct sim {
 	uint8_t *cosi;			/* W*H incidence cosine * 255 */
 	uint8_t *flags;			/* W*H: 1 IR overlap */
 	float *gauss;			/* SIM_NOISE_TABLE N(0,1) samples */
+	int actor_in;			/* some of the actor is in the room */
 	uint16_t lut[SIM_DISP_MAX];	/* disparity -> mm */
 	double sigma_d;			/* noise std, disparity units */
 	struct sim_face face;
@@ -163,6 +220,16 @@ void sim_render_naive(struct sim *s, int c, uint32_t seed);
 void sim_room_hit(const struct pose *p, const float dcam[3], float *z,
 		  float *cosi, float nw[3], float pw[3]);
 void sim_sensor_skeleton(struct sim *s, int c, double dt);
+
+/* Is world point p beyond a wall (where the room hides it from every
+ * camera, all of which stand inside)? */
+static inline int sim_outside_room(const float p[3])
+{
+	return p[0] >= SIM_ROOM_HALF || p[0] <= -SIM_ROOM_HALF ||
+	       p[2] >= SIM_ROOM_HALF || p[2] <= -SIM_ROOM_HALF;
+}
+
+int sim_body_in_room(const struct sim_actor *a);	/* sim.c */
 
 /* small vector helpers */
 static inline float v3dot(const float a[3], const float b[3])

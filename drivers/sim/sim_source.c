@@ -47,7 +47,8 @@ static int src_open(void **impl, const char *arg,
 		if (sim_scenario_parse(arg) < 0) {
 			snprintf(err, errlen, "sim:%s: unknown scenario, "
 				 "expected one of walk, turn, box, idle, "
-				 "crouch", arg);
+				 "crouch, leave, spin, figure8, dance, reach",
+				 arg);
 			return -EINVAL;
 		}
 		snprintf(o.scenario, sizeof(o.scenario), "%s", arg);

@@ -29,7 +29,8 @@ static void test_options(void)
 		{"cameras", "9", "an integer between 1 and 8"},
 		{"cameras", "two", "an integer between 1 and 8"},
 		{"layout", "21", "20 (Kinect v1) or 25 (Kinect v2)"},
-		{"scenario", "jump", "one of walk, turn, box, idle, crouch"},
+		{"scenario", "jump", "one of walk, turn, box, idle, crouch, "
+		 "leave, spin, figure8, dance, reach"},
 		{"fps", "0", "a number between 1 and 120"},
 		{"drop_rate", "1.5", "a number between 0 and 0.9"},
 		{"view_noise", "-1", "a number between 0 and 10"},
@@ -161,6 +162,19 @@ static void test_determinism(uint64_t seed)
 	CHECK(a != 0 && a == b, "same seed: byte-identical framesets "
 	      "(%016llx)", (unsigned long long)a);
 	CHECK(a != c, "different seed: different framesets");
+	{
+		static const char *const sc[] = {
+			"leave", "spin", "figure8", "dance", "reach",
+		};
+
+		for (int i = 0; i < 5; i++) {
+			a = run_hash(seed, sc[i], 30);
+			b = run_hash(seed, sc[i], 30);
+			c = run_hash(seed + 1, sc[i], 30);
+			CHECK(a && a == b && a != c, "%s: one seed, one stream; "
+			      "another seed, another", sc[i]);
+		}
+	}
 }
 
 static void test_stream(uint64_t seed)

@@ -563,6 +563,364 @@ static void test_body_presets(void)
 	      "girth 2 rejected: %s", why);
 }
 
+static void sub3(float *o, const float *a, const float *b)
+{
+	for (int i = 0; i < 3; i++)
+		o[i] = a[i] - b[i];
+}
+
+static float dot3(const float *a, const float *b)
+{
+	return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static void cross3(float *o, const float *a, const float *b)
+{
+	o[0] = a[1] * b[2] - a[2] * b[1];
+	o[1] = a[2] * b[0] - a[0] * b[2];
+	o[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static void unit3(float *v)
+{
+	float n = sqrtf(dot3(v, v));
+
+	for (int i = 0; i < 3; i++)
+		v[i] /= n > 0 ? n : 1;
+}
+
+/* What one scenario's truth does, frame after frame. */
+struct pose_stats {
+	long frames, elbows, bad_knee_dir, bad_elbow_dir, bad_angle;
+	long no_foot, below_floor, bad_bone;
+	double max_knee, max_elbow, max_lean, max_speed, max_yaw_rate;
+	double min_hand_rel, max_hand_rel;	/* hand y - head y, m */
+	double min_hand_y;			/* above the floor, m */
+	double max_reach;			/* hand ahead of the chest, m */
+	double min_x, max_x, min_z, max_z;	/* root path */
+	int turned_left, turned_right;
+	long paused;				/* frames under 30 deg/s */
+};
+
+/*
+ * Human joint limits on the truth: knees and elbows bend one way only
+ * and at most 150 deg, the trunk leans under 80 deg, the lower ankle
+ * stands on the floor, bones keep their length.
+ */
+static void pose_stats(const char *scenario, uint64_t seed, int frames,
+		       struct pose_stats *st)
+{
+	struct sim *s = make(scenario, seed, frames, 0, NULL, NULL);
+	struct frameset fs;
+	struct skeleton t;
+	float bone0[SKELETON_MAX_BONES], prev_left[3] = {0, 0, 0};
+	float prev_root[3] = {0, 0, 0};
+	double prev_head = 0;
+
+	memset(st, 0, sizeof(*st));
+	st->min_hand_rel = st->min_x = st->min_z = st->min_hand_y = 1e9;
+	st->max_hand_rel = st->max_x = st->max_z = -1e9;
+	if (!CHECK(s, "%s rig created", scenario))
+		return;
+	while (sim_next(s, &fs, &t) == 0) {
+		const float *J[SKELETON_MAX_JOINTS];
+		float Lh[3], up[3], F[3], ank;
+		struct sim_cam_truth ct;
+		double head;
+
+		for (int j = 0; j < L->njoints; j++)
+			J[j] = t.joint[j].pos;
+		sub3(Lh, J[V1_HIP_LEFT], J[V1_HIP_RIGHT]);
+		unit3(Lh);
+		sub3(up, J[V1_SHOULDER_CENTER], J[V1_HIP_CENTER]);
+		unit3(up);
+		cross3(F, Lh, up);
+		st->max_lean = fmax(st->max_lean, acos(up[1]) * 180 / M_PI);
+		for (int sd = 0; sd < 2; sd++) {
+			int hip = sd ? V1_HIP_RIGHT : V1_HIP_LEFT;
+			int sh = sd ? V1_SHOULDER_RIGHT : V1_SHOULDER_LEFT;
+			float T[3], S[3], c[3], U[3], Fo[3], v[3], u1[3], H[3];
+			float out[3], ref[3], k, e;
+
+			sub3(T, J[hip + 1], J[hip]);
+			sub3(S, J[hip + 2], J[hip + 1]);
+			unit3(T);
+			unit3(S);
+			cross3(c, T, S);
+			k = acosf(fminf(1, dot3(T, S))) * 180 / (float)M_PI;
+			st->max_knee = fmax(st->max_knee, k);
+			st->bad_knee_dir += dot3(c, Lh) < -0.02f;
+			/* the elbow's hinge from the shoulder's abduction
+			 * plane: the upper arm's part across the forward
+			 * axis, signed outward (and a little down) */
+			sub3(U, J[sh + 1], J[sh]);
+			sub3(Fo, J[sh + 2], J[sh + 1]);
+			unit3(U);
+			unit3(Fo);
+			e = acosf(fminf(1, dot3(U, Fo))) * 180 / (float)M_PI;
+			st->max_elbow = fmax(st->max_elbow, e);
+			st->bad_angle += k > 150 || e > 150;
+			for (int i = 0; i < 3; i++) {
+				v[i] = U[i] - dot3(U, F) * F[i];
+				out[i] = (sd ? -Lh[i] : Lh[i]);
+				ref[i] = out[i] - 0.2f * up[i];
+			}
+			if (sqrtf(dot3(v, v)) < 0.25f)
+				continue;	/* the arm points forward */
+			memcpy(u1, v, sizeof(u1));
+			unit3(u1);
+			if (dot3(u1, ref) < 0)
+				for (int i = 0; i < 3; i++)
+					u1[i] = -u1[i];
+			cross3(H, u1, F);
+			cross3(c, U, Fo);
+			st->elbows++;
+			st->bad_elbow_dir += dot3(c, H) < -0.02f;
+		}
+		ank = fminf(J[V1_ANKLE_LEFT][1], J[V1_ANKLE_RIGHT][1]);
+		st->no_foot += fabsf(ank - 0.075f) > 0.002f;
+		for (int j = 0; j < L->njoints; j++)
+			st->below_floor += J[j][1] < 0;
+		for (int b = 0; b < L->nbones; b++) {
+			float len = dist(J[L->bones[b].parent],
+					 J[L->bones[b].child]);
+
+			if (!st->frames)
+				bone0[b] = len;
+			st->bad_bone += fabsf(len - bone0[b]) > 0.001f;
+		}
+		sim_camera_truth(s, 0, &ct);
+		for (int j = 0; j < L->njoints; j++)
+			st->max_speed = fmax(st->max_speed,
+					     ct.joint_speed_mps[j]);
+		head = J[V1_HEAD][1];
+		for (int sd = 0; sd < 2; sd++) {
+			const float *h = J[sd ? V1_HAND_RIGHT : V1_HAND_LEFT];
+			float d[3];
+
+			st->min_hand_rel = fmin(st->min_hand_rel, h[1] - head);
+			st->max_hand_rel = fmax(st->max_hand_rel, h[1] - head);
+			st->min_hand_y = fmin(st->min_hand_y, h[1]);
+			sub3(d, h, J[V1_SHOULDER_CENTER]);
+			d[1] = 0;
+			st->max_reach = fmax(st->max_reach, dot3(d, F) /
+					     sqrtf(F[0] * F[0] + F[2] * F[2]));
+		}
+		st->min_x = fmin(st->min_x, J[0][0]);
+		st->max_x = fmax(st->max_x, J[0][0]);
+		st->min_z = fmin(st->min_z, J[0][2]);
+		st->max_z = fmax(st->max_z, J[0][2]);
+		if (st->frames) {
+			/* yaw rate from the hips' left-right axis */
+			float cr = prev_left[2] * Lh[0] - prev_left[0] * Lh[2];
+			float cd = prev_left[0] * Lh[0] + prev_left[2] * Lh[2];
+			double rate = fabs(atan2(cr, cd)) * 30 * 180 / M_PI;
+
+			st->max_yaw_rate = fmax(st->max_yaw_rate, rate);
+			st->paused += rate < 30;
+			if (st->frames > 1) {
+				st->turned_left += cr > 0.002f;
+				st->turned_right += cr < -0.002f;
+			}
+		}
+		memcpy(prev_left, Lh, sizeof(prev_left));
+		memcpy(prev_root, J[0], sizeof(prev_root));
+		prev_head = head;
+		st->frames++;
+	}
+	(void)prev_head;
+	sim_destroy(s);
+}
+
+/*
+ * The scenarios added for the tracker: natural motion within human joint
+ * limits, a foot on the floor, and each doing what its name says.
+ */
+static void test_new_scenarios(uint64_t seed)
+{
+	static const char *const sc[] = {
+		"spin", "figure8", "dance", "reach", "leave",
+	};
+	struct pose_stats st[5];
+
+	for (int i = 0; i < 5; i++) {
+		struct pose_stats *p = &st[i];
+
+		pose_stats(sc[i], seed, 900, p);
+		printf("# %-7s: knee <= %.0f deg, elbow <= %.0f deg (%ld "
+		       "hinges checked), lean <= %.0f deg, joints <= %.1f m/s, "
+		       "yaw rate <= %.0f deg/s, hands %.2f..%.2f m from the "
+		       "head, %.2f m off the floor, reach %.2f m, root x "
+		       "%.2f..%.2f z %.2f..%.2f\n",
+		       sc[i], p->max_knee, p->max_elbow, p->elbows,
+		       p->max_lean, p->max_speed, p->max_yaw_rate,
+		       p->min_hand_rel, p->max_hand_rel, p->min_hand_y,
+		       p->max_reach,
+		       p->min_x, p->max_x, p->min_z, p->max_z);
+		CHECK(p->frames == 900 && p->bad_knee_dir == 0 &&
+		      p->bad_elbow_dir == 0 && p->elbows > 900,
+		      "%s: knees and elbows bend one way only (%ld, %ld bad)",
+		      sc[i], p->bad_knee_dir, p->bad_elbow_dir);
+		CHECK(p->bad_angle == 0 && p->max_lean < 80, "%s: knee and "
+		      "elbow within 150 deg, trunk lean under 80 deg",
+		      sc[i]);
+		CHECK(p->no_foot == 0 && p->below_floor == 0, "%s: a foot on "
+		      "the floor in every frame, no joint below it (%ld, %ld)",
+		      sc[i], p->no_foot, p->below_floor);
+		CHECK(p->bad_bone == 0, "%s: bones keep their lengths",
+		      sc[i]);
+		CHECK(p->max_speed < 8, "%s: no joint jumps (fastest %.1f "
+		      "m/s)", sc[i], p->max_speed);
+	}
+	CHECK(st[0].max_yaw_rate > 330 && st[0].max_yaw_rate < 700 &&
+	      st[0].paused > 200, "spin: bursts of %.0f deg/s at the peak, "
+	      "paused in %ld frames", st[0].max_yaw_rate, st[0].paused);
+	CHECK(st[1].turned_left > 200 && st[1].turned_right > 200 &&
+	      st[1].max_x - st[1].min_x > 1.0 &&
+	      st[1].max_speed < 4, "figure8: turns both ways (%d, %d "
+	      "frames) over %.1f x %.1f m", st[1].turned_left,
+	      st[1].turned_right, st[1].max_x - st[1].min_x,
+	      st[1].max_z - st[1].min_z);
+	CHECK(st[2].max_hand_rel > 0.1 && st[2].max_yaw_rate > 60 &&
+	      fmax(st[2].max_x - st[2].min_x, st[2].max_z - st[2].min_z) >
+	      0.3, "dance: hands up over the head (%.2f m), turning, "
+	      "stepping side to side", st[2].max_hand_rel);
+	CHECK(st[3].max_hand_rel > 0.25 && st[3].min_hand_y < 0.5 &&
+	      st[3].max_reach > 0.5 && st[3].max_lean > 45,
+	      "reach: up (%.2f m over the head), forward (%.2f m ahead), "
+	      "down (%.2f m off the floor), bending at the waist (%.0f deg)",
+	      st[3].max_hand_rel, st[3].max_reach, st[3].min_hand_y,
+	      st[3].max_lean);
+}
+
+/* Body pixels camera c could show at the last frameset (every pixel's
+ * noise-free surface), at the rig's resolution. */
+static long body_pixels(const struct sim *s, int c)
+{
+	struct intrinsics k = sim_intrinsics(s);
+	long n = 0;
+
+	for (int y = 0; y < k.height; y++)
+		for (int x = 0; x < k.width; x++) {
+			float z;
+			int body;
+
+			sim_surface_z(s, c, (float)x, (float)y, &z, &body);
+			n += body != 0;
+		}
+	return n;
+}
+
+/*
+ * leave: out through the door and back, walking. While away the truth and
+ * every Kinect-like skeleton are NOT_TRACKED and no camera shows a body
+ * pixel; the walk out and in is continuous and goes through the door.
+ */
+static void test_leave(uint64_t seed)
+{
+	struct sim *s = make2("leave", seed, 1200, 0, "resolution", "160x120",
+			      NULL, NULL);
+	struct frameset fs;
+	struct skeleton t, k;
+	long away = 0, away_truth_ok = 0, away_kin_ok = 0, checked = 0;
+	long shown = 0, inside_ok = 0, inside = 0, bad_door = 0;
+	long crossings = 0, run[64][2];
+	double max_root = 0, max_joint = 0, gap_min = 1e9, gap_max = 0;
+	int nrun = 0, nabs = 0, was = 1;	/* was: present last frame */
+	float prev[3] = {0, 0, 0};
+
+	if (!CHECK(s, "leave rig created"))
+		return;
+	while (sim_next(s, &fs, &t) == 0) {
+		struct sim_cam_truth ct;
+		int here = sim_actor_present(s), tracked = 0;
+
+		for (int j = 0; j < L->njoints; j++)
+			tracked += t.joint[j].state == JOINT_TRACKED;
+		sim_camera_truth(s, 0, &ct);
+		for (int j = 0; j < L->njoints; j++)
+			max_joint = fmax(max_joint, ct.joint_speed_mps[j]);
+		max_root = fmax(max_root, ct.joint_speed_mps[0]);
+		/* the root through a wall: where along it? */
+		for (int i = 0; fs.frame && i < 3; i += 2) {
+			if ((fabsf(prev[i]) < 3.5f) !=
+			    (fabsf(t.joint[0].pos[i]) < 3.5f)) {
+				float along = t.joint[0].pos[2 - i];
+
+				crossings++;
+				bad_door += along < 0.8f || along > 1.7f;
+			}
+		}
+		memcpy(prev, t.joint[0].pos, sizeof(prev));
+		if (fabsf(t.joint[0].pos[0]) < 3.0f &&
+		    fabsf(t.joint[0].pos[2]) < 3.0f) {
+			inside++;
+			inside_ok += here && tracked == L->njoints;
+		}
+		if (here) {
+			was = 1;
+			continue;
+		}
+		if (was && nrun < 64)
+			run[nrun++][0] = fs.frame;
+		if (nrun)
+			run[nrun - 1][1] = fs.frame;
+		was = 0;
+		away++;
+		away_truth_ok += tracked == 0;
+		{
+			int kin = 1;
+
+			for (int c = 0; c < fs.ncameras; c++) {
+				sim_kinect_skeleton(s, c, &k);
+				for (int j = 0; j < L->njoints; j++)
+					kin &= k.joint[j].state ==
+					       JOINT_NOT_TRACKED;
+			}
+			away_kin_ok += kin;
+		}
+		if (away % 20 == 1) {
+			for (int c = 0; c < fs.ncameras; c++)
+				shown += body_pixels(s, c);
+			checked++;
+		}
+	}
+	sim_destroy(s);
+	/* a foot swinging back over the threshold for a moment belongs to
+	 * the same absence: merge runs under a second apart */
+	for (int i = 0; i < nrun; i++) {
+		long start = run[i][0], end = run[i][1];
+		double len;
+
+		while (i + 1 < nrun && run[i + 1][0] - end < 30)
+			end = run[++i][1];
+		len = (end - start + 1) / 30.0;
+		if (end >= 1199)
+			continue;	/* still away at the end */
+		nabs++;
+		gap_min = fmin(gap_min, len);
+		gap_max = fmax(gap_max, len);
+	}
+	printf("# leave: %d absences (%.1f..%.1f s), %ld frames away; root "
+	       "<= %.2f m/s, joints <= %.2f m/s; %ld wall crossings\n", nabs,
+	       gap_min, gap_max, away, max_root, max_joint, crossings);
+	CHECK(nabs >= 2 && gap_min > 2.5 && gap_max < 6, "leave: away and "
+	      "back %d times, for %.1f..%.1f s", nabs, gap_min, gap_max);
+	CHECK(away_truth_ok == away, "away: truth all NOT_TRACKED (%ld/%ld)",
+	      away_truth_ok, away);
+	CHECK(away_kin_ok == away, "away: every camera's Kinect-like skeleton "
+	      "all NOT_TRACKED (%ld/%ld)", away_kin_ok, away);
+	CHECK(checked > 5 && shown == 0, "away: no body pixel in any camera "
+	      "(%ld frames checked)", checked);
+	CHECK(inside_ok == inside && inside > 600, "back in the room: present "
+	      "and every truth joint TRACKED (%ld/%ld)", inside_ok, inside);
+	CHECK(crossings >= 4 && bad_door == 0, "out and in through the door "
+	      "(%ld wall crossings, %ld elsewhere)", crossings, bad_door);
+	CHECK(max_root < 1.5 && max_joint < 4, "walking out and in, no jump: "
+	      "root <= %.2f m/s, every joint <= %.2f m/s (the walk's feet "
+	      "swing at 3.4)", max_root, max_joint);
+}
+
 int main(void)
 {
 	uint64_t seed = test_seed();
@@ -574,5 +932,7 @@ int main(void)
 	test_failures(seed);
 	test_depth(seed);
 	test_body_presets();
+	test_new_scenarios(seed);
+	test_leave(seed);
 	return test_done();
 }
