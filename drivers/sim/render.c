@@ -368,11 +368,14 @@ static const float mat_albedo[][3] = {
 	[MAT_TROUSERS] = {58, 56, 68},
 	[MAT_SHOES] = {28, 26, 26},
 	[MAT_HEAD] = {214, 166, 136},
+	[MAT_SHIRT_B] = {150, 46, 52},
+	[MAT_TROUSERS_B] = {124, 108, 82},
+	[MAT_HAIR] = {48, 32, 22},
 };
 
 /* A primitive moved into camera c's frame (the ray origin is 0 there). */
-static void prim_to_cam(const struct pose *p, const struct sim_prim *w,
-			struct sim_prim *o)
+void sim_prim_to_cam(const struct pose *p, const struct sim_prim *w,
+		     struct sim_prim *o)
 {
 	*o = *w;
 	pose_apply_inverse(p, w->a, o->a);
@@ -500,10 +503,9 @@ static int body_overlap(const struct sim *s, const float oc[][3], int c,
 void sim_render_camera(struct sim *s, int c, uint32_t seed)
 {
 	struct sim_cam *cam = &s->cam[c];
-	const struct sim_actor *a = &s->actor;
-	int W = s->k.width, H = s->k.height;
-	struct sim_prim pc[SIM_MAX_PRIMS];
-	int rect[SIM_MAX_PRIMS][4], ok[SIM_MAX_PRIMS], u[4] = {W, H, 0, 0};
+	int W = s->k.width, H = s->k.height, np = s->nscene;
+	struct sim_prim pc[SIM_MAX_SCENE];
+	int rect[SIM_MAX_SCENE][4], ok[SIM_MAX_SCENE], u[4] = {W, H, 0, 0};
 	float ocam[MOCAP_MAX_CAMERAS][3];
 	const float zero[3] = {0, 0, 0};
 	int v = (int)(sim_rng_next(&cam->rng_img) % SIM_BG_VARIANTS);
@@ -521,8 +523,8 @@ void sim_render_camera(struct sim *s, int c, uint32_t seed)
 
 		pose_apply_inverse(&cam->pose, t, ocam[o]);
 	}
-	for (int k = 0; k < a->nprims; k++) {
-		prim_to_cam(&cam->pose, &a->prim[k], &pc[k]);
+	for (int k = 0; k < np; k++) {
+		sim_prim_to_cam(&cam->pose, &s->scene[k], &pc[k]);
 		ok[k] = prim_rect(&s->k, &pc[k], rect[k]);
 		if (!ok[k])
 			continue;
@@ -536,7 +538,7 @@ void sim_render_camera(struct sim *s, int c, uint32_t seed)
 	for (int y = u[1]; y < u[3]; y++)
 		for (int x = u[0]; x < u[2]; x++)
 			s->zbuf[(size_t)y * W + x] = 1e30f;
-	for (int k = 0; k < a->nprims; k++) {
+	for (int k = 0; k < np; k++) {
 		if (!ok[k])
 			continue;
 		for (int y = rect[k][1]; y < rect[k][3]; y++) {
@@ -592,9 +594,8 @@ void sim_render_camera(struct sim *s, int c, uint32_t seed)
 void sim_render_naive(struct sim *s, int c, uint32_t seed)
 {
 	struct sim_cam *cam = &s->cam[c];
-	const struct sim_actor *a = &s->actor;
-	int W = s->k.width, H = s->k.height;
-	struct sim_prim pc[SIM_MAX_PRIMS];
+	int W = s->k.width, H = s->k.height, np = s->nscene;
+	struct sim_prim pc[SIM_MAX_SCENE];
 	float ocam[MOCAP_MAX_CAMERAS][3];
 	const float zero[3] = {0, 0, 0};
 
@@ -605,8 +606,8 @@ void sim_render_naive(struct sim *s, int c, uint32_t seed)
 
 		pose_apply_inverse(&cam->pose, t, ocam[o]);
 	}
-	for (int k = 0; k < a->nprims; k++)
-		prim_to_cam(&cam->pose, &a->prim[k], &pc[k]);
+	for (int k = 0; k < np; k++)
+		sim_prim_to_cam(&cam->pose, &s->scene[k], &pc[k]);
 	for (int y = 0; y < H; y++) {
 		for (int x = 0; x < W; x++) {
 			size_t i = (size_t)y * W + x;
@@ -615,7 +616,7 @@ void sim_render_naive(struct sim *s, int c, uint32_t seed)
 			int bk = -1, ov = 0;
 			uint32_t h = hash32((uint32_t)i ^ seed);
 
-			for (int k = 0; k < a->nprims; k++) {
+			for (int k = 0; k < np; k++) {
 				float n[3], t = sim_prim_hit(&pc[k], zero, d, n);
 
 				if (t > 0 && t * d[2] < best) {

@@ -25,8 +25,12 @@
 #define BACK_ENTER_DEG 110.0
 #define BACK_LEAVE_DEG 95.0
 
-static int occluded(const struct sim_actor *a, const float cam[3],
-		    const float p[3], uint32_t own)
+/*
+ * Is the segment from the camera to p hidden by a body: any primitive of
+ * the scene (the actor's but those `own` the joint, and the bystander's)?
+ */
+static int occluded(const struct sim *s, const float cam[3], const float p[3],
+		    uint32_t own)
 {
 	float d[3], n[3], len;
 
@@ -37,12 +41,12 @@ static int occluded(const struct sim_actor *a, const float cam[3],
 		return 0;
 	for (int i = 0; i < 3; i++)
 		d[i] /= len;
-	for (int k = 0; k < a->nprims; k++) {
+	for (int k = 0; k < s->nscene; k++) {
 		float t;
 
-		if (own & (1u << k))
+		if (k < 32 && (own & (1u << k)))
 			continue;
-		t = sim_prim_hit(&a->prim[k], cam, d, n);
+		t = sim_prim_hit(&s->scene[k], cam, d, n);
 		if (t > 0 && t < len - 0.02f)
 			return 1;
 	}
@@ -126,7 +130,7 @@ void sim_sensor_skeleton(struct sim *s, int c, double dt)
 			state[j] = JOINT_NOT_TRACKED;
 		} else {
 			inview++;
-			state[j] = occluded(a, C, p, a->own_prims[src]) ?
+			state[j] = occluded(s, C, p, a->own_prims[src]) ?
 				JOINT_INFERRED : JOINT_TRACKED;
 		}
 		for (int i = 0; i < 3; i++) {

@@ -85,6 +85,8 @@ static void mount(const struct sim *s, int c, double t, struct pose *p)
 		pitch(p, s->o.camera_tilt_deg[c]);
 }
 
+static void scene_build(struct sim *s);
+
 static int access_ok(const char *path)
 {
 	return access(path, R_OK) == 0;
@@ -163,6 +165,7 @@ struct sim *sim_create(const struct sim_options *o, char *err, size_t errlen)
 		goto fail;
 	}
 	memcpy(s->prev_joint, s->actor.joint, sizeof(s->prev_joint));
+	scene_build(s);
 	s->sigma_d = 0.0016 * SIM_DISP_K * o->depth_noise;
 	for (int d = 1; d < SIM_DISP_MAX; d++) {
 		double z = SIM_DISP_K / d;
@@ -274,6 +277,7 @@ int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth)
 	}
 	memcpy(s->prev_joint, s->actor.joint, sizeof(s->prev_joint));
 	s->actor_in = sim_body_in_room(&s->actor);
+	scene_build(s);
 	if (s->o.handheld_camera >= 0)
 		mount(s, s->o.handheld_camera, t,
 		      &s->cam[s->o.handheld_camera].pose);
@@ -370,6 +374,22 @@ int sim_body_in_room(const struct sim_actor *a)
 	return 0;
 }
 
+/* The scene of the last pose: the actor, then the bystander if in the room. */
+static void scene_build(struct sim *s)
+{
+	int n = 0;
+
+	for (int k = 0; k < s->actor.nprims; k++) {
+		s->scene[n] = s->actor.prim[k];
+		s->scene_label[n++] = LABEL_ACTOR;
+	}
+	for (int k = 0; s->by_in && k < s->by.nprims; k++) {
+		s->scene[n] = s->by.prim[k];
+		s->scene_label[n++] = LABEL_BYSTANDER;
+	}
+	s->nscene = n;
+}
+
 int sim_actor_present(const struct sim *s)
 {
 	return s->actor_in;
@@ -429,6 +449,7 @@ int sim_surface_z(const struct sim *s, int camera, float u, float v,
 	const struct sim_cam *cam;
 	float d[3], n[3], nw[3], pw[3], z, ci, best = 1e30f;
 	const float zero[3] = {0, 0, 0};
+	int label = LABEL_ROOM;
 
 	if (!s || camera < 0 || camera >= s->ncams)
 		return -EINVAL;
@@ -438,33 +459,22 @@ int sim_surface_z(const struct sim *s, int camera, float u, float v,
 	d[2] = 1;
 	z = sqrtf(v3dot(d, d));
 	d[0] /= z, d[1] /= z, d[2] /= z;
-	for (int k = 0; k < s->actor.nprims; k++) {
-		struct sim_prim q = s->actor.prim[k];
+	for (int k = 0; k < s->nscene; k++) {
+		struct sim_prim q;
 		float t;
 
-		pose_apply_inverse(&cam->pose, s->actor.prim[k].a, q.a);
-		if (q.kind == PRIM_CAPSULE) {
-			pose_apply_inverse(&cam->pose, s->actor.prim[k].b, q.b);
-		} else {
-			for (int i = 0; i < 3; i++) {
-				const float *w = s->actor.prim[k].rot + 3 * i;
-				const double *r = cam->pose.r;
-
-				for (int j = 0; j < 3; j++)
-					q.rot[3 * i + j] = (float)(
-						r[j] * w[0] + r[3 + j] * w[1] +
-						r[6 + j] * w[2]);
-			}
-		}
+		sim_prim_to_cam(&cam->pose, &s->scene[k], &q);
 		t = sim_prim_hit(&q, zero, d, n);
-		if (t > 0 && t * d[2] < best)
+		if (t > 0 && t * d[2] < best) {
 			best = t * d[2];
+			label = s->scene_label[k];
+		}
 	}
 	sim_room_hit(&cam->pose, d, &z, &ci, nw, pw);
 	if (best < 1e29f && (z <= 0 || best < z)) {
 		*z_m = best;
 		if (body)
-			*body = 1;
+			*body = label;
 	} else {
 		*z_m = z > 0 ? z : 0;
 		if (body)

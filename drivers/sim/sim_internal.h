@@ -29,12 +29,18 @@ double sim_rng_gauss(struct sim_rng *r);		/* N(0, 1) */
 
 /* ---- actor.c */
 #define SIM_MAX_PRIMS 32
+#define SIM_MAX_SCENE (2 * SIM_MAX_PRIMS)	/* the actor and the bystander */
 
 enum sim_prim_kind { PRIM_CAPSULE, PRIM_ELLIPSOID };
 
 enum sim_material {
 	MAT_SHIRT, MAT_SKIN, MAT_TROUSERS, MAT_SHOES, MAT_HEAD,
+	MAT_SHIRT_B, MAT_TROUSERS_B,	/* the bystander's clothes */
+	MAT_HAIR,
 };
+
+/* What a pixel shows (sim_label_image). */
+enum sim_label { LABEL_ROOM, LABEL_ACTOR, LABEL_BYSTANDER };
 
 /* One piece of the body surface, in the world frame. */
 struct sim_prim {
@@ -199,6 +205,14 @@ struct sim {
 	int64_t start_utime;
 	double az_deg[MOCAP_MAX_CAMERAS];
 	struct sim_actor actor;
+	struct sim_actor by;		/* the bystander, bystander = yes */
+	int by_in, by_seen;		/* in the room; and in some view */
+	/* every body's surface at the last frameset, world frame: the
+	 * actor's primitives first (their indices are the actor's own), then
+	 * the bystander's while it is in the room */
+	int nscene;
+	struct sim_prim scene[SIM_MAX_SCENE];
+	uint8_t scene_label[SIM_MAX_SCENE];	/* enum sim_label */
 	float prev_joint[SKELETON_MAX_JOINTS][3];
 	float speed[SKELETON_MAX_JOINTS];	/* m/s */
 	struct sim_cam cam[MOCAP_MAX_CAMERAS];
@@ -214,6 +228,8 @@ struct sim {
 	int naive;
 };
 
+void sim_prim_to_cam(const struct pose *p, const struct sim_prim *w,
+		     struct sim_prim *o);
 void sim_render_background(struct sim *s, int c, int variants);
 void sim_render_camera(struct sim *s, int c, uint32_t seed);
 void sim_render_naive(struct sim *s, int c, uint32_t seed);
