@@ -65,9 +65,11 @@ int sim_actor_init(struct sim_actor *a, const struct sim_options *o,
 		return -EINVAL;
 	a->lay = l;
 	a->role = role;
-	a->scenario = sim_scenario_parse(o->scenario);
+	/* the bystander only ever crosses the room */
+	a->scenario = role ? SC_LINE : sim_scenario_parse(o->scenario);
 	if (a->scenario < 0)
 		return -EINVAL;
+	a->shirt_mat = role ? MAT_SHIRT_B : MAT_SHIRT;
 	a->scale = s = (float)(o->actor_height_m / 1.75);
 	/* girth widens the limbs and the torso; the skull grows less */
 	a->girth = g = (float)o->girth;
@@ -106,6 +108,10 @@ int sim_actor_init(struct sim_actor *a, const struct sim_options *o,
 			r = 0.04f, m = MAT_SHOES;
 		}
 		a->bone_r[b] = r * s * g;
+		if (role && m == MAT_SHIRT)
+			m = MAT_SHIRT_B;
+		if (role && m == MAT_TROUSERS)
+			m = MAT_TROUSERS_B;
 		a->bone_mat[b] = m;
 	}
 	a->ankle_h = 0.075f * s;
@@ -158,7 +164,7 @@ int sim_actor_init(struct sim_actor *a, const struct sim_options *o,
 	a->tip_joint[2] = skeleton_joint_index(l, "foot_left");
 	a->tip_joint[3] = skeleton_joint_index(l, "foot_right");
 
-	sim_rng_seed(&a->rng, o->seed, 0x5ce7a210);
+	sim_rng_seed(&a->rng, o->seed, 0x5ce7a210 + 0x1000 * (uint64_t)role);
 	if (!isnan(o->facing_deg))
 		a->facing_rad = o->facing_deg * PI / 180;
 	else if (a->scenario == SC_BOX)
@@ -449,7 +455,7 @@ void sim_actor_pose(struct sim_actor *a, double t)
 				struct sim_prim *q = &a->prim[k++];
 
 				q->kind = PRIM_CAPSULE;
-				q->material = MAT_SHIRT;
+				q->material = a->shirt_mat;
 				memcpy(q->a, torso[sd][0], 12);
 				memcpy(q->b, torso[sd][1], 12);
 				q->r = 0.105f * s * g;

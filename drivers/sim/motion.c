@@ -471,7 +471,20 @@ static void reach(struct sim_actor *a, double t, struct sim_pose_params *p)
 		if (a->ev_yaw1 - a->facing_rad < -1.6)
 			a->ev_yaw1 = a->facing_rad - 3.2 -
 				     (a->ev_yaw1 - a->facing_rad);
-		a->ev_kind = (int)(3 * uni(a));		/* up, forward, down */
+		/* up, forward and down in a random order, each every three
+		 * reaches */
+		if (a->ev_count % 3 == 0) {
+			for (int i = 0; i < 3; i++)
+				a->ev_perm[i] = i;
+			for (int i = 2; i > 0; i--) {
+				int j = (int)((i + 1) * uni(a)), x;
+
+				x = a->ev_perm[i];
+				a->ev_perm[i] = a->ev_perm[j];
+				a->ev_perm[j] = x;
+			}
+		}
+		a->ev_kind = a->ev_perm[a->ev_count++ % 3];
 		a->ev_side = a->ev_kind == 2 ? 2 : (int)(3 * uni(a));
 		a->ev_next = a->ev_t0 + 2.9 + 0.3 + 0.6 * uni(a);
 	}
@@ -524,6 +537,119 @@ static void line(struct sim_actor *a, double t, struct sim_pose_params *p)
 	p->yaw = atan2(a->ln_w[0], a->ln_w[1]);
 	/* a brisker walk than the actor's: 1.25 m/s, 0.95 strides/s */
 	gait(p, a->phase0 + 2 * PI * 0.95 * t, g, 1.1);
+}
+
+/*
+ * Distance of the crossing line (point m, unit direction w, speed v, at m
+ * at time tm) from the actor's predicted root a_j at times t_j, at its
+ * closest.
+ */
+static double line_closest(const double m[2], const double w[2], double v,
+			   double tm, const double (*aj)[2], const double *tj,
+			   int n)
+{
+	double best = 1e9;
+
+	for (int j = 0; j < n; j++) {
+		double s = v * (tj[j] - tm);
+
+		best = fmin(best, hypot(m[0] + s * w[0] - aj[j][0],
+					m[1] + s * w[1] - aj[j][1]));
+	}
+	return best;
+}
+
+#define BY_MARGIN 1.0	/* the crossing starts and ends this far outside */
+#define BY_SAMPLES 41	/* predicted actor positions, 0.1 s apart */
+
+/*
+ * Plan the bystander's next crossing once the last is over: it passes the
+ * actor's predicted position, at its closest 0.6-0.9 m away, on the side
+ * of one camera and square to the line of sight, so it walks between the
+ * actor and that camera; the line keeps 0.7 m from every camera and runs
+ * wall to wall, starting and ending out of the room (the room hides it).
+ * The actor is predicted on a copy, posed forward in time: the actor
+ * itself is not touched.
+ */
+void sim_bystander_plan(struct sim_actor *by, const struct sim_actor *actor,
+			const double (*cam)[2], int ncams, double t)
+{
+	struct sim_actor cp;
+	double aj[BY_SAMPLES][2], tj[BY_SAMPLES], tmid, earliest, dist, sign;
+	double B = SIM_ROOM_HALF + BY_MARGIN, v = by->ln_v;
+	int first = by->ln_k < 0, cam0;
+
+	if (!first && t < by->ln_tout)
+		return;
+	tmid = first ? 6.0 + 2.0 * uni(by) :
+	       by->ln_tmid + 12.0 + 2.0 * (uni(by) - 0.5);
+	earliest = first ? 0.5 : by->ln_tout + 0.5;
+	if (earliest < t)
+		earliest = t;
+	dist = 0.6 + 0.3 * uni(by);
+	sign = uni(by) < 0.5 ? -1 : 1;
+	cam0 = (int)(uni(by) * ncams) % ncams;
+	for (int iter = 0; iter < 6; iter++) {
+		double m[2] = {0, 0}, w[2] = {1, 0}, lo = -1e9, hi = 1e9;
+		int found = 0;
+
+		cp = *actor;
+		for (int j = 0; j < BY_SAMPLES; j++) {
+			tj[j] = tmid + 0.1 * (j - BY_SAMPLES / 2);
+			sim_actor_pose(&cp, tj[j] > t ? tj[j] : t);
+			aj[j][0] = cp.joint[cp.lay->root][0];
+			aj[j][1] = cp.joint[cp.lay->root][2];
+		}
+		for (int ci = 0; ci < ncams && !found; ci++) {
+			const double *am = aj[BY_SAMPLES / 2];
+			int c = (cam0 + ci) % ncams;
+			double u[2] = {cam[c][0] - am[0], cam[c][1] - am[1]};
+			double un = hypot(u[0], u[1]);
+
+			if (un < 1e-6)
+				continue;
+			u[0] /= un;
+			u[1] /= un;
+			w[0] = -sign * u[1];
+			w[1] = sign * u[0];
+			m[0] = am[0] + dist * u[0];
+			m[1] = am[1] + dist * u[1];
+			for (int r = 0; r < 3; r++) {
+				double d = line_closest(m, w, v, tmid,
+							(const double (*)[2])aj,
+							tj, BY_SAMPLES);
+
+				m[0] += (dist - d) * u[0];
+				m[1] += (dist - d) * u[1];
+			}
+			found = 1;
+			for (int o = 0; o < ncams; o++)
+				if (fabs((cam[o][0] - m[0]) * w[1] -
+					 (cam[o][1] - m[1]) * w[0]) < 0.7)
+					found = 0;
+			by->ln_cam = c;
+		}
+		/* wall to wall, BY_MARGIN beyond each */
+		for (int i = 0; i < 2; i++) {
+			double s1, s2;
+
+			if (fabs(w[i]) < 1e-9)
+				continue;
+			s1 = (-B - m[i]) / w[i];
+			s2 = (B - m[i]) / w[i];
+			lo = fmax(lo, fmin(s1, s2));
+			hi = fmin(hi, fmax(s1, s2));
+		}
+		memcpy(by->ln_m, m, sizeof(m));
+		memcpy(by->ln_w, w, sizeof(w));
+		by->ln_tmid = tmid;
+		by->ln_tin = tmid + lo / v;
+		by->ln_tout = tmid + hi / v;
+		if (by->ln_tin >= earliest - 1e-9)
+			break;
+		tmid += earliest - by->ln_tin;
+	}
+	by->ln_k++;
 }
 
 void sim_motion_init(struct sim_actor *a, const struct sim_options *o,

@@ -288,6 +288,7 @@ int sim_options_set(struct sim_options *o, const char *key,
 	BOOL("render_colour", render_colour)
 	BOOL("render_color", render_colour)
 	BOOL("sensor_skeleton", sensor_skeleton)
+	BOOL("bystander", bystander)
 	INT("start_utime", start_utime, 0, INT64_MAX / 2)
 #undef INT
 #undef DBL

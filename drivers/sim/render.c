@@ -430,6 +430,16 @@ static int prim_rect(const struct intrinsics *k, const struct sim_prim *p,
 	return r[0] < r[2] && r[1] < r[3];
 }
 
+/* Does primitive w (world frame) reach into camera c's image? */
+int sim_prim_in_view(const struct sim *s, int c, const struct sim_prim *w)
+{
+	struct sim_prim q;
+	int r[4];
+
+	sim_prim_to_cam(&s->cam[c].pose, w, &q);
+	return prim_rect(&s->k, &q, r);
+}
+
 /* Shade a body hit: Lambert under a head light, the face on the head. */
 static void body_colour(const struct sim *s, const struct sim_prim *p,
 			const float d[3], float t, const float n[3],
@@ -585,6 +595,86 @@ void sim_render_camera(struct sim *s, int c, uint32_t seed)
 				s, s->zbuf[i], (float)s->cosi[i] / 255.0f,
 				s->flags[i], hash32((uint32_t)i ^ seed), x, y);
 		}
+}
+
+/*
+ * Which body each pixel of camera c shows at the last frameset: the same
+ * primitives, rays, order and depth tests as sim_render_camera(), one
+ * pixel at a time over the bodies' screen rectangles (so it re-casts the
+ * rays: about as costly as rendering the bodies' depth). The rays and
+ * the room are computed the way sim_create() did when the rig renders no
+ * images.
+ */
+int sim_label_image(const struct sim *s, int c, uint8_t *out, size_t len)
+{
+	const struct sim_cam *cam;
+	int W, H, np, rect[SIM_MAX_SCENE][4], ok[SIM_MAX_SCENE];
+	int u[4];
+	struct sim_prim pc[SIM_MAX_SCENE];
+	const float zero[3] = {0, 0, 0};
+
+	if (!s || c < 0 || c >= s->ncams || !out)
+		return -EINVAL;
+	W = s->k.width, H = s->k.height, np = s->nscene;
+	if (len < (size_t)W * H)
+		return -EINVAL;
+	cam = &s->cam[c];
+	memset(out, LABEL_ROOM, (size_t)W * H);
+	u[0] = W, u[1] = H, u[2] = 0, u[3] = 0;
+	for (int k = 0; k < np; k++) {
+		sim_prim_to_cam(&cam->pose, &s->scene[k], &pc[k]);
+		ok[k] = prim_rect(&s->k, &pc[k], rect[k]);
+		if (!ok[k])
+			continue;
+		u[0] = rect[k][0] < u[0] ? rect[k][0] : u[0];
+		u[1] = rect[k][1] < u[1] ? rect[k][1] : u[1];
+		u[2] = rect[k][2] > u[2] ? rect[k][2] : u[2];
+		u[3] = rect[k][3] > u[3] ? rect[k][3] : u[3];
+	}
+	for (int y = u[1]; y < u[3]; y++) {
+		for (int x = u[0]; x < u[2]; x++) {
+			size_t i = (size_t)y * W + x;
+			float dd[3], bz, best = 1e30f;
+			const float *d = dd;
+			int lab = LABEL_ROOM;
+
+			if (s->ray) {
+				d = &s->ray[3 * i];
+			} else {
+				float n;
+
+				dd[0] = (s->k.cx - (float)x) / s->k.fx;
+				dd[1] = (s->k.cy - (float)y) / s->k.fy;
+				dd[2] = 1;
+				n = sqrtf(v3dot(dd, dd));
+				dd[0] /= n, dd[1] /= n, dd[2] /= n;
+			}
+			if (cam->bg_z) {
+				bz = cam->bg_z[i];
+			} else {
+				float ci, nw[3], pw[3];
+
+				sim_room_hit(&cam->pose, d, &bz, &ci, nw, pw);
+			}
+			for (int k = 0; k < np; k++) {
+				float n[3], t, z;
+
+				if (!ok[k] || x < rect[k][0] || x >= rect[k][2] ||
+				    y < rect[k][1] || y >= rect[k][3])
+					continue;
+				t = sim_prim_hit(&pc[k], zero, d, n);
+				if (t <= 0)
+					continue;
+				z = t * d[2];
+				if (z >= best || (bz > 0 && z >= bz))
+					continue;
+				best = z;
+				lab = s->scene_label[k];
+			}
+			out[i] = (uint8_t)lab;
+		}
+	}
+	return 0;
 }
 
 /*

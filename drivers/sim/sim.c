@@ -86,6 +86,8 @@ static void mount(const struct sim *s, int c, double t, struct pose *p)
 }
 
 static void scene_build(struct sim *s);
+static void bystander_pose(struct sim *s, double ts);
+static int bystander_seen(const struct sim *s);
 
 static int access_ok(const char *path)
 {
@@ -165,6 +167,21 @@ struct sim *sim_create(const struct sim_options *o, char *err, size_t errlen)
 		goto fail;
 	}
 	memcpy(s->prev_joint, s->actor.joint, sizeof(s->prev_joint));
+	if (o->bystander) {
+		/* its own shape: 1.68 m, slim, in other clothes */
+		struct sim_options bo = *o;
+
+		bo.actor_height_m = 1.68;
+		bo.girth = 0.8;
+		bo.leg_ratio = 1.03;
+		bo.arm_ratio = 1.02;
+		if (sim_actor_init(&s->by, &bo, s->az_deg, s->ncams, 1) < 0) {
+			snprintf(err, errlen, "sim: cannot build the "
+				 "bystander");
+			goto fail;
+		}
+		bystander_pose(s, 0);
+	}
 	scene_build(s);
 	s->sigma_d = 0.0016 * SIM_DISP_K * o->depth_noise;
 	for (int d = 1; d < SIM_DISP_MAX; d++) {
@@ -277,10 +294,13 @@ int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth)
 	}
 	memcpy(s->prev_joint, s->actor.joint, sizeof(s->prev_joint));
 	s->actor_in = sim_body_in_room(&s->actor);
+	if (s->o.bystander)
+		bystander_pose(s, t * s->o.speed);
 	scene_build(s);
 	if (s->o.handheld_camera >= 0)
 		mount(s, s->o.handheld_camera, t,
 		      &s->cam[s->o.handheld_camera].pose);
+	s->by_seen = s->o.bystander && bystander_seen(s);
 
 	memset(fs, 0, sizeof(*fs));
 	fs->frame = s->frame;
@@ -350,28 +370,63 @@ int sim_extrinsics(const struct sim *s, int camera, struct pose *out)
  * Does any of the body's surface reach into the room? Each primitive's
  * bounding box against the walls: beyond them the room hides it.
  */
+static int prim_in_room(const struct sim_prim *p)
+{
+	float e = p->kind == PRIM_CAPSULE ? p->r :
+		  fmaxf(p->axes[0], fmaxf(p->axes[1], p->axes[2]));
+
+	for (int i = 0; i < 3; i += 2) {
+		float lo = p->a[i], hi = p->a[i];
+
+		if (p->kind == PRIM_CAPSULE) {
+			lo = fminf(lo, p->b[i]);
+			hi = fmaxf(hi, p->b[i]);
+		}
+		if (lo - e >= SIM_ROOM_HALF || hi + e <= -SIM_ROOM_HALF)
+			return 0;
+	}
+	return 1;
+}
+
 int sim_body_in_room(const struct sim_actor *a)
 {
-	for (int k = 0; k < a->nprims; k++) {
-		const struct sim_prim *p = &a->prim[k];
-		float e = p->kind == PRIM_CAPSULE ? p->r :
-			  fmaxf(p->axes[0], fmaxf(p->axes[1], p->axes[2]));
-		int in = 1;
-
-		for (int i = 0; i < 3; i += 2) {
-			float lo = p->a[i], hi = p->a[i];
-
-			if (p->kind == PRIM_CAPSULE) {
-				lo = fminf(lo, p->b[i]);
-				hi = fmaxf(hi, p->b[i]);
-			}
-			if (lo - e >= SIM_ROOM_HALF || hi + e <= -SIM_ROOM_HALF)
-				in = 0;
-		}
-		if (in)
+	for (int k = 0; k < a->nprims; k++)
+		if (prim_in_room(&a->prim[k]))
 			return 1;
+	return 0;
+}
+
+/* Is some of the bystander in the room and in some camera's view? */
+static int bystander_seen(const struct sim *s)
+{
+	for (int k = 0; s->by_in && k < s->by.nprims; k++) {
+		if (!prim_in_room(&s->by.prim[k]))
+			continue;
+		for (int c = 0; c < s->ncams; c++)
+			if (sim_prim_in_view(s, c, &s->by.prim[k]))
+				return 1;
 	}
 	return 0;
+}
+
+/* Pose the bystander at scenario time ts, planning its next crossing. */
+static void bystander_pose(struct sim *s, double ts)
+{
+	double xz[MOCAP_MAX_CAMERAS][2];
+
+	for (int c = 0; c < s->ncams; c++) {
+		xz[c][0] = s->cam[c].pose0.t[0];
+		xz[c][1] = s->cam[c].pose0.t[2];
+	}
+	sim_bystander_plan(&s->by, &s->actor, (const double (*)[2])xz,
+			   s->ncams, ts);
+	sim_actor_pose(&s->by, ts);
+	s->by_in = sim_body_in_room(&s->by);
+}
+
+int sim_bystander_present(const struct sim *s)
+{
+	return s->by_seen;
 }
 
 /* The scene of the last pose: the actor, then the bystander if in the room. */

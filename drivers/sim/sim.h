@@ -65,6 +65,8 @@ struct sim_options {
 							   NAN = 0 */
 	double girth;			/* body radii, torso width and depth
 					   factor (head 0.3x as much), 1 */
+	int bystander;			/* 1: a second person crosses the room
+					   every ~12 s (never in the truth) */
 };
 
 /* Fill *o with the defaults (4 cameras, walk, 640x480, seed 1). */
@@ -124,6 +126,12 @@ int sim_kinect_skeleton(const struct sim *s, int camera, struct skeleton *out);
  */
 int sim_actor_present(const struct sim *s);
 
+/*
+ * 1 while some of the bystander (bystander = yes) is inside the room and in
+ * some camera's view at the last frameset; 0 otherwise or without one.
+ */
+int sim_bystander_present(const struct sim *s);
+
 /* True extrinsics (world from camera) at the last frameset. 0 or -EINVAL. */
 int sim_extrinsics(const struct sim *s, int camera, struct pose *out);
 
@@ -156,12 +164,23 @@ int sim_camera_truth(const struct sim *s, int camera,
 
 /*
  * Noise-free surface depth (z, metres, camera frame) that camera c sees at
- * pixel (u, v) at the last frameset: the body if `body` is not NULL and set
- * to 1, else the room; 0 with *z_m = 0 when nothing is in range. 0 or
- * -EINVAL.
+ * pixel (u, v) at the last frameset: a body, and then *body (if not NULL)
+ * is 1 for the actor, 2 for the bystander; else the room (*body = 0); *z_m
+ * = 0 when nothing is in range. 0 or -EINVAL.
  */
 int sim_surface_z(const struct sim *s, int camera, float u, float v,
 		  float *z_m, int *body);
+
+/*
+ * Ground truth segmentation of camera c's last frameset, for tests and
+ * training: out[v * width + u] = 0 room (or nothing), 1 actor, 2
+ * bystander, from the same ray casts as the depth (a pixel whose reading
+ * dropped out still says what it would have shown). Needs len >= width x
+ * height; re-casts the rays over the bodies' screen rectangles, about the
+ * cost of rendering the bodies' depth; never allocates. 0 or -EINVAL.
+ */
+int sim_label_image(const struct sim *s, int camera, uint8_t *out,
+		    size_t len);
 
 /*
  * The depth noise model: standard deviation (m) and quantisation step (m)

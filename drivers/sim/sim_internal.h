@@ -76,6 +76,7 @@ struct sim_cubic {
 struct sim_actor {
 	const struct skeleton_layout *lay;
 	int role;				/* 0 the actor, 1 the bystander */
+	int shirt_mat;				/* enum sim_material */
 	int scenario;				/* enum sim_scenario */
 	float scale;				/* height / 1.75 m */
 	float girth, head_girth;		/* radius factors, 1 = nominal */
@@ -97,7 +98,7 @@ struct sim_actor {
 	/* the newer scenarios (motion.c): their own stream of events */
 	struct sim_rng rng_ev;
 	double ev_t0, ev_next, ev_dur, ev_yaw0, ev_yaw1, ev_amp;
-	int ev_kind, ev_side;
+	int ev_kind, ev_side, ev_count, ev_perm[3];
 	double beat;				/* dance: s per beat */
 	double rig_radius;
 	struct sim_arc f8;			/* figure8: the path's length */
@@ -145,7 +146,8 @@ void sim_motion(struct sim_actor *a, double t, struct sim_pose_params *p);
  * scenario time; reads a copy of the actor to predict where it will be.
  */
 void sim_bystander_plan(struct sim_actor *by, const struct sim_actor *actor,
-			const struct pose *cams, int ncams, double t);
+			const double (*cam_xz)[2], int ncams, double t);
+int sim_prim_in_view(const struct sim *s, int c, const struct sim_prim *w);
 
 /*
  * First hit of a ray (origin o, unit direction d) with prim p, as ray

@@ -12,6 +12,8 @@
 #include <string.h>
 
 #include "drivers/sim/sim.h"
+/* the bystander's place, for the closest-approach check only */
+#include "drivers/sim/sim_internal.h"
 #include "tests/harness.h"
 
 static struct sim *make2(const char *scenario, uint64_t seed, int frames,
@@ -46,6 +48,35 @@ static struct sim *make2(const char *scenario, uint64_t seed, int frames,
 		printf("# bad %s: %s\n", extra_key, why);
 	if (key2 && sim_options_set(&o, key2, val2, why, sizeof(why)) < 0)
 		printf("# bad %s: %s\n", key2, why);
+	s = sim_create(&o, err, sizeof(err));
+	if (!s)
+		printf("# sim_create: %s\n", err);
+	return s;
+}
+
+/* A rig with three more key = value options (depth images only). */
+static struct sim *make_kv(const char *scenario, uint64_t seed, int frames,
+			   int images, const char *k1, const char *v1,
+			   const char *k2, const char *v2, const char *k3,
+			   const char *v3)
+{
+	struct sim_options o;
+	char err[256], why[128];
+	const char *kv[6] = {k1, v1, k2, v2, k3, v3};
+	struct sim *s;
+
+	sim_options_default(&o);
+	sim_options_set(&o, "scenario", scenario, why, sizeof(why));
+	o.seed = seed;
+	o.frames = frames;
+	o.start_utime = 1;
+	o.jitter_m = 0.01;
+	o.render_depth = images;
+	o.render_colour = 0;
+	for (int i = 0; i < 6; i += 2)
+		if (kv[i] && sim_options_set(&o, kv[i], kv[i + 1], why,
+					     sizeof(why)) < 0)
+			printf("# bad %s: %s\n", kv[i], why);
 	s = sim_create(&o, err, sizeof(err));
 	if (!s)
 		printf("# sim_create: %s\n", err);
@@ -921,6 +952,143 @@ static void test_leave(uint64_t seed)
 	      "swing at 3.4)", max_root, max_joint);
 }
 
+/*
+ * The bystander: in depth exactly where the labels say (the same rig
+ * without it renders the same bytes everywhere else), never in the truth,
+ * walking past the actor 0.6-0.9 m away, and hiding its joints from the
+ * camera it passes in front of (INFERRED there, TRACKED without it).
+ */
+static void test_bystander(uint64_t seed)
+{
+	enum { W = 160, H = 120, FRAMES = 1080 };
+	struct sim *a = make_kv("walk", seed, FRAMES, 1, "bystander", "yes",
+				"resolution", "160x120", "drop_rate", "0");
+	struct sim *b = make_kv("walk", seed, FRAMES, 1, "bystander", "no",
+				"resolution", "160x120", "drop_rate", "0");
+	static uint8_t lab[W * H];
+	struct frameset fa, fb;
+	struct skeleton ta, tb;
+	struct intrinsics k;
+	long truth_same = 0, frames = 0, lab2 = 0, lab2_frames = 0;
+	long lab2_present = 0, present = 0, depth_elsewhere_diff = 0;
+	long depth_on_by = 0, depth_on_by_diff = 0, occl_frames = 0;
+	long occl_present = 0, hidden = 0, hidden_inferred = 0, crossings = 0;
+	double closest = 1e9, close_min = 1e9, close_max = 0;
+	int was = 0;
+
+	if (!CHECK(a && b, "rigs with and without the bystander")) {
+		sim_destroy(a);
+		sim_destroy(b);
+		return;
+	}
+	k = sim_intrinsics(a);
+	while (sim_next(a, &fa, &ta) == 0 && sim_next(b, &fb, &tb) == 0) {
+		int here = sim_bystander_present(a), any2 = 0;
+
+		frames++;
+		truth_same += !memcmp(&ta, &tb, sizeof(ta));
+		present += here;
+		/* closest approach per planned crossing (it can leave every
+		 * view for a moment near a wall) */
+		if (a->by.ln_k != was && closest < 1e8) {
+			crossings++;
+			close_min = fmin(close_min, closest);
+			close_max = fmax(close_max, closest);
+			closest = 1e9;
+		}
+		was = a->by.ln_k;
+		if (here) {
+			const float *p = a->by.joint[0], *q = ta.joint[0].pos;
+
+			closest = fmin(closest, hypot(p[0] - q[0],
+						      p[2] - q[2]));
+		}
+		for (int c = 0; c < fa.ncameras; c++) {
+			struct sim_cam_truth ct;
+			struct pose e;
+			int more = 0;
+
+			for (int j = 0; j < L->njoints; j++)
+				more += (fa.cam[c].skel.joint[j].state ==
+					 JOINT_INFERRED) -
+					(fb.cam[c].skel.joint[j].state ==
+					 JOINT_INFERRED);
+			if (more >= 3) {
+				occl_frames++;
+				occl_present += here;
+			}
+			/* every frame while it is about, now and then else */
+			if (!here && fa.frame % 5)
+				continue;
+			sim_label_image(a, c, lab, sizeof(lab));
+			for (int i = 0; i < k.width * k.height; i++) {
+				if (lab[i] == 2) {
+					lab2++;
+					any2 = 1;
+					depth_on_by++;
+					depth_on_by_diff += fa.cam[c].depth[i] !=
+							    fb.cam[c].depth[i];
+				} else {
+					depth_elsewhere_diff +=
+						fa.cam[c].depth[i] !=
+						fb.cam[c].depth[i];
+				}
+			}
+			sim_camera_truth(a, c, &ct);
+			if (ct.back_facing)
+				continue;
+			sim_extrinsics(a, c, &e);
+			for (int j = 0; j < L->njoints; j++) {
+				float pc[3], u, v;
+				int x, y;
+
+				pose_apply_inverse(&e, ta.joint[j].pos, pc);
+				if (camera_project(&k, pc, &u, &v))
+					continue;
+				x = (int)lrintf(u);
+				y = (int)lrintf(v);
+				if (x < 0 || y < 0 || x >= k.width ||
+				    y >= k.height || lab[y * k.width + x] != 2 ||
+				    fb.cam[c].skel.joint[j].state !=
+				    JOINT_TRACKED)
+					continue;
+				hidden++;
+				hidden_inferred += fa.cam[c].skel.joint[j].state ==
+						   JOINT_INFERRED;
+			}
+		}
+		lab2_frames += any2;
+		lab2_present += any2 && here;
+	}
+	sim_destroy(a);
+	sim_destroy(b);
+	printf("# bystander: %ld crossings, closest %.2f..%.2f m, present in "
+	       "%ld frames, %ld label-2 pixels in %ld frames, %ld frames "
+	       "with 3+ more INFERRED joints, %ld/%ld joints behind it "
+	       "INFERRED\n", crossings, close_min, close_max, present, lab2,
+	       lab2_frames, occl_frames, hidden_inferred, hidden);
+	CHECK(truth_same == frames, "never in the truth: identical to the rig "
+	      "without it (%ld/%ld)", truth_same, frames);
+	CHECK(crossings >= 2 && close_min > 0.55 && close_max < 0.95,
+	      "crosses %ld times, 0.6-0.9 m from the actor at its closest "
+	      "(%.2f..%.2f m)", crossings, close_min, close_max);
+	CHECK(lab2 > 1000 && lab2_present == lab2_frames,
+	      "label-2 pixels appear (%ld) only while it is present",
+	      lab2);
+	CHECK(depth_on_by_diff > depth_on_by * 0.8 &&
+	      depth_elsewhere_diff == 0, "in depth exactly where labelled: "
+	      "%ld/%ld of its pixels differ from the rig without it, none "
+	      "elsewhere (%ld)", depth_on_by_diff, depth_on_by,
+	      depth_elsewhere_diff);
+	CHECK(occl_frames >= 5 && occl_present == occl_frames,
+	      "it hides the actor from some camera: %ld camera frames with 3 "
+	      "or more joints INFERRED that the rig without it tracks",
+	      occl_frames);
+	CHECK(hidden >= 5 && hidden_inferred >= hidden * 0.95, "joints behind "
+	      "it in the image are INFERRED (%ld/%ld)", hidden_inferred,
+	      hidden);
+}
+
 int main(void)
 {
 	uint64_t seed = test_seed();
@@ -934,5 +1102,6 @@ int main(void)
 	test_body_presets();
 	test_new_scenarios(seed);
 	test_leave(seed);
+	test_bystander(seed);
 	return test_done();
 }
