@@ -41,6 +41,9 @@ static float v3norm(float *v)
 	return n;
 }
 
+static void clothe(const struct sim_actor *a, struct sim_prim *q, int k,
+		   const float ref[3], int hem);
+
 static int find_bone(const struct skeleton_layout *l, int parent, int child)
 {
 	for (int b = 0; b < l->nbones; b++)
@@ -123,6 +126,10 @@ int sim_actor_init(struct sim_actor *a, const struct sim_options *o,
 	a->torso_prim0 = a->nprims;
 	a->head_prim = a->nprims + 2;
 	a->nprims += 3;
+	a->detail = o->surface_detail;
+	a->hair_prim = -1;
+	if (a->detail)
+		a->hair_prim = a->nprims++;
 	for (int j = 0; j < l->njoints; j++) {
 		const char *n = l->joint_names[j];
 		int p = 0;
@@ -145,8 +152,11 @@ int sim_actor_init(struct sim_actor *a, const struct sim_options *o,
 			if (l->mirror[j] == j)
 				r = 0.105f * s * g;
 		}
-		if (j == l->head || j == l->neck)
+		if (j == l->head || j == l->neck) {
 			a->own_prims[j] |= 1u << a->head_prim;
+			if (a->hair_prim >= 0)
+				a->own_prims[j] |= 1u << a->hair_prim;
+		}
 		if (j == l->head)
 			r = 0.095f * s * gh;
 		a->joint_r[j] = r;
@@ -179,6 +189,46 @@ int sim_actor_init(struct sim_actor *a, const struct sim_options *o,
 	a->punch_side = (int)(sim_rng_next(&a->rng) & 1);
 	if (a->scenario >= SC_LEAVE)
 		sim_motion_init(a, o, cam_az_deg, ncams);
+	if (a->detail) {
+		/* The folds of each primitive, from their own stream: rings
+		 * of bunched cloth (a few cm apart, nearly round the limb),
+		 * diagonal creases and short bumps; amplitudes keep slopes
+		 * under about 0.5 along and round the capsule. */
+		struct sim_rng fr;
+		static const float lam_lo[3] = {0.04f, 0.06f, 0.03f};
+		static const float lam_span[3] = {0.05f, 0.08f, 0.03f};
+		static const int m_lo[3] = {0, 2, 3}, m_span[3] = {2, 3, 5};
+
+		sim_rng_seed(&fr, o->seed, 0xf01d0000 + (uint64_t)role);
+		for (int k = 0; k < SIM_MAX_PRIMS; k++) {
+			/* the radius of slot k, for the wave round it */
+			float r = 0.06f * s;
+			int slot = 0;
+
+			for (int b = 0; b < l->nbones; b++)
+				if (a->bone_r[b] > 0 && slot++ == k)
+					r = a->bone_r[b];
+			if (k == a->torso_prim0 || k == a->torso_prim0 + 1)
+				r = 0.105f * s * g;
+			for (int i = 0; i < SIM_FOLD_TERMS; i++) {
+				float *f = a->fold[k][i];
+				double lam = lam_lo[i] + lam_span[i] *
+					     sim_rng_uniform(&fr);
+				int m = m_lo[i] + (int)(sim_rng_next(&fr) %
+							(uint64_t)m_span[i]);
+				double lc = m ? 2 * PI * r / m : 1;
+				double amp = (0.3 + 0.7 * sim_rng_uniform(&fr)) *
+					     fmin(lam, lc) / 14;
+
+				f[0] = (float)fmin(amp, 0.006);
+				f[1] = (float)(2 * PI / lam);
+				f[2] = (float)(2 * PI * sim_rng_uniform(&fr));
+				f[3] = (float)((sim_rng_next(&fr) & 1) ? m : -m);
+			}
+		}
+		a->hem_psi[0] = (float)(2 * PI * sim_rng_uniform(&fr));
+		a->hem_psi[1] = (float)(2 * PI * sim_rng_uniform(&fr));
+	}
 	sim_actor_pose(a, 0);
 	return 0;
 }
@@ -336,6 +386,8 @@ void sim_actor_pose(struct sim_actor *a, double t)
 	int v2 = l->njoints == SKELETON_LAYOUT_V2;
 	int arm[2][4], leg[2][4];	/* shoulder/elbow/wrist/hand, hip.. */
 	int top_j;
+	float bref[SKELETON_MAX_BONES][3];	/* folds' angle 0, body frame */
+	float tref[3];
 
 	scenario(a, t, &p);
 	memset(J, 0, sizeof(a->joint));
@@ -403,6 +455,36 @@ void sim_actor_pose(struct sim_actor *a, double t)
 		v3mad(J[G[3]], J[G[2]], L(G[2], G[3]), d);
 	}
 #undef L
+	if (a->detail) {
+		/*
+		 * Where the folds' angle starts on each bone, fixed to the
+		 * body: a limb's hinge axis (across the limb whatever its
+		 * flexion and abduction), the trunk's forward axis elsewhere.
+		 */
+		float ha[2][3], hl[2][3];
+
+		trunk(tref, p.lean, 0, 0, 1);
+		for (int sd = 0; sd < 2; sd++) {
+			double sg = sd ? 1 : -1;
+
+			trunk(ha[sd], p.lean, -cos(p.sh_abd[sd]),
+			      sg * sin(p.sh_abd[sd]), 0);
+			v3set(hl[sd], -cos(p.hip_abd[sd]),
+			      sg * sin(p.hip_abd[sd]), 0);
+		}
+		for (int b = 0; b < l->nbones; b++) {
+			int ch = l->bones[b].child;
+
+			memcpy(bref[b], tref, sizeof(tref));
+			for (int sd = 0; sd < 2; sd++)
+				for (int k = 1; k < 4; k++) {
+					if (ch == arm[sd][k])
+						memcpy(bref[b], ha[sd], 12);
+					if (ch == leg[sd][k])
+						memcpy(bref[b], hl[sd], 12);
+				}
+		}
+	}
 	/* Feet on the floor: the lower ankle at ankle height. */
 	{
 		float lo = fminf(J[leg[0][2]][1], J[leg[1][2]][1]);
@@ -434,6 +516,17 @@ void sim_actor_pose(struct sim_actor *a, double t)
 			TOWORLD(torso[sd][1]);
 		}
 #undef TOWORLD
+#define YAWED(v) do { \
+		float x_ = (v)[0], z_ = (v)[2]; \
+		(v)[0] = (float)(cy * x_ + sy * z_); \
+		(v)[2] = (float)(-sy * x_ + cy * z_); \
+	} while (0)
+		if (a->detail) {
+			for (int b = 0; b < l->nbones; b++)
+				YAWED(bref[b]);
+			YAWED(tref);
+		}
+#undef YAWED
 		a->yaw = (float)p.yaw;
 		/* Body primitives. */
 		{
@@ -450,6 +543,8 @@ void sim_actor_pose(struct sim_actor *a, double t)
 				memcpy(q->a, J[l->bones[b].parent], 12);
 				memcpy(q->b, J[l->bones[b].child], 12);
 				q->r = a->bone_r[b];
+				if (a->detail)
+					clothe(a, q, k - 1, bref[b], 0);
 			}
 			for (int sd = 0; sd < 2; sd++) {
 				struct sim_prim *q = &a->prim[k++];
@@ -459,6 +554,8 @@ void sim_actor_pose(struct sim_actor *a, double t)
 				memcpy(q->a, torso[sd][0], 12);
 				memcpy(q->b, torso[sd][1], 12);
 				q->r = 0.105f * s * g;
+				if (a->detail)
+					clothe(a, q, k - 1, tref, 1 + sd);
 			}
 			{
 				struct sim_prim *q = &a->prim[k++];
@@ -475,8 +572,158 @@ void sim_actor_pose(struct sim_actor *a, double t)
 				v3set(q->rot + 6, sy, 0, cy);
 				q->r = 0.105f * s * gh;
 			}
+			if (a->hair_prim >= 0) {
+				/* Hair: a bigger ellipsoid moved back and up,
+				 * 3.6 cm thick at the back, 2.8 on top, 1.2
+				 * over the ears, none on the face. */
+				const struct sim_prim *h = &a->prim[k - 1];
+				struct sim_prim *q = &a->prim[k++];
+				float hup = 0.012f * s, back = 0.022f * s;
+
+				*q = *h;
+				q->kind = PRIM_HAIR;
+				q->material = MAT_HAIR;
+				q->detail = 0;
+				for (int i = 0; i < 3; i++)
+					q->a[i] = h->a[i] + hup * h->rot[3 + i] -
+						  back * h->rot[6 + i];
+				q->axes[0] = h->axes[0] + 0.012f * s;
+				q->axes[1] = h->axes[1] + 0.016f * s;
+				q->axes[2] = h->axes[2] + 0.014f * s;
+				/* the face: head-local forward > 0.3 az and
+				 * up < 0.55 ay, in the hair's own frame */
+				q->cut[0] = 0.55f * h->axes[1] - hup;
+				q->cut[1] = 0.3f * h->axes[2] + back;
+			}
 		}
 	}
+}
+
+/*
+ * Give capsule q (primitive slot k) its folds if it is clothing: the
+ * slot's fold terms, and angle 0 at `ref` (body frame turned to the
+ * world) made square to the axis. hem: 1 + side for the torso's.
+ */
+static void clothe(const struct sim_actor *a, struct sim_prim *q, int k,
+		   const float ref[3], int hem)
+{
+	int m = q->material;
+	float ax[3], r[3], dp;
+
+	q->detail = 0;
+	if (m != MAT_SHIRT && m != MAT_TROUSERS && m != MAT_SHIRT_B &&
+	    m != MAT_TROUSERS_B)
+		return;
+	for (int i = 0; i < 3; i++)
+		ax[i] = q->b[i] - q->a[i];
+	if (v3norm(ax) <= 0)
+		return;
+	dp = v3dot(ref, ax);
+	for (int i = 0; i < 3; i++)
+		r[i] = ref[i] - dp * ax[i];
+	if (v3norm(r) < 0.1f)
+		return;
+	memcpy(q->ax, ax, sizeof(ax));
+	memcpy(q->ref, r, sizeof(r));
+	q->ref2[0] = ax[1] * r[2] - ax[2] * r[1];
+	q->ref2[1] = ax[2] * r[0] - ax[0] * r[2];
+	q->ref2[2] = ax[0] * r[1] - ax[1] * r[0];
+	memcpy(q->fold, a->fold[k], sizeof(q->fold));
+	q->detail = hem ? 2 : 1;
+	q->hem_c = hem ? cosf(a->hem_psi[hem - 1]) : 1;
+	q->hem_s = hem ? sinf(a->hem_psi[hem - 1]) : 0;
+}
+
+/*
+ * sin and cos of x to about 1e-3, in plain float arithmetic (the folds
+ * need no more, and then they are the same on every libm): x reduced to
+ * a turn, then the parabola of Bhaskara-like form refined once.
+ */
+static inline void fast_sincos(float x, float *sn, float *cs)
+{
+	float y = x * 0.15915494f, c;
+
+	y -= floorf(y + 0.5f);			/* [-0.5, 0.5) turns */
+	c = y + 0.25f;				/* cos(x) = sin(x + 90 deg) */
+	c -= floorf(c + 0.5f);
+	y = 8 * y - 16 * y * fabsf(y);		/* sin, to 0.056 */
+	c = 8 * c - 16 * c * fabsf(c);
+	*sn = 0.225f * (y * fabsf(y) - y) + y;	/* to 0.001 */
+	*cs = 0.225f * (c * fabsf(c) - c) + c;
+}
+
+static float smoothf(float x)
+{
+	return x <= 0 ? 0 : x >= 1 ? 1 : x * x * (3 - 2 * x);
+}
+
+float sim_prim_displace(const struct sim_prim *p, const float o[3],
+			const float d[3], float t, float n[3])
+{
+	float pt[3], s, rr[3], rho2, rho, w, c, sn, tg[3];
+	float cm[SIM_FOLD_MAX_M + 1], sm[SIM_FOLD_MAX_M + 1];
+	float dl = 0, gs = 0, gth = 0, nn, inv;
+
+	if (p->kind != PRIM_CAPSULE || !p->detail)
+		return t;
+	for (int i = 0; i < 3; i++)
+		pt[i] = o[i] + t * d[i] - p->a[i];
+	s = v3dot(pt, p->ax);
+	nn = v3dot(n, p->ax);
+	for (int i = 0; i < 3; i++)
+		rr[i] = n[i] - nn * p->ax[i];
+	rho2 = v3dot(rr, rr);
+	/* the angle fades out over the caps' tips, where it is undefined */
+	if (rho2 <= 0.04f)
+		return t;
+	rho = sqrtf(rho2);
+	w = smoothf((rho - 0.2f) * 2.5f);
+	inv = 1 / rho;
+	c = v3dot(rr, p->ref) * inv;
+	sn = v3dot(rr, p->ref2) * inv;
+	/* cos and sin of m theta, without atan2 */
+	cm[0] = 1, sm[0] = 0, cm[1] = c, sm[1] = sn;
+	for (int m = 2; m <= SIM_FOLD_MAX_M; m++) {
+		cm[m] = cm[m - 1] * c - sm[m - 1] * sn;
+		sm[m] = sm[m - 1] * c + cm[m - 1] * sn;
+	}
+	for (int i = 0; i < SIM_FOLD_TERMS; i++) {
+		const float *f = p->fold[i];
+		int m = (int)fabsf(f[3]) & SIM_FOLD_MAX_M;
+		float sg = f[3] < 0 ? -1.0f : 1.0f, sa, ca, val, der;
+
+		fast_sincos(f[1] * s + f[2], &sa, &ca);
+		/* sin(k s + phase + m theta) and its derivative */
+		val = sa * cm[m] + ca * sg * sm[m];
+		der = ca * cm[m] - sa * sg * sm[m];
+		dl += f[0] * val;
+		gs += f[0] * f[1] * der;
+		gth += f[0] * f[3] * der;
+	}
+	if (p->detail == 2) {
+		/* the shirt hangs loose over its bottom 14 cm, up to 1 cm out,
+		 * the hem's edge wavy round the body */
+		float x = (0.14f - s) * (1 / 0.14f), h = smoothf(x);
+		float dh = x > 0 && x < 1 ? -6 * x * (1 - x) * (1 / 0.14f) : 0;
+		float wave = 0.8f + 0.2f * (cm[2] * p->hem_c + sm[2] * p->hem_s);
+
+		dl += 0.010f * h * wave;
+		gs += 0.010f * dh * wave;
+	}
+	dl *= w, gs *= w, gth *= w / p->r;
+	dl = dl > SIM_DETAIL_MAX ? SIM_DETAIL_MAX :
+	     dl < -SIM_DETAIL_MAX ? -SIM_DETAIL_MAX : dl;
+	/* tilt the normal by the slope: along the axis and round it (the
+	 * direction of growing angle is ax x rr) */
+	tg[0] = (p->ax[1] * rr[2] - p->ax[2] * rr[1]) * inv;
+	tg[1] = (p->ax[2] * rr[0] - p->ax[0] * rr[2]) * inv;
+	tg[2] = (p->ax[0] * rr[1] - p->ax[1] * rr[0]) * inv;
+	for (int i = 0; i < 3; i++)
+		n[i] -= gs * p->ax[i] + gth * tg[i];
+	nn = 1 / sqrtf(v3dot(n, n));
+	for (int i = 0; i < 3; i++)
+		n[i] *= nn;
+	return t - dl;
 }
 
 /* Ray / capsule after I. Quilez ("capIntersect"), unit direction d. */
@@ -569,9 +816,72 @@ static float ellipsoid_hit(const struct sim_prim *p, const float o[3],
 	return t;
 }
 
+/*
+ * Hair: the ellipsoid less the face's quarter Q = {up < cut[0], forward >
+ * cut[1]} (local frame). A ray whose entry falls in Q enters the solid
+ * where it leaves Q, through one of the cut's two faces, if that is
+ * before it leaves the ellipsoid.
+ */
+static float hair_hit(const struct sim_prim *p, const float o[3],
+		      const float d[3], float n[3])
+{
+	float oc[3], lo[3], ld[3], ka, kb, kc, h, t0, t1, te;
+	float u0, f0, du, df;
+
+	for (int i = 0; i < 3; i++)
+		oc[i] = o[i] - p->a[i];
+	for (int i = 0; i < 3; i++) {
+		lo[i] = v3dot(p->rot + 3 * i, oc);
+		ld[i] = v3dot(p->rot + 3 * i, d);
+	}
+	{
+		float so[3], sd[3];
+
+		for (int i = 0; i < 3; i++) {
+			so[i] = lo[i] / p->axes[i];
+			sd[i] = ld[i] / p->axes[i];
+		}
+		ka = v3dot(sd, sd);
+		kb = v3dot(so, sd);
+		kc = v3dot(so, so) - 1;
+	}
+	h = kb * kb - ka * kc;
+	if (h < 0)
+		return -1;
+	t0 = (-kb - sqrtf(h)) / ka;
+	t1 = (-kb + sqrtf(h)) / ka;
+	if (t1 <= 0)
+		return -1;
+	u0 = lo[1] + t0 * ld[1];
+	f0 = lo[2] + t0 * ld[2];
+	if (!(u0 < p->cut[0] && f0 > p->cut[1]))
+		return t0 > 0 ? ellipsoid_hit(p, o, d, n) : -1;
+	/* entered in the face's quarter: where does the ray leave it? */
+	du = ld[1], df = ld[2];
+	te = 1e30f;
+	if (du > 1e-9f)
+		te = fminf(te, (p->cut[0] - lo[1]) / du);
+	if (df < -1e-9f)
+		te = fminf(te, (p->cut[1] - lo[2]) / df);
+	if (te >= t1 || te <= 0)
+		return -1;
+	{
+		/* the face crossed last is the one the ray comes through */
+		int up_face = du > 1e-9f && fabsf((p->cut[0] - lo[1]) / du -
+						  te) < 1e-6f;
+		const float *axis = p->rot + (up_face ? 3 : 6);
+		float sg = up_face ? -1.0f : 1.0f;
+
+		for (int i = 0; i < 3; i++)
+			n[i] = sg * axis[i];
+	}
+	return te;
+}
+
 float sim_prim_hit(const struct sim_prim *p, const float o[3],
 		   const float d[3], float n[3])
 {
 	return p->kind == PRIM_CAPSULE ? capsule_hit(p, o, d, n) :
-					 ellipsoid_hit(p, o, d, n);
+	       p->kind == PRIM_HAIR ? hair_hit(p, o, d, n) :
+				      ellipsoid_hit(p, o, d, n);
 }

@@ -289,6 +289,7 @@ int sim_options_set(struct sim_options *o, const char *key,
 	BOOL("render_color", render_colour)
 	BOOL("sensor_skeleton", sensor_skeleton)
 	BOOL("bystander", bystander)
+	BOOL("surface_detail", surface_detail)
 	INT("start_utime", start_utime, 0, INT64_MAX / 2)
 #undef INT
 #undef DBL

@@ -381,6 +381,11 @@ void sim_prim_to_cam(const struct pose *p, const struct sim_prim *w,
 	pose_apply_inverse(p, w->a, o->a);
 	if (w->kind == PRIM_CAPSULE) {
 		pose_apply_inverse(p, w->b, o->b);
+		if (w->detail) {
+			cam_dir(p, w->ax, o->ax);
+			cam_dir(p, w->ref, o->ref);
+			cam_dir(p, w->ref2, o->ref2);
+		}
 	} else {
 		for (int i = 0; i < 3; i++)
 			cam_dir(p, w->rot + 3 * i, o->rot + 3 * i);
@@ -394,7 +399,10 @@ static int prim_rect(const struct intrinsics *k, const struct sim_prim *p,
 	float lo[3], hi[3], u0 = 1e30f, u1 = -1e30f, v0 = 1e30f, v1 = -1e30f;
 
 	for (int i = 0; i < 3; i++) {
-		float e = p->kind == PRIM_CAPSULE ? p->r : p->axes[1] * 1.05f;
+		float e = p->kind == PRIM_CAPSULE ? p->r :
+			  p->kind == PRIM_HAIR ? 1.05f * fmaxf(p->axes[0],
+				fmaxf(p->axes[1], p->axes[2])) :
+			  p->axes[1] * 1.05f;
 
 		if (p->kind == PRIM_CAPSULE) {
 			lo[i] = fminf(p->a[i], p->b[i]) - e;
@@ -451,6 +459,12 @@ static void body_colour(const struct sim *s, const struct sim_prim *p,
 	ln = sqrtf(v3dot(l, l));
 	ndl = v3dot(n, l) / ln;
 	ndl = ndl < 0 ? 0 : ndl;
+	if (p->material == MAT_HAIR) {
+		for (int k = 0; k < 3; k++)
+			out[k] = clamp8(mat_albedo[MAT_HAIR][k] *
+					(0.5f + 0.5f * ndl));
+		return;
+	}
 	if (p->kind == PRIM_ELLIPSOID) {
 		float q[3], lp[3], lo[3], ld[3];
 
@@ -548,6 +562,8 @@ void sim_render_camera(struct sim *s, int c, uint32_t seed)
 	for (int y = u[1]; y < u[3]; y++)
 		for (int x = u[0]; x < u[2]; x++)
 			s->zbuf[(size_t)y * W + x] = 1e30f;
+	/* Pass 1: each primitive over its rectangle into the z-buffer,
+	 * keeping the winner, its ray length and normal. */
 	for (int k = 0; k < np; k++) {
 		if (!ok[k])
 			continue;
@@ -555,7 +571,7 @@ void sim_render_camera(struct sim *s, int c, uint32_t seed)
 			for (int x = rect[k][0]; x < rect[k][2]; x++) {
 				size_t i = (size_t)y * W + x;
 				const float *d = &s->ray[3 * i];
-				float n[3], t, z, ci, bz;
+				float n[3], t, z, bz;
 
 				t = sim_prim_hit(&pc[k], zero, d, n);
 				if (t <= 0)
@@ -565,21 +581,49 @@ void sim_render_camera(struct sim *s, int c, uint32_t seed)
 				if (z >= s->zbuf[i] || (bz > 0 && z >= bz))
 					continue;
 				s->zbuf[i] = z;
-				ci = -v3dot(n, d);
-				s->cosi[i] = ci <= 0 ? 0 :
-					(uint8_t)(ci * 255.0f);
-				if (s->o.render_colour)
-					body_colour(s, &pc[k], d, t, n,
-						    &cam->colour[3 * i]);
-				if (s->o.render_depth && s->o.ir_holes) {
-					float p[3] = {t * d[0], t * d[1], z};
+				s->win[i] = (uint8_t)k;
+				s->tbuf[i] = t;
+				memcpy(&s->nbuf[3 * i], n, sizeof(n));
+			}
+		}
+	}
+	/* Pass 2: the winner of each pixel only: its surface detail, its
+	 * incidence, colour and IR overlap. */
+	for (int y = u[1]; y < u[3]; y++) {
+		for (int x = u[0]; x < u[2]; x++) {
+			size_t i = (size_t)y * W + x;
+			const float *d = &s->ray[3 * i];
+			const struct sim_prim *q;
+			float n[3], t, z, ci;
 
-					s->flags[i] = (uint8_t)body_overlap(
-						s, (const float (*)[3])ocam,
-						c, p, n);
-				} else {
-					s->flags[i] = 0;
+			if (s->zbuf[i] >= 1e29f)
+				continue;
+			q = &pc[s->win[i]];
+			t = s->tbuf[i];
+			z = s->zbuf[i];
+			memcpy(n, &s->nbuf[3 * i], sizeof(n));
+			if (q->detail) {
+				float bz = cam->bg_z[i];
+
+				t = sim_prim_displace(q, zero, d, t, n);
+				z = t * d[2];
+				if (bz > 0 && z >= bz) {	/* into a wall */
+					s->zbuf[i] = 1e30f;
+					continue;
 				}
+				s->zbuf[i] = z;
+			}
+			ci = -v3dot(n, d);
+			s->cosi[i] = ci <= 0 ? 0 : (uint8_t)(ci * 255.0f);
+			if (s->o.render_colour)
+				body_colour(s, q, d, t, n, &cam->colour[3 * i]);
+			if (s->o.render_depth && s->o.ir_holes) {
+				float p[3] = {t * d[0], t * d[1], z};
+
+				s->flags[i] = (uint8_t)body_overlap(
+					s, (const float (*)[3])ocam, c, p, n);
+			} else {
+				s->flags[i] = 0;
 			}
 		}
 	}
@@ -598,6 +642,51 @@ void sim_render_camera(struct sim *s, int c, uint32_t seed)
 }
 
 /*
+ * The body surface along camera ray d (camera frame, from the origin):
+ * the nearest primitive in front of the room (bz, 0 = none), the order
+ * and tests of sim_render_camera(), then moved by its surface detail; a
+ * primitive k counts only where ok[k] and, with rect, pixel (x, y) is in
+ * rect[k]. Returns label[winner] (or 1 with label NULL) with *z_m (if
+ * not NULL) its depth, or 0 (LABEL_ROOM) with *z_m = 0.
+ */
+int sim_cast_bodies(const struct sim_prim *pc, int np, const int (*rect)[4],
+		    const int *ok, int x, int y, const float d[3], float bz,
+		    float *z_m, const uint8_t *label)
+{
+	const float zero[3] = {0, 0, 0};
+	float best = 1e30f, bt = 0, bn[3] = {0, 0, 0};
+	int bk = -1;
+
+	for (int k = 0; k < np; k++) {
+		float n[3], t, z;
+
+		if ((ok && !ok[k]) ||
+		    (rect && (x < rect[k][0] || x >= rect[k][2] ||
+			      y < rect[k][1] || y >= rect[k][3])))
+			continue;
+		t = sim_prim_hit(&pc[k], zero, d, n);
+		if (t <= 0)
+			continue;
+		z = t * d[2];
+		if (z >= best || (bz > 0 && z >= bz))
+			continue;
+		best = z;
+		bt = t;
+		bk = k;
+		memcpy(bn, n, sizeof(bn));
+	}
+	if (bk >= 0 && pc[bk].detail) {
+		bt = sim_prim_displace(&pc[bk], zero, d, bt, bn);
+		best = bt * d[2];
+		if (bz > 0 && best >= bz)
+			bk = -1;
+	}
+	if (z_m)
+		*z_m = bk >= 0 ? best : 0;
+	return bk < 0 ? LABEL_ROOM : label ? label[bk] : 1;
+}
+
+/*
  * Which body each pixel of camera c shows at the last frameset: the same
  * primitives, rays, order and depth tests as sim_render_camera(), one
  * pixel at a time over the bodies' screen rectangles (so it re-casts the
@@ -611,7 +700,6 @@ int sim_label_image(const struct sim *s, int c, uint8_t *out, size_t len)
 	int W, H, np, rect[SIM_MAX_SCENE][4], ok[SIM_MAX_SCENE];
 	int u[4];
 	struct sim_prim pc[SIM_MAX_SCENE];
-	const float zero[3] = {0, 0, 0};
 
 	if (!s || c < 0 || c >= s->ncams || !out)
 		return -EINVAL;
@@ -634,9 +722,8 @@ int sim_label_image(const struct sim *s, int c, uint8_t *out, size_t len)
 	for (int y = u[1]; y < u[3]; y++) {
 		for (int x = u[0]; x < u[2]; x++) {
 			size_t i = (size_t)y * W + x;
-			float dd[3], bz, best = 1e30f;
+			float dd[3], bz;
 			const float *d = dd;
-			int lab = LABEL_ROOM;
 
 			if (s->ray) {
 				d = &s->ray[3 * i];
@@ -656,22 +743,9 @@ int sim_label_image(const struct sim *s, int c, uint8_t *out, size_t len)
 
 				sim_room_hit(&cam->pose, d, &bz, &ci, nw, pw);
 			}
-			for (int k = 0; k < np; k++) {
-				float n[3], t, z;
-
-				if (!ok[k] || x < rect[k][0] || x >= rect[k][2] ||
-				    y < rect[k][1] || y >= rect[k][3])
-					continue;
-				t = sim_prim_hit(&pc[k], zero, d, n);
-				if (t <= 0)
-					continue;
-				z = t * d[2];
-				if (z >= best || (bz > 0 && z >= bz))
-					continue;
-				best = z;
-				lab = s->scene_label[k];
-			}
-			out[i] = (uint8_t)lab;
+			out[i] = (uint8_t)sim_cast_bodies(pc, np,
+				(const int (*)[4])rect, ok, x, y, d, bz, NULL,
+				s->scene_label);
 		}
 	}
 	return 0;
@@ -715,6 +789,10 @@ void sim_render_naive(struct sim *s, int c, uint32_t seed)
 					bk = k;
 					memcpy(bn, n, sizeof(bn));
 				}
+			}
+			if (bk >= 0 && pc[bk].detail) {
+				bt = sim_prim_displace(&pc[bk], zero, d, bt, bn);
+				best = bt * d[2];
 			}
 			sim_room_hit(&cam->pose, d, &z, &ci, nw, pw);
 			if (bk >= 0 && (z <= 0 || best < z)) {

@@ -26,13 +26,16 @@
 #define BACK_LEAVE_DEG 95.0
 
 /*
- * Is the segment from the camera to p hidden by a body: any primitive of
- * the scene (the actor's but those `own` the joint, and the bystander's)?
+ * Is the segment from the camera to p hidden by a body surface: the scene
+ * but for the primitives `own` the joint (the actor's, and all the
+ * bystander's), nearest along the ray and then moved by its surface
+ * detail, as the images see it, more than 2 cm before p?
  */
 static int occluded(const struct sim *s, const float cam[3], const float p[3],
 		    uint32_t own)
 {
-	float d[3], n[3], len;
+	float d[3], n[3], bn[3], len, best = 1e30f;
+	int bk = -1;
 
 	for (int i = 0; i < 3; i++)
 		d[i] = p[i] - cam[i];
@@ -47,10 +50,17 @@ static int occluded(const struct sim *s, const float cam[3], const float p[3],
 		if (k < 32 && (own & (1u << k)))
 			continue;
 		t = sim_prim_hit(&s->scene[k], cam, d, n);
-		if (t > 0 && t < len - 0.02f)
-			return 1;
+		if (t <= 0 || t >= best)
+			continue;
+		if (!s->scene[k].detail && t < len - 0.02f)
+			return 1;	/* no need to look further */
+		best = t;
+		bk = k;
+		memcpy(bn, n, sizeof(bn));
 	}
-	return 0;
+	if (bk >= 0 && s->scene[bk].detail)
+		best = sim_prim_displace(&s->scene[bk], cam, d, best, bn);
+	return best < len - 0.02f;
 }
 
 void sim_sensor_skeleton(struct sim *s, int c, double dt)

@@ -197,10 +197,14 @@ struct sim *sim_create(const struct sim_options *o, char *err, size_t errlen)
 
 		s->ray = malloc(npx * 3 * sizeof(float));
 		s->zbuf = malloc(npx * sizeof(float));
+		s->tbuf = malloc(npx * sizeof(float));
+		s->nbuf = malloc(npx * 3 * sizeof(float));
+		s->win = malloc(npx);
 		s->cosi = calloc(npx, 1);
 		s->flags = calloc(npx, 1);
 		s->gauss = malloc(SIM_NOISE_TABLE * sizeof(float));
-		if (!s->ray || !s->zbuf || !s->cosi || !s->flags || !s->gauss)
+		if (!s->ray || !s->zbuf || !s->cosi || !s->flags ||
+		    !s->gauss || !s->tbuf || !s->nbuf || !s->win)
 			goto oom;
 		sim_rng_seed(&g, o->seed, 7);
 		for (int i = 0; i < SIM_NOISE_TABLE; i++)
@@ -269,6 +273,9 @@ void sim_destroy(struct sim *s)
 	}
 	free(s->ray);
 	free(s->zbuf);
+	free(s->tbuf);
+	free(s->nbuf);
+	free(s->win);
 	free(s->cosi);
 	free(s->flags);
 	free(s->gauss);
@@ -502,9 +509,8 @@ int sim_surface_z(const struct sim *s, int camera, float u, float v,
 		  float *z_m, int *body)
 {
 	const struct sim_cam *cam;
-	float d[3], n[3], nw[3], pw[3], z, ci, best = 1e30f;
-	const float zero[3] = {0, 0, 0};
-	int label = LABEL_ROOM;
+	float d[3], nw[3], pw[3], z, ci, best = 0;
+	int label;
 
 	if (!s || camera < 0 || camera >= s->ncams)
 		return -EINVAL;
@@ -514,19 +520,16 @@ int sim_surface_z(const struct sim *s, int camera, float u, float v,
 	d[2] = 1;
 	z = sqrtf(v3dot(d, d));
 	d[0] /= z, d[1] /= z, d[2] /= z;
-	for (int k = 0; k < s->nscene; k++) {
-		struct sim_prim q;
-		float t;
+	{
+		struct sim_prim pc[SIM_MAX_SCENE];
 
-		sim_prim_to_cam(&cam->pose, &s->scene[k], &q);
-		t = sim_prim_hit(&q, zero, d, n);
-		if (t > 0 && t * d[2] < best) {
-			best = t * d[2];
-			label = s->scene_label[k];
-		}
+		for (int k = 0; k < s->nscene; k++)
+			sim_prim_to_cam(&cam->pose, &s->scene[k], &pc[k]);
+		sim_room_hit(&cam->pose, d, &z, &ci, nw, pw);
+		label = sim_cast_bodies(pc, s->nscene, NULL, NULL, 0, 0, d,
+					z, &best, s->scene_label);
 	}
-	sim_room_hit(&cam->pose, d, &z, &ci, nw, pw);
-	if (best < 1e29f && (z <= 0 || best < z)) {
+	if (label != LABEL_ROOM) {
 		*z_m = best;
 		if (body)
 			*body = label;

@@ -67,6 +67,8 @@ struct sim_options {
 					   factor (head 0.3x as much), 1 */
 	int bystander;			/* 1: a second person crosses the room
 					   every ~12 s (never in the truth) */
+	int surface_detail;		/* 1: clothing folds, a loose hem and
+					   hair volume on the bodies */
 };
 
 /* Fill *o with the defaults (4 cameras, walk, 640x480, seed 1). */

@@ -31,7 +31,15 @@ double sim_rng_gauss(struct sim_rng *r);		/* N(0, 1) */
 #define SIM_MAX_PRIMS 32
 #define SIM_MAX_SCENE (2 * SIM_MAX_PRIMS)	/* the actor and the bystander */
 
-enum sim_prim_kind { PRIM_CAPSULE, PRIM_ELLIPSOID };
+enum sim_prim_kind {
+	PRIM_CAPSULE, PRIM_ELLIPSOID,
+	PRIM_HAIR,	/* an ellipsoid less the face's quarter (cut[]) */
+};
+
+/* Surface detail (surface_detail = yes): clothing folds. */
+#define SIM_FOLD_TERMS 3
+#define SIM_FOLD_MAX_M 7	/* most waves round a capsule (2^n - 1) */
+#define SIM_DETAIL_MAX 0.015f	/* |displacement| bound, m */
 
 enum sim_material {
 	MAT_SHIRT, MAT_SKIN, MAT_TROUSERS, MAT_SHOES, MAT_HEAD,
@@ -50,6 +58,16 @@ struct sim_prim {
 	float r;		/* capsule radius, m */
 	float axes[3];		/* ellipsoid semi-axes (left, up, forward) */
 	float rot[9];		/* ellipsoid: rows = local axes in world */
+	/* surface detail: a capsule's folds, fixed to the body */
+	int detail;		/* 1 folds, 2 folds and a loose hem */
+	float ax[3];		/* unit axis a -> b */
+	float ref[3], ref2[3];	/* unit, across the axis: the field's angle 0
+				   and 90 deg (ax x ref) */
+	float fold[SIM_FOLD_TERMS][4];	/* amplitude m, rad/m along the
+					   axis, phase, turns round it */
+	float hem_c, hem_s;	/* cos and sin of the hem wave's phase */
+	float cut[2];		/* PRIM_HAIR: no hair where local up < cut[0]
+				   and forward > cut[1] (the face) */
 };
 
 /* Pose parameters, angles in radians; [0] = left side, [1] = right. */
@@ -121,6 +139,10 @@ struct sim_actor {
 	int nprims;
 	struct sim_prim prim[SIM_MAX_PRIMS];
 	int torso_prim0, head_prim;
+	int detail;				/* surface_detail = yes */
+	int hair_prim;				/* -1 without detail */
+	float fold[SIM_MAX_PRIMS][SIM_FOLD_TERMS][4];	/* per primitive */
+	float hem_psi[2];
 };
 
 enum sim_scenario {
@@ -155,6 +177,15 @@ int sim_prim_in_view(const struct sim *s, int c, const struct sim_prim *w);
  */
 float sim_prim_hit(const struct sim_prim *p, const float o[3],
 		   const float d[3], float n[3]);
+/*
+ * Surface detail: the hit t of sim_prim_hit() moved along the ray by the
+ * folds' displacement (at most SIM_DETAIL_MAX, + outward) at the hit's
+ * body-fixed place on the capsule, n tilted by the folds' slope. t as it
+ * is for a prim without detail.
+ */
+float sim_prim_displace(const struct sim_prim *p, const float o[3],
+			const float d[3], float t, float n[3]);
+
 
 /* ---- render.c */
 struct sim_face {
@@ -220,6 +251,8 @@ struct sim {
 	struct sim_cam cam[MOCAP_MAX_CAMERAS];
 	float *ray;			/* W*H*3 unit rays, camera frame */
 	float *zbuf;			/* W*H body z, m (scratch) */
+	float *tbuf, *nbuf;		/* W*H ray length, 3 W*H normal */
+	uint8_t *win;			/* W*H nearest primitive (scratch) */
 	uint8_t *cosi;			/* W*H incidence cosine * 255 */
 	uint8_t *flags;			/* W*H: 1 IR overlap */
 	float *gauss;			/* SIM_NOISE_TABLE N(0,1) samples */
@@ -232,6 +265,9 @@ struct sim {
 
 void sim_prim_to_cam(const struct pose *p, const struct sim_prim *w,
 		     struct sim_prim *o);
+int sim_cast_bodies(const struct sim_prim *pc, int np, const int (*rect)[4],
+		    const int *ok, int x, int y, const float d[3], float bz,
+		    float *z_m, const uint8_t *label);
 void sim_render_background(struct sim *s, int c, int variants);
 void sim_render_camera(struct sim *s, int c, uint32_t seed);
 void sim_render_naive(struct sim *s, int c, uint32_t seed);

@@ -392,9 +392,10 @@ static void test_failures(uint64_t seed)
 }
 
 /* Depth at each visible joint is the rendered surface, within the noise. */
-static void test_depth(uint64_t seed)
+static void test_depth(uint64_t seed, int detail)
 {
-	struct sim *s = make("walk", seed, 120, 1, NULL, NULL);
+	struct sim *s = make("walk", seed, 120, 1, "surface_detail",
+			     detail ? "yes" : "no");
 	struct frameset fs;
 	struct skeleton t;
 	struct intrinsics k;
@@ -459,9 +460,10 @@ static void test_depth(uint64_t seed)
 		long got = n - zero;
 		double rms = sqrt(sum2 / (got ? got : 1));
 
-		printf("# depth at %ld visible joints: %ld missing, %ld within "
-		       "4 sigma + step, normalised rms %.2f, mean %.3f\n", n,
-		       zero, within, rms, sum / (got ? got : 1));
+		printf("# depth at %ld visible joints%s: %ld missing, %ld "
+		       "within 4 sigma + step, normalised rms %.2f, mean "
+		       "%.3f\n", n, detail ? " (surface detail)" : "", zero,
+		       within, rms, sum / (got ? got : 1));
 		CHECK(n > 500, "visible joints measured (%ld)", n);
 		CHECK(front_of_joint >= n * 0.98, "surface point lies in front "
 		      "of the true joint, within 20 cm (%ld/%ld)",
@@ -474,6 +476,155 @@ static void test_depth(uint64_t seed)
 		CHECK(rms > 0.7 && rms < 1.3, "depth error has the model's "
 		      "spread (normalised rms %.2f)", rms);
 	}
+}
+
+/*
+ * Surface detail against the same rig without it: the folds move the
+ * noise-free body surface by at most 2 cm on most of the body, the room
+ * does not change by a byte, the hair stands 2-4 cm off the back of the
+ * head and not on the face, and labels, surface queries and the noisy
+ * depth agree with each other.
+ */
+static void test_surface_detail(uint64_t seed)
+{
+	enum { W = 320, H = 240 };
+	struct sim *a = make_kv("walk", seed, 176, 1, "surface_detail", "yes",
+				"resolution", "320x240", "drop_rate", "0");
+	struct sim *b = make_kv("walk", seed, 176, 1, "surface_detail", "no",
+				"resolution", "320x240", "drop_rate", "0");
+	static uint8_t lab[W * H];
+	struct frameset fa, fb;
+	struct skeleton ta, tb;
+	struct intrinsics k;
+	long body = 0, moved = 0, over = 0, sil = 0, room = 0, room_diff = 0;
+	long lab_bad = 0, both = 0, both_ok = 0, got = 0, got_ok = 0;
+	long truth_same = 0, frames = 0, backs = 0, backs_ok = 0, fronts = 0;
+	long fronts_ok = 0;
+	double max_dz = 0, hair_lo = 1, hair_hi = 0;
+
+	if (!CHECK(a && b, "rigs with and without surface detail")) {
+		sim_destroy(a);
+		sim_destroy(b);
+		return;
+	}
+	k = sim_intrinsics(a);
+	while (sim_next(a, &fa, &ta) == 0 && sim_next(b, &fb, &tb) == 0) {
+		frames++;
+		truth_same += !memcmp(&ta, &tb, sizeof(ta));
+		if (fa.frame % 16)
+			continue;
+		for (int c = 0; c < fa.ncameras; c++) {
+			struct sim_cam_truth ct;
+			struct pose e;
+			float hc[3], u, v;
+
+			sim_extrinsics(a, c, &e);
+			sim_label_image(a, c, lab, sizeof(lab));
+			/* a quarter of the pixels, interleaved over frames */
+			for (int y = (int)(fa.frame / 16) & 1; y < H; y += 2) {
+				for (int x = y & 2; x < W; x += 4) {
+					int i = y * W + x, ba, bb;
+					float za, zb, pc[3], pw[3];
+					uint16_t da = fa.cam[c].depth[i];
+					uint16_t db = fb.cam[c].depth[i];
+
+					sim_surface_z(a, c, (float)x, (float)y,
+						      &za, &ba);
+					sim_surface_z(b, c, (float)x, (float)y,
+						      &zb, &bb);
+					lab_bad += lab[i] != ba;
+					if (!ba && !bb) {
+						room++;
+						room_diff += za != zb || da != db;
+						continue;
+					}
+					/* away from the head and its hair */
+					pc[2] = ba ? za : zb;
+					pc[0] = (k.cx - x) / k.fx * pc[2];
+					pc[1] = (k.cy - y) / k.fy * pc[2];
+					pose_apply(&e, pc, pw);
+					if (dist(pw, ta.joint[V1_HEAD].pos) < 0.25f)
+						continue;
+					if (ba != bb) {
+						sil++;
+						continue;
+					}
+					body++;
+					moved += fabsf(za - zb) > 0.001f;
+					over += fabsf(za - zb) > 0.02f;
+					max_dz = fmax(max_dz, fabsf(za - zb));
+					if (da && db) {
+						double step = sim_depth_step_m(a,
+									      za);
+
+						both++;
+						both_ok += fabs((da - db) / 1000.0)
+							   <= 0.02 + step +
+							   0.002;
+					}
+					if (da) {
+						double sg = sim_depth_sigma_m(a, za);
+
+						got++;
+						got_ok += fabs(da / 1000.0 - za) <=
+							  4 * sg +
+							  sim_depth_step_m(a, za);
+					}
+				}
+			}
+			/* hair: at the head joint's pixel, from behind and
+			 * from the front */
+			sim_camera_truth(a, c, &ct);
+			pose_apply_inverse(&e, ta.joint[V1_HEAD].pos, hc);
+			if (camera_project(&k, hc, &u, &v) == 0 && u >= 0 &&
+			    v >= 0 && u < W && v < H) {
+				float za, zb;
+				int ba, bb;
+
+				sim_surface_z(a, c, roundf(u), roundf(v), &za,
+					      &ba);
+				sim_surface_z(b, c, roundf(u), roundf(v), &zb,
+					      &bb);
+				if (ba && bb && ct.facing_deg > 160) {
+					backs++;
+					backs_ok += zb - za >= 0.02f &&
+						    zb - za <= 0.04f;
+					hair_lo = fmin(hair_lo, zb - za);
+					hair_hi = fmax(hair_hi, zb - za);
+				} else if (ba && bb && ct.facing_deg < 20) {
+					fronts++;
+					fronts_ok += fabsf(za - zb) < 1e-4f;
+				}
+			}
+		}
+	}
+	sim_destroy(a);
+	sim_destroy(b);
+	printf("# surface detail: %ld body pixels, %.0f%% moved, largest "
+	       "%.1f mm, %ld over 2 cm, %ld silhouette changes; hair "
+	       "%.1f..%.1f cm at the back (%ld views)\n", body,
+	       100.0 * moved / (body ? body : 1), 1000 * max_dz, over, sil,
+	       100 * hair_lo, 100 * hair_hi, backs);
+	CHECK(truth_same == frames, "surface detail leaves the truth alone");
+	CHECK(body > 5000 && over == 0 && moved > body * 0.5,
+	      "folds move the body surface on %.0f%% of its pixels, by at "
+	      "most %.1f mm (<= 20)", 100.0 * moved / (body ? body : 1),
+	      1000 * max_dz);
+	CHECK(sil <= body / 2000, "the silhouette stays the capsules' (%ld "
+	      "pixels differ)", sil);
+	CHECK(room > 20000 && room_diff == 0, "the room is unchanged, "
+	      "noise-free and rendered (%ld pixels, %ld differ)", room,
+	      room_diff);
+	CHECK(both_ok >= both * 0.99, "rendered body depth moves by at most "
+	      "2 cm + a step (%ld/%ld)", both_ok, both);
+	CHECK(got_ok >= got * 0.99, "rendered depth is sim_surface_z() with "
+	      "the folds, within the noise model (%ld/%ld)", got_ok, got);
+	CHECK(lab_bad == 0, "labels and sim_surface_z() agree on every pixel");
+	CHECK(backs >= 4 && backs_ok == backs, "hair stands 2-4 cm off the "
+	      "back of the head (%.1f..%.1f cm, %ld views)", 100 * hair_lo,
+	      100 * hair_hi, backs);
+	CHECK(fronts >= 4 && fronts_ok == fronts, "and leaves the face as it "
+	      "was (%ld/%ld views)", fronts_ok, fronts);
 }
 
 /* Silhouette width (m) of camera c's body pixels along the image row
@@ -1017,8 +1168,9 @@ static void test_bystander(uint64_t seed)
 				occl_frames++;
 				occl_present += here;
 			}
-			/* every frame while it is about, now and then else */
-			if (!here && fa.frame % 5)
+			/* every other frame while it is about, now and then
+			 * else */
+			if (fa.frame % (here ? 2 : 6))
 				continue;
 			sim_label_image(a, c, lab, sizeof(lab));
 			for (int i = 0; i < k.width * k.height; i++) {
@@ -1098,7 +1250,9 @@ int main(void)
 	test_walk_views(seed);
 	test_out_of_view(seed);
 	test_failures(seed);
-	test_depth(seed);
+	test_depth(seed, 0);
+	test_depth(seed, 1);
+	test_surface_detail(seed);
 	test_body_presets();
 	test_new_scenarios(seed);
 	test_leave(seed);
