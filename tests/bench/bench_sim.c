@@ -32,7 +32,9 @@ struct result {
 	double med, p99, cpu_med, cpu_p99, rate;
 };
 
-static int run(int w, int h, int naive, int images, int n,
+/* extra: 1 surface_detail, 2 surface_detail and a bystander (the rig of
+ * the tracker's tests) */
+static int run(int w, int h, int naive, int images, int n, int extra,
 	       struct result *r)
 {
 	struct sim_options o;
@@ -53,6 +55,8 @@ static int run(int w, int h, int naive, int images, int n,
 	o.start_utime = 1;
 	o.drop_rate = 0;
 	o.render_depth = o.render_colour = images;
+	o.surface_detail = extra >= 1;
+	o.bystander = extra >= 2;
 	s = sim_create(&o, err, sizeof(err));
 	if (!s || !wall || !cpu) {
 		fprintf(stderr, "bench_sim: %s\n", s ? "out of memory" : err);
@@ -94,15 +98,20 @@ static void show(const char *what, const struct result *r)
 
 int main(void)
 {
-	struct result f640, n640, f320, n320, skel;
+	struct result f640, n640, f320, n320, skel, x640, xby, xskel;
 	int frames = getenv("BENCH_FRAMES") ? atoi(getenv("BENCH_FRAMES")) :
 					      300;
 
 	if (frames < 20)
 		frames = 20;
-	if (run(640, 480, 0, 1, frames, &f640) || run(640, 480, 1, 1, 30, &n640) ||
-	    run(320, 240, 0, 1, frames, &f320) || run(320, 240, 1, 1, 60, &n320) ||
-	    run(640, 480, 0, 0, frames * 10, &skel))
+	if (run(640, 480, 0, 1, frames, 0, &f640) ||
+	    run(640, 480, 1, 1, 30, 0, &n640) ||
+	    run(320, 240, 0, 1, frames, 0, &f320) ||
+	    run(320, 240, 1, 1, 60, 0, &n320) ||
+	    run(640, 480, 0, 0, frames * 10, 0, &skel) ||
+	    run(640, 480, 0, 1, frames, 1, &x640) ||
+	    run(640, 480, 0, 1, 450, 2, &xby) ||
+	    run(640, 480, 0, 0, frames * 10, 2, &xskel))
 		return 1;
 	printf("bench_sim: 4 cameras, walk, per frameset (ms)\n");
 	printf("%-34s %8s %8s %8s %8s %9s\n", "path", "median", "p99",
@@ -112,8 +121,14 @@ int main(void)
 	show("320x240 depth+colour", &f320);
 	show("320x240 naive ray-cast (baseline)", &n320);
 	show("skeletons only", &skel);
+	show("640x480 surface_detail", &x640);
+	show("640x480 detail+bystander, 15 s", &xby);
+	show("skeletons only, detail+bystander", &xskel);
 	printf("ratio naive/ours, median: 640x480 %.1fx, 320x240 %.1fx\n",
 	       n640.med / f640.med, n320.med / f320.med);
+	printf("at 640x480, median: surface_detail x%.2f, with the bystander "
+	       "(15 s, one crossing) x%.2f\n", x640.med / f640.med,
+	       xby.med / f640.med);
 	printf("real time at 30 fps on one core (640x480): %s (%.0f%% of "
 	       "the 33.3 ms budget at p99)\n", f640.p99 < 33.3 ? "yes" : "NO",
 	       100 * f640.p99 / 33.3);
