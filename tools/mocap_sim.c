@@ -213,8 +213,15 @@ int main(int argc, char **argv)
 		for (int c = 0; c < fs.ncameras; c++) {
 			if (!fs.present[c])
 				continue;
-			n = camera_msg_encode(&fs.cam[c], images ?
-					      CAMERA_MSG_DEPTH |
+			struct camera_frame f = fs.cam[c];
+
+			/* camera_frame_t always carries a skeleton of layout
+			 * 20 or 25: a frame without one (sensor_skeleton = no)
+			 * goes out all NOT_TRACKED, as the freenect and
+			 * OpenNI2 drivers send theirs */
+			if (!f.skel.layout)
+				f.skel.layout = o.layout;
+			n = camera_msg_encode(&f, images ? CAMERA_MSG_DEPTH |
 					      CAMERA_MSG_COLOUR : 0, buf, cap);
 			if (n < 0) {
 				fprintf(stderr, "mocap-sim: encoding camera %d "

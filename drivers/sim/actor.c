@@ -705,7 +705,8 @@ float sim_prim_displace(const struct sim_prim *p, const float o[3],
 		 * the hem's edge wavy round the body */
 		float x = (0.14f - s) * (1 / 0.14f), h = smoothf(x);
 		float dh = x > 0 && x < 1 ? -6 * x * (1 - x) * (1 / 0.14f) : 0;
-		float wave = 0.8f + 0.2f * (cm[2] * p->hem_c + sm[2] * p->hem_s);
+		float wave = 0.8f + 0.2f * (cm[2] * p->hem_c +
+					    sm[2] * p->hem_s);
 
 		dl += 0.010f * h * wave;
 		gs += 0.010f * dh * wave;

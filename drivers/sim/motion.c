@@ -711,7 +711,8 @@ void sim_motion(struct sim_actor *a, double t, struct sim_pose_params *p)
 		spin(a, t, p);
 		break;
 	case SC_FIGURE8: {
-		double d = fmod(a->f8_s0 + WALK_V * t, a->f8.len), pos[2], tan[2];
+		double d = fmod(a->f8_s0 + WALK_V * t, a->f8.len);
+		double pos[2], tan[2];
 
 		f8_point(a, 2 * PI * arc_param(&a->f8, d), pos, tan);
 		p->x = pos[0];

@@ -690,7 +690,7 @@ int sim_cast_bodies(const struct sim_prim *pc, int np, const int (*rect)[4],
  * Which body each pixel of camera c shows at the last frameset: the same
  * primitives, rays, order and depth tests as sim_render_camera(), one
  * pixel at a time over the bodies' screen rectangles (so it re-casts the
- * rays: about as costly as rendering the bodies' depth). The rays and
+ * rays, each against every primitive whose rectangle holds it). The rays and
  * the room are computed the way sim_create() did when the rig renders no
  * images.
  */
@@ -781,8 +781,9 @@ void sim_render_naive(struct sim *s, int c, uint32_t seed)
 			uint32_t h = hash32((uint32_t)i ^ seed);
 
 			for (int k = 0; k < np; k++) {
-				float n[3], t = sim_prim_hit(&pc[k], zero, d, n);
+				float n[3], t;
 
+				t = sim_prim_hit(&pc[k], zero, d, n);
 				if (t > 0 && t * d[2] < best) {
 					best = t * d[2];
 					bt = t;
@@ -791,7 +792,8 @@ void sim_render_naive(struct sim *s, int c, uint32_t seed)
 				}
 			}
 			if (bk >= 0 && pc[bk].detail) {
-				bt = sim_prim_displace(&pc[bk], zero, d, bt, bn);
+				bt = sim_prim_displace(&pc[bk], zero, d, bt,
+						       bn);
 				best = bt * d[2];
 			}
 			sim_room_hit(&cam->pose, d, &z, &ci, nw, pw);

@@ -136,7 +136,8 @@ void sim_sensor_skeleton(struct sim *s, int c, double dt)
 		/* a joint beyond a wall is hidden by the room (leave) */
 		if (pc[2] < SIM_MIN_Z || camera_project(&s->k, pc, &u, &v) ||
 		    u < 0 || v < 0 || u >= (float)s->k.width ||
-		    v >= (float)s->k.height || sim_outside_room(a->joint[src])) {
+		    v >= (float)s->k.height ||
+		    sim_outside_room(a->joint[src])) {
 			state[j] = JOINT_NOT_TRACKED;
 		} else {
 			inview++;

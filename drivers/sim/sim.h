@@ -178,8 +178,9 @@ int sim_surface_z(const struct sim *s, int camera, float u, float v,
  * training: out[v * width + u] = 0 room (or nothing), 1 actor, 2
  * bystander, from the same ray casts as the depth (a pixel whose reading
  * dropped out still says what it would have shown). Needs len >= width x
- * height; re-casts the rays over the bodies' screen rectangles, about the
- * cost of rendering the bodies' depth; never allocates. 0 or -EINVAL.
+ * height; re-casts the rays over the bodies' screen rectangles (about 5
+ * ms per camera at 640x480, docs/simulator.md); never allocates. 0 or
+ * -EINVAL.
  */
 int sim_label_image(const struct sim *s, int camera, uint8_t *out,
 		    size_t len);

@@ -3,7 +3,8 @@
  * public interface is sim.h).
  *
  * Files: options.c (the [sim] keys), rng.c (seeded PRNG), actor.c (the
- * articulated actor and its body surface), render.c (depth and colour),
+ * articulated actor and its body surface), motion.c (the newer scenarios
+ * and the bystander's crossings), render.c (depth, colour and labels),
  * sensor.c (the Kinect tracker's error model), sim.c (the rig and the
  * frameset), sim_source.c (the "sim" source).
  */
@@ -93,7 +94,7 @@ struct sim_cubic {
 
 struct sim_actor {
 	const struct skeleton_layout *lay;
-	int role;				/* 0 the actor, 1 the bystander */
+	int role;				/* 0 actor, 1 bystander */
 	int shirt_mat;				/* enum sim_material */
 	int scenario;				/* enum sim_scenario */
 	float scale;				/* height / 1.75 m */
@@ -129,7 +130,7 @@ struct sim_actor {
 	double lv_len;				/* path length of the segment */
 	struct sim_cubic lv_cub;
 	/* the bystander's straight crossing (motion.c) */
-	double ln_m[2], ln_w[2];		/* closest point, unit direction */
+	double ln_m[2], ln_w[2];		/* closest point, direction */
 	double ln_tmid, ln_tin, ln_tout, ln_v;
 	int ln_k, ln_cam;
 	/* the pose at the current instant */

@@ -488,6 +488,16 @@ static void test_tool(void)
 		     ".lots.: expected a number' $D/err") == 0,
 	      "mocap-sim: a bad config value names file, line, key, value, "
 	      "expectation");
+	snprintf(path, sizeof(path), "%s/depth_only.ini", dir);
+	f = fopen(path, "w");
+	if (f) {
+		fputs("[sim]\nsensor_skeleton = no\nbystander = yes\n", f);
+		fclose(f);
+	}
+	CHECK(system("$SIMBIN --config $D/depth_only.ini --frames 20 "
+		     "-o $D/e.lcmlog 2>/dev/null && test -s $D/e.lcmlog") == 0,
+	      "mocap-sim: frames without a skeleton are recorded (all "
+	      "NOT_TRACKED on the wire)");
 	snprintf(path, sizeof(path), "rm -rf %s", dir);
 	if (system(path) != 0)
 		printf("# could not remove %s\n", dir);

@@ -3,7 +3,9 @@
  * simulator's own ground truth: jitter when faced, left/right swapped from
  * behind, INFERRED far-side joints, NOT_TRACKED out of view, tracking
  * failures (more under fast motion), and depth at each visible joint equal
- * to the rendered surface within the noise model.
+ * to the rendered surface within the noise model; and the world the
+ * depth-only tracker is tested in: body presets, the newer scenarios
+ * within human joint limits, leave, surface detail and the bystander.
  */
 #include <errno.h>
 #include <math.h>
@@ -478,6 +480,57 @@ static void test_depth(uint64_t seed, int detail)
 	}
 }
 
+/* Surface detail against the rig without it, pixel by pixel. */
+struct detail_stats {
+	long body, moved, over, sil, room, room_diff, lab_bad;
+	long both, both_ok, got, got_ok;
+	double max_dz;
+};
+
+static void detail_pixel(struct sim *a, struct sim *b, int c, int x, int y,
+			 const struct pose *e, const struct intrinsics *k,
+			 const float head[3], uint16_t da, uint16_t db,
+			 int label, struct detail_stats *st)
+{
+	float za, zb, pc[3], pw[3];
+	int ba, bb;
+
+	sim_surface_z(a, c, (float)x, (float)y, &za, &ba);
+	sim_surface_z(b, c, (float)x, (float)y, &zb, &bb);
+	st->lab_bad += label != ba;
+	if (!ba && !bb) {
+		st->room++;
+		st->room_diff += za != zb || da != db;
+		return;
+	}
+	/* away from the head and its hair */
+	pc[2] = ba ? za : zb;
+	pc[0] = (k->cx - x) / k->fx * pc[2];
+	pc[1] = (k->cy - y) / k->fy * pc[2];
+	pose_apply(e, pc, pw);
+	if (dist(pw, head) < 0.25f)
+		return;
+	if (ba != bb) {
+		st->sil++;
+		return;
+	}
+	st->body++;
+	st->moved += fabsf(za - zb) > 0.001f;
+	st->over += fabsf(za - zb) > 0.02f;
+	st->max_dz = fmax(st->max_dz, fabsf(za - zb));
+	if (da && db) {
+		st->both++;
+		st->both_ok += fabs((da - db) / 1000.0) <=
+			       0.02 + sim_depth_step_m(a, za) + 0.002;
+	}
+	if (da) {
+		st->got++;
+		st->got_ok += fabs(da / 1000.0 - za) <=
+			      4 * sim_depth_sigma_m(a, za) +
+			      sim_depth_step_m(a, za);
+	}
+}
+
 /*
  * Surface detail against the same rig without it: the folds move the
  * noise-free body surface by at most 2 cm on most of the body, the room
@@ -496,12 +549,12 @@ static void test_surface_detail(uint64_t seed)
 	struct frameset fa, fb;
 	struct skeleton ta, tb;
 	struct intrinsics k;
-	long body = 0, moved = 0, over = 0, sil = 0, room = 0, room_diff = 0;
-	long lab_bad = 0, both = 0, both_ok = 0, got = 0, got_ok = 0;
+	struct detail_stats st;
 	long truth_same = 0, frames = 0, backs = 0, backs_ok = 0, fronts = 0;
 	long fronts_ok = 0;
-	double max_dz = 0, hair_lo = 1, hair_hi = 0;
+	double hair_lo = 1, hair_hi = 0;
 
+	memset(&st, 0, sizeof(st));
 	if (!CHECK(a && b, "rigs with and without surface detail")) {
 		sim_destroy(a);
 		sim_destroy(b);
@@ -516,85 +569,36 @@ static void test_surface_detail(uint64_t seed)
 		for (int c = 0; c < fa.ncameras; c++) {
 			struct sim_cam_truth ct;
 			struct pose e;
-			float hc[3], u, v;
+			float hc[3], u, v, za, zb;
+			int ba, bb, y0 = (int)(fa.frame / 16) & 1;
 
 			sim_extrinsics(a, c, &e);
 			sim_label_image(a, c, lab, sizeof(lab));
 			/* a quarter of the pixels, interleaved over frames */
-			for (int y = (int)(fa.frame / 16) & 1; y < H; y += 2) {
-				for (int x = y & 2; x < W; x += 4) {
-					int i = y * W + x, ba, bb;
-					float za, zb, pc[3], pw[3];
-					uint16_t da = fa.cam[c].depth[i];
-					uint16_t db = fb.cam[c].depth[i];
-
-					sim_surface_z(a, c, (float)x, (float)y,
-						      &za, &ba);
-					sim_surface_z(b, c, (float)x, (float)y,
-						      &zb, &bb);
-					lab_bad += lab[i] != ba;
-					if (!ba && !bb) {
-						room++;
-						room_diff += za != zb || da != db;
-						continue;
-					}
-					/* away from the head and its hair */
-					pc[2] = ba ? za : zb;
-					pc[0] = (k.cx - x) / k.fx * pc[2];
-					pc[1] = (k.cy - y) / k.fy * pc[2];
-					pose_apply(&e, pc, pw);
-					if (dist(pw, ta.joint[V1_HEAD].pos) < 0.25f)
-						continue;
-					if (ba != bb) {
-						sil++;
-						continue;
-					}
-					body++;
-					moved += fabsf(za - zb) > 0.001f;
-					over += fabsf(za - zb) > 0.02f;
-					max_dz = fmax(max_dz, fabsf(za - zb));
-					if (da && db) {
-						double step = sim_depth_step_m(a,
-									      za);
-
-						both++;
-						both_ok += fabs((da - db) / 1000.0)
-							   <= 0.02 + step +
-							   0.002;
-					}
-					if (da) {
-						double sg = sim_depth_sigma_m(a, za);
-
-						got++;
-						got_ok += fabs(da / 1000.0 - za) <=
-							  4 * sg +
-							  sim_depth_step_m(a, za);
-					}
-				}
-			}
+			for (int y = y0; y < H; y += 2)
+				for (int x = y & 2; x < W; x += 4)
+					detail_pixel(a, b, c, x, y, &e, &k,
+						     ta.joint[V1_HEAD].pos,
+						     fa.cam[c].depth[y * W + x],
+						     fb.cam[c].depth[y * W + x],
+						     lab[y * W + x], &st);
 			/* hair: at the head joint's pixel, from behind and
 			 * from the front */
 			sim_camera_truth(a, c, &ct);
 			pose_apply_inverse(&e, ta.joint[V1_HEAD].pos, hc);
-			if (camera_project(&k, hc, &u, &v) == 0 && u >= 0 &&
-			    v >= 0 && u < W && v < H) {
-				float za, zb;
-				int ba, bb;
-
-				sim_surface_z(a, c, roundf(u), roundf(v), &za,
-					      &ba);
-				sim_surface_z(b, c, roundf(u), roundf(v), &zb,
-					      &bb);
-				if (ba && bb && ct.facing_deg > 160) {
-					backs++;
-					backs_ok += zb - za >= 0.02f &&
-						    zb - za <= 0.04f;
-					hair_lo = fmin(hair_lo, zb - za);
-					hair_hi = fmax(hair_hi, zb - za);
-				} else if (ba && bb && ct.facing_deg < 20) {
-					fronts++;
-					fronts_ok += fabsf(za - zb) < 1e-4f;
-				}
+			if (camera_project(&k, hc, &u, &v) || u < 0 || v < 0 ||
+			    u >= W || v >= H)
+				continue;
+			sim_surface_z(a, c, roundf(u), roundf(v), &za, &ba);
+			sim_surface_z(b, c, roundf(u), roundf(v), &zb, &bb);
+			if (ba && bb && ct.facing_deg > 160) {
+				backs++;
+				backs_ok += zb - za >= 0.02f && zb - za <= 0.04f;
+				hair_lo = fmin(hair_lo, zb - za);
+				hair_hi = fmax(hair_hi, zb - za);
+			} else if (ba && bb && ct.facing_deg < 20) {
+				fronts++;
+				fronts_ok += fabsf(za - zb) < 1e-4f;
 			}
 		}
 	}
@@ -602,24 +606,26 @@ static void test_surface_detail(uint64_t seed)
 	sim_destroy(b);
 	printf("# surface detail: %ld body pixels, %.0f%% moved, largest "
 	       "%.1f mm, %ld over 2 cm, %ld silhouette changes; hair "
-	       "%.1f..%.1f cm at the back (%ld views)\n", body,
-	       100.0 * moved / (body ? body : 1), 1000 * max_dz, over, sil,
-	       100 * hair_lo, 100 * hair_hi, backs);
+	       "%.1f..%.1f cm at the back (%ld views)\n", st.body,
+	       100.0 * st.moved / (st.body ? st.body : 1), 1000 * st.max_dz,
+	       st.over, st.sil, 100 * hair_lo, 100 * hair_hi, backs);
 	CHECK(truth_same == frames, "surface detail leaves the truth alone");
-	CHECK(body > 5000 && over == 0 && moved > body * 0.5,
+	CHECK(st.body > 5000 && st.over == 0 && st.moved > st.body * 0.5,
 	      "folds move the body surface on %.0f%% of its pixels, by at "
-	      "most %.1f mm (<= 20)", 100.0 * moved / (body ? body : 1),
-	      1000 * max_dz);
-	CHECK(sil <= body / 2000, "the silhouette stays the capsules' (%ld "
-	      "pixels differ)", sil);
-	CHECK(room > 20000 && room_diff == 0, "the room is unchanged, "
-	      "noise-free and rendered (%ld pixels, %ld differ)", room,
-	      room_diff);
-	CHECK(both_ok >= both * 0.99, "rendered body depth moves by at most "
-	      "2 cm + a step (%ld/%ld)", both_ok, both);
-	CHECK(got_ok >= got * 0.99, "rendered depth is sim_surface_z() with "
-	      "the folds, within the noise model (%ld/%ld)", got_ok, got);
-	CHECK(lab_bad == 0, "labels and sim_surface_z() agree on every pixel");
+	      "most %.1f mm (<= 20)", 100.0 * st.moved /
+	      (st.body ? st.body : 1), 1000 * st.max_dz);
+	CHECK(st.sil <= st.body / 2000, "the silhouette stays the capsules' "
+	      "(%ld pixels differ)", st.sil);
+	CHECK(st.room > 20000 && st.room_diff == 0, "the room is unchanged, "
+	      "noise-free and rendered (%ld pixels, %ld differ)", st.room,
+	      st.room_diff);
+	CHECK(st.both_ok >= st.both * 0.99, "rendered body depth moves by at "
+	      "most 2 cm + a step (%ld/%ld)", st.both_ok, st.both);
+	CHECK(st.got_ok >= st.got * 0.99, "rendered depth is sim_surface_z() "
+	      "with the folds, within the noise model (%ld/%ld)", st.got_ok,
+	      st.got);
+	CHECK(st.lab_bad == 0, "labels and sim_surface_z() agree on every "
+	      "pixel");
 	CHECK(backs >= 4 && backs_ok == backs, "hair stands 2-4 cm off the "
 	      "back of the head (%.1f..%.1f cm, %ld views)", 100 * hair_lo,
 	      100 * hair_hi, backs);
@@ -1205,8 +1211,8 @@ static void test_bystander(uint64_t seed)
 				    JOINT_TRACKED)
 					continue;
 				hidden++;
-				hidden_inferred += fa.cam[c].skel.joint[j].state ==
-						   JOINT_INFERRED;
+				hidden_inferred += JOINT_INFERRED ==
+					fa.cam[c].skel.joint[j].state;
 			}
 		}
 		lab2_frames += any2;
