@@ -113,7 +113,17 @@ static uint64_t fnv(uint64_t h, const void *p, size_t n)
 	return h;
 }
 
+static uint64_t run_hash_kv(uint64_t seed, const char *scenario, int frames,
+			    const char *const *kv);
+
 static uint64_t run_hash(uint64_t seed, const char *scenario, int frames)
+{
+	return run_hash_kv(seed, scenario, frames, NULL);
+}
+
+/* kv: NULL or key, value, ..., NULL: more options. */
+static uint64_t run_hash_kv(uint64_t seed, const char *scenario, int frames,
+			    const char *const *kv)
 {
 	struct sim_options o;
 	char err[256];
@@ -130,6 +140,9 @@ static uint64_t run_hash(uint64_t seed, const char *scenario, int frames)
 	o.frames = frames;
 	o.start_utime = 1000000;
 	snprintf(o.scenario, sizeof(o.scenario), "%s", scenario);
+	for (; kv && kv[0]; kv += 2)
+		if (sim_options_set(&o, kv[0], kv[1], err, sizeof(err)) < 0)
+			printf("# %s: %s\n", kv[0], err);
 	s = sim_create(&o, err, sizeof(err));
 	if (!s) {
 		printf("# %s\n", err);
@@ -174,6 +187,19 @@ static void test_determinism(uint64_t seed)
 			CHECK(a && a == b && a != c, "%s: one seed, one stream; "
 			      "another seed, another", sc[i]);
 		}
+	}
+	{
+		/* the first crossing is in the room from about 3 s */
+		static const char *const kv[] = {
+			"surface_detail", "yes", "bystander", "yes",
+			"body", "petite", "camera_tilts", "5,-5,10,0", NULL,
+		};
+
+		a = run_hash_kv(seed, "walk", 150, kv);
+		b = run_hash_kv(seed, "walk", 150, kv);
+		c = run_hash_kv(seed + 1, "walk", 150, kv);
+		CHECK(a && a == b && a != c, "surface detail, bystander, body, "
+		      "tilts: one seed, one stream; another seed, another");
 	}
 }
 
