@@ -12,9 +12,14 @@
 
 #include "sim_internal.h"
 
+/* In enum sim_scenario's order. */
 static const char *const scenario_names[] = {
 	"walk", "turn", "box", "idle", "crouch",
+	"leave", "spin", "figure8", "dance", "reach",
 };
+#define SCENARIO_LIST "walk, turn, box, idle, crouch, leave, spin, " \
+	"figure8, dance, reach"
+
 
 int sim_scenario_parse(const char *name)
 {
@@ -22,6 +27,36 @@ int sim_scenario_parse(const char *name)
 	     i++)
 		if (!strcmp(name, scenario_names[i]))
 			return (int)i;
+	return -1;
+}
+
+/*
+ * Body presets: height, girth and limb proportions that go together
+ * (average is the nominal actor). The tracker must cope with all of them.
+ */
+static const struct {
+	const char *name;
+	double height, girth, leg, arm;
+} body_presets[] = {
+	{"average", 1.75, 1.0, 1.0, 1.0},
+	{"petite", 1.55, 0.85, 0.97, 0.98},
+	{"slim", 1.85, 0.78, 1.04, 1.03},
+	{"broad", 1.95, 1.3, 0.96, 1.0},
+};
+
+int sim_body_preset(const char *name, double *height, double *girth,
+		    double *leg_ratio, double *arm_ratio)
+{
+	for (size_t i = 0; i < sizeof(body_presets) / sizeof(*body_presets);
+	     i++) {
+		if (strcmp(name, body_presets[i].name))
+			continue;
+		*height = body_presets[i].height;
+		*girth = body_presets[i].girth;
+		*leg_ratio = body_presets[i].leg;
+		*arm_ratio = body_presets[i].arm;
+		return 0;
+	}
 	return -1;
 }
 
@@ -48,6 +83,8 @@ void sim_options_default(struct sim_options *o)
 	o->camera_height_m = 1.0;
 	for (int i = 0; i < MOCAP_MAX_CAMERAS; i++) {
 		o->camera_azimuth_deg[i] = NAN;
+		o->camera_heights_m[i] = NAN;
+		o->camera_tilt_deg[i] = NAN;
 		o->clock_offset_us[i] = offsets[i];
 	}
 	o->handheld_camera = -1;
@@ -63,6 +100,8 @@ void sim_options_default(struct sim_options *o)
 	o->face_image[0] = '\0';
 	o->walk_radius_m = 0.7;
 	o->facing_deg = NAN;
+	o->sensor_skeleton = 1;
+	o->girth = 1.0;
 }
 
 static int get_int(const char *v, long long lo, long long hi, long long *out,
@@ -168,8 +207,7 @@ int sim_options_set(struct sim_options *o, const char *key,
 	}
 	if (!strcmp(key, "scenario")) {
 		if (sim_scenario_parse(value) < 0) {
-			snprintf(why, whylen,
-				 "one of walk, turn, box, idle, crouch");
+			snprintf(why, whylen, "one of " SCENARIO_LIST);
 			return -EINVAL;
 		}
 		snprintf(o->scenario, sizeof(o->scenario), "%s", value);
@@ -229,6 +267,7 @@ int sim_options_set(struct sim_options *o, const char *key,
 	DBL("speed", speed, 0.05, 5.0)
 	DBL("actor_height", actor_height_m, 1.0, 2.3)
 	DBL("actor_height_m", actor_height_m, 1.0, 2.3)
+	DBL("girth", girth, 0.6, 1.6)
 	DBL("arm_ratio", arm_ratio, 0.7, 1.3)
 	DBL("leg_ratio", leg_ratio, 0.7, 1.3)
 	DBL("rig_radius", rig_radius_m, 1.0, 3.3)
@@ -248,10 +287,24 @@ int sim_options_set(struct sim_options *o, const char *key,
 	BOOL("render_depth", render_depth)
 	BOOL("render_colour", render_colour)
 	BOOL("render_color", render_colour)
+	BOOL("sensor_skeleton", sensor_skeleton)
+	BOOL("bystander", bystander)
+	BOOL("surface_detail", surface_detail)
 	INT("start_utime", start_utime, 0, INT64_MAX / 2)
 #undef INT
 #undef DBL
 #undef BOOL
+	/* A preset sets the shape keys now; keys that come later override
+	 * it, as any INI key overrides an earlier one. */
+	if (!strcmp(key, "body")) {
+		if (sim_body_preset(value, &o->actor_height_m, &o->girth,
+				    &o->leg_ratio, &o->arm_ratio) < 0) {
+			snprintf(why, whylen,
+				 "one of average, petite, slim, broad");
+			return -EINVAL;
+		}
+		return 0;
+	}
 	if (!strcmp(key, "facing") || !strcmp(key, "facing_deg")) {
 		if (!strcmp(value, "auto")) {
 			o->facing_deg = NAN;
@@ -277,6 +330,23 @@ int sim_options_set(struct sim_options *o, const char *key,
 			return rc;
 		for (int c = 0; c < MOCAP_MAX_CAMERAS; c++)
 			o->camera_azimuth_deg[c] = c < n ? list[c] : NAN;
+		return 0;
+	}
+	if (!strcmp(key, "camera_heights") || !strcmp(key, "camera_tilts")) {
+		int h = key[7] == 'h';
+		double *dst = h ? o->camera_heights_m : o->camera_tilt_deg;
+
+		if (!strcmp(value, "auto")) {
+			for (int c = 0; c < MOCAP_MAX_CAMERAS; c++)
+				dst[c] = NAN;
+			return 0;
+		}
+		rc = h ? get_list(value, 0.2, 2.8, list, &n, why, whylen) :
+			 get_list(value, -25.0, 25.0, list, &n, why, whylen);
+		if (rc)
+			return rc;
+		for (int c = 0; c < MOCAP_MAX_CAMERAS; c++)
+			dst[c] = c < n ? list[c] : NAN;
 		return 0;
 	}
 	if (!strcmp(key, "clock_offsets_us")) {
@@ -325,8 +395,8 @@ int sim_options_check(const struct sim_options *o, char *why, size_t whylen)
 		whylen = sizeof(dummy);
 	}
 	if (sim_scenario_parse(o->scenario) < 0) {
-		snprintf(why, whylen, "scenario to be one of walk, turn, box, "
-			 "idle, crouch, not '%.16s'", o->scenario);
+		snprintf(why, whylen, "scenario to be one of " SCENARIO_LIST
+			 ", not '%.16s'", o->scenario);
 		return -EINVAL;
 	}
 	if (o->ncameras < 1 || o->ncameras > MOCAP_MAX_CAMERAS) {
@@ -357,9 +427,10 @@ int sim_options_check(const struct sim_options *o, char *why, size_t whylen)
 	if (!(o->speed >= 0.05 && o->speed <= 5.0) ||
 	    !(o->actor_height_m >= 1.0 && o->actor_height_m <= 2.3) ||
 	    !(o->arm_ratio >= 0.7 && o->arm_ratio <= 1.3) ||
-	    !(o->leg_ratio >= 0.7 && o->leg_ratio <= 1.3)) {
+	    !(o->leg_ratio >= 0.7 && o->leg_ratio <= 1.3) ||
+	    !(o->girth >= 0.6 && o->girth <= 1.6)) {
 		snprintf(why, whylen, "speed 0.05..5, actor_height 1..2.3 m, "
-			 "arm_ratio and leg_ratio 0.7..1.3");
+			 "arm_ratio and leg_ratio 0.7..1.3, girth 0.6..1.6");
 		return -EINVAL;
 	}
 	if (!(o->rig_radius_m >= 1.0 && o->rig_radius_m <= 3.3)) {
@@ -375,7 +446,8 @@ int sim_options_check(const struct sim_options *o, char *why, size_t whylen)
 	}
 	if (!(o->walk_radius_m >= 0.0 &&
 	      (o->walk_radius_m <= o->rig_radius_m - 0.8 ||
-	       strcmp(o->scenario, "walk")))) {
+	       (strcmp(o->scenario, "walk") &&
+		strcmp(o->scenario, "leave"))))) {
 		snprintf(why, whylen, "walk_radius between 0 and rig_radius - "
 			 "0.8 m (%g), not %g", o->rig_radius_m - 0.8,
 			 o->walk_radius_m);
@@ -390,6 +462,30 @@ int sim_options_check(const struct sim_options *o, char *why, size_t whylen)
 		if (nset && nset < o->ncameras) {
 			snprintf(why, whylen, "camera_azimuths with one value "
 				 "per camera (cameras = %d), not %d values",
+				 o->ncameras, nset);
+			return -EINVAL;
+		}
+	}
+	for (int k = 0; k < 2; k++) {
+		const double *v = k ? o->camera_tilt_deg : o->camera_heights_m;
+		double lo = k ? -25 : 0.2, hi = k ? 25 : 2.8;
+		int nset = 0;
+
+		for (int c = 0; c < MOCAP_MAX_CAMERAS; c++) {
+			if (isnan(v[c]))
+				continue;
+			nset++;
+			if (!(v[c] >= lo && v[c] <= hi)) {
+				snprintf(why, whylen, "%s within %g..%g, not %g "
+					 "for camera %d", k ? "camera_tilts" :
+					 "camera_heights", lo, hi, v[c], c);
+				return -EINVAL;
+			}
+		}
+		if (nset && nset < o->ncameras) {
+			snprintf(why, whylen, "%s with one value per camera "
+				 "(cameras = %d), not %d values",
+				 k ? "camera_tilts" : "camera_heights",
 				 o->ncameras, nset);
 			return -EINVAL;
 		}

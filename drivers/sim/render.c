@@ -368,16 +368,24 @@ static const float mat_albedo[][3] = {
 	[MAT_TROUSERS] = {58, 56, 68},
 	[MAT_SHOES] = {28, 26, 26},
 	[MAT_HEAD] = {214, 166, 136},
+	[MAT_SHIRT_B] = {150, 46, 52},
+	[MAT_TROUSERS_B] = {124, 108, 82},
+	[MAT_HAIR] = {48, 32, 22},
 };
 
 /* A primitive moved into camera c's frame (the ray origin is 0 there). */
-static void prim_to_cam(const struct pose *p, const struct sim_prim *w,
-			struct sim_prim *o)
+void sim_prim_to_cam(const struct pose *p, const struct sim_prim *w,
+		     struct sim_prim *o)
 {
 	*o = *w;
 	pose_apply_inverse(p, w->a, o->a);
 	if (w->kind == PRIM_CAPSULE) {
 		pose_apply_inverse(p, w->b, o->b);
+		if (w->detail) {
+			cam_dir(p, w->ax, o->ax);
+			cam_dir(p, w->ref, o->ref);
+			cam_dir(p, w->ref2, o->ref2);
+		}
 	} else {
 		for (int i = 0; i < 3; i++)
 			cam_dir(p, w->rot + 3 * i, o->rot + 3 * i);
@@ -391,7 +399,10 @@ static int prim_rect(const struct intrinsics *k, const struct sim_prim *p,
 	float lo[3], hi[3], u0 = 1e30f, u1 = -1e30f, v0 = 1e30f, v1 = -1e30f;
 
 	for (int i = 0; i < 3; i++) {
-		float e = p->kind == PRIM_CAPSULE ? p->r : p->axes[1] * 1.05f;
+		float e = p->kind == PRIM_CAPSULE ? p->r :
+			  p->kind == PRIM_HAIR ? 1.05f * fmaxf(p->axes[0],
+				fmaxf(p->axes[1], p->axes[2])) :
+			  p->axes[1] * 1.05f;
 
 		if (p->kind == PRIM_CAPSULE) {
 			lo[i] = fminf(p->a[i], p->b[i]) - e;
@@ -427,6 +438,16 @@ static int prim_rect(const struct intrinsics *k, const struct sim_prim *p,
 	return r[0] < r[2] && r[1] < r[3];
 }
 
+/* Does primitive w (world frame) reach into camera c's image? */
+int sim_prim_in_view(const struct sim *s, int c, const struct sim_prim *w)
+{
+	struct sim_prim q;
+	int r[4];
+
+	sim_prim_to_cam(&s->cam[c].pose, w, &q);
+	return prim_rect(&s->k, &q, r);
+}
+
 /* Shade a body hit: Lambert under a head light, the face on the head. */
 static void body_colour(const struct sim *s, const struct sim_prim *p,
 			const float d[3], float t, const float n[3],
@@ -438,6 +459,12 @@ static void body_colour(const struct sim *s, const struct sim_prim *p,
 	ln = sqrtf(v3dot(l, l));
 	ndl = v3dot(n, l) / ln;
 	ndl = ndl < 0 ? 0 : ndl;
+	if (p->material == MAT_HAIR) {
+		for (int k = 0; k < 3; k++)
+			out[k] = clamp8(mat_albedo[MAT_HAIR][k] *
+					(0.5f + 0.5f * ndl));
+		return;
+	}
 	if (p->kind == PRIM_ELLIPSOID) {
 		float q[3], lp[3], lo[3], ld[3];
 
@@ -500,10 +527,9 @@ static int body_overlap(const struct sim *s, const float oc[][3], int c,
 void sim_render_camera(struct sim *s, int c, uint32_t seed)
 {
 	struct sim_cam *cam = &s->cam[c];
-	const struct sim_actor *a = &s->actor;
-	int W = s->k.width, H = s->k.height;
-	struct sim_prim pc[SIM_MAX_PRIMS];
-	int rect[SIM_MAX_PRIMS][4], ok[SIM_MAX_PRIMS], u[4] = {W, H, 0, 0};
+	int W = s->k.width, H = s->k.height, np = s->nscene;
+	struct sim_prim pc[SIM_MAX_SCENE];
+	int rect[SIM_MAX_SCENE][4], ok[SIM_MAX_SCENE], u[4] = {W, H, 0, 0};
 	float ocam[MOCAP_MAX_CAMERAS][3];
 	const float zero[3] = {0, 0, 0};
 	int v = (int)(sim_rng_next(&cam->rng_img) % SIM_BG_VARIANTS);
@@ -521,8 +547,8 @@ void sim_render_camera(struct sim *s, int c, uint32_t seed)
 
 		pose_apply_inverse(&cam->pose, t, ocam[o]);
 	}
-	for (int k = 0; k < a->nprims; k++) {
-		prim_to_cam(&cam->pose, &a->prim[k], &pc[k]);
+	for (int k = 0; k < np; k++) {
+		sim_prim_to_cam(&cam->pose, &s->scene[k], &pc[k]);
 		ok[k] = prim_rect(&s->k, &pc[k], rect[k]);
 		if (!ok[k])
 			continue;
@@ -536,14 +562,16 @@ void sim_render_camera(struct sim *s, int c, uint32_t seed)
 	for (int y = u[1]; y < u[3]; y++)
 		for (int x = u[0]; x < u[2]; x++)
 			s->zbuf[(size_t)y * W + x] = 1e30f;
-	for (int k = 0; k < a->nprims; k++) {
+	/* Pass 1: each primitive over its rectangle into the z-buffer,
+	 * keeping the winner, its ray length and normal. */
+	for (int k = 0; k < np; k++) {
 		if (!ok[k])
 			continue;
 		for (int y = rect[k][1]; y < rect[k][3]; y++) {
 			for (int x = rect[k][0]; x < rect[k][2]; x++) {
 				size_t i = (size_t)y * W + x;
 				const float *d = &s->ray[3 * i];
-				float n[3], t, z, ci, bz;
+				float n[3], t, z, bz;
 
 				t = sim_prim_hit(&pc[k], zero, d, n);
 				if (t <= 0)
@@ -553,21 +581,49 @@ void sim_render_camera(struct sim *s, int c, uint32_t seed)
 				if (z >= s->zbuf[i] || (bz > 0 && z >= bz))
 					continue;
 				s->zbuf[i] = z;
-				ci = -v3dot(n, d);
-				s->cosi[i] = ci <= 0 ? 0 :
-					(uint8_t)(ci * 255.0f);
-				if (s->o.render_colour)
-					body_colour(s, &pc[k], d, t, n,
-						    &cam->colour[3 * i]);
-				if (s->o.render_depth && s->o.ir_holes) {
-					float p[3] = {t * d[0], t * d[1], z};
+				s->win[i] = (uint8_t)k;
+				s->tbuf[i] = t;
+				memcpy(&s->nbuf[3 * i], n, sizeof(n));
+			}
+		}
+	}
+	/* Pass 2: the winner of each pixel only: its surface detail, its
+	 * incidence, colour and IR overlap. */
+	for (int y = u[1]; y < u[3]; y++) {
+		for (int x = u[0]; x < u[2]; x++) {
+			size_t i = (size_t)y * W + x;
+			const float *d = &s->ray[3 * i];
+			const struct sim_prim *q;
+			float n[3], t, z, ci;
 
-					s->flags[i] = (uint8_t)body_overlap(
-						s, (const float (*)[3])ocam,
-						c, p, n);
-				} else {
-					s->flags[i] = 0;
+			if (s->zbuf[i] >= 1e29f)
+				continue;
+			q = &pc[s->win[i]];
+			t = s->tbuf[i];
+			z = s->zbuf[i];
+			memcpy(n, &s->nbuf[3 * i], sizeof(n));
+			if (q->detail) {
+				float bz = cam->bg_z[i];
+
+				t = sim_prim_displace(q, zero, d, t, n);
+				z = t * d[2];
+				if (bz > 0 && z >= bz) {	/* into a wall */
+					s->zbuf[i] = 1e30f;
+					continue;
 				}
+				s->zbuf[i] = z;
+			}
+			ci = -v3dot(n, d);
+			s->cosi[i] = ci <= 0 ? 0 : (uint8_t)(ci * 255.0f);
+			if (s->o.render_colour)
+				body_colour(s, q, d, t, n, &cam->colour[3 * i]);
+			if (s->o.render_depth && s->o.ir_holes) {
+				float p[3] = {t * d[0], t * d[1], z};
+
+				s->flags[i] = (uint8_t)body_overlap(
+					s, (const float (*)[3])ocam, c, p, n);
+			} else {
+				s->flags[i] = 0;
 			}
 		}
 	}
@@ -586,15 +642,124 @@ void sim_render_camera(struct sim *s, int c, uint32_t seed)
 }
 
 /*
+ * The body surface along camera ray d (camera frame, from the origin):
+ * the nearest primitive in front of the room (bz, 0 = none), the order
+ * and tests of sim_render_camera(), then moved by its surface detail; a
+ * primitive k counts only where ok[k] and, with rect, pixel (x, y) is in
+ * rect[k]. Returns label[winner] (or 1 with label NULL) with *z_m (if
+ * not NULL) its depth, or 0 (LABEL_ROOM) with *z_m = 0.
+ */
+int sim_cast_bodies(const struct sim_prim *pc, int np, const int (*rect)[4],
+		    const int *ok, int x, int y, const float d[3], float bz,
+		    float *z_m, const uint8_t *label)
+{
+	const float zero[3] = {0, 0, 0};
+	float best = 1e30f, bt = 0, bn[3] = {0, 0, 0};
+	int bk = -1;
+
+	for (int k = 0; k < np; k++) {
+		float n[3], t, z;
+
+		if ((ok && !ok[k]) ||
+		    (rect && (x < rect[k][0] || x >= rect[k][2] ||
+			      y < rect[k][1] || y >= rect[k][3])))
+			continue;
+		t = sim_prim_hit(&pc[k], zero, d, n);
+		if (t <= 0)
+			continue;
+		z = t * d[2];
+		if (z >= best || (bz > 0 && z >= bz))
+			continue;
+		best = z;
+		bt = t;
+		bk = k;
+		memcpy(bn, n, sizeof(bn));
+	}
+	if (bk >= 0 && pc[bk].detail) {
+		bt = sim_prim_displace(&pc[bk], zero, d, bt, bn);
+		best = bt * d[2];
+		if (bz > 0 && best >= bz)
+			bk = -1;
+	}
+	if (z_m)
+		*z_m = bk >= 0 ? best : 0;
+	return bk < 0 ? LABEL_ROOM : label ? label[bk] : 1;
+}
+
+/*
+ * Which body each pixel of camera c shows at the last frameset: the same
+ * primitives, rays, order and depth tests as sim_render_camera(), one
+ * pixel at a time over the bodies' screen rectangles (so it re-casts the
+ * rays, each against every primitive whose rectangle holds it). The rays and
+ * the room are computed the way sim_create() did when the rig renders no
+ * images.
+ */
+int sim_label_image(const struct sim *s, int c, uint8_t *out, size_t len)
+{
+	const struct sim_cam *cam;
+	int W, H, np, rect[SIM_MAX_SCENE][4], ok[SIM_MAX_SCENE];
+	int u[4];
+	struct sim_prim pc[SIM_MAX_SCENE];
+
+	if (!s || c < 0 || c >= s->ncams || !out)
+		return -EINVAL;
+	W = s->k.width, H = s->k.height, np = s->nscene;
+	if (len < (size_t)W * H)
+		return -EINVAL;
+	cam = &s->cam[c];
+	memset(out, LABEL_ROOM, (size_t)W * H);
+	u[0] = W, u[1] = H, u[2] = 0, u[3] = 0;
+	for (int k = 0; k < np; k++) {
+		sim_prim_to_cam(&cam->pose, &s->scene[k], &pc[k]);
+		ok[k] = prim_rect(&s->k, &pc[k], rect[k]);
+		if (!ok[k])
+			continue;
+		u[0] = rect[k][0] < u[0] ? rect[k][0] : u[0];
+		u[1] = rect[k][1] < u[1] ? rect[k][1] : u[1];
+		u[2] = rect[k][2] > u[2] ? rect[k][2] : u[2];
+		u[3] = rect[k][3] > u[3] ? rect[k][3] : u[3];
+	}
+	for (int y = u[1]; y < u[3]; y++) {
+		for (int x = u[0]; x < u[2]; x++) {
+			size_t i = (size_t)y * W + x;
+			float dd[3], bz;
+			const float *d = dd;
+
+			if (s->ray) {
+				d = &s->ray[3 * i];
+			} else {
+				float n;
+
+				dd[0] = (s->k.cx - (float)x) / s->k.fx;
+				dd[1] = (s->k.cy - (float)y) / s->k.fy;
+				dd[2] = 1;
+				n = sqrtf(v3dot(dd, dd));
+				dd[0] /= n, dd[1] /= n, dd[2] /= n;
+			}
+			if (cam->bg_z) {
+				bz = cam->bg_z[i];
+			} else {
+				float ci, nw[3], pw[3];
+
+				sim_room_hit(&cam->pose, d, &bz, &ci, nw, pw);
+			}
+			out[i] = (uint8_t)sim_cast_bodies(pc, np,
+				(const int (*)[4])rect, ok, x, y, d, bz, NULL,
+				s->scene_label);
+		}
+	}
+	return 0;
+}
+
+/*
  * The benchmark's baseline: every pixel ray-cast against the room and all
  * primitives, noise drawn per pixel, nothing cached.
  */
 void sim_render_naive(struct sim *s, int c, uint32_t seed)
 {
 	struct sim_cam *cam = &s->cam[c];
-	const struct sim_actor *a = &s->actor;
-	int W = s->k.width, H = s->k.height;
-	struct sim_prim pc[SIM_MAX_PRIMS];
+	int W = s->k.width, H = s->k.height, np = s->nscene;
+	struct sim_prim pc[SIM_MAX_SCENE];
 	float ocam[MOCAP_MAX_CAMERAS][3];
 	const float zero[3] = {0, 0, 0};
 
@@ -605,8 +770,8 @@ void sim_render_naive(struct sim *s, int c, uint32_t seed)
 
 		pose_apply_inverse(&cam->pose, t, ocam[o]);
 	}
-	for (int k = 0; k < a->nprims; k++)
-		prim_to_cam(&cam->pose, &a->prim[k], &pc[k]);
+	for (int k = 0; k < np; k++)
+		sim_prim_to_cam(&cam->pose, &s->scene[k], &pc[k]);
 	for (int y = 0; y < H; y++) {
 		for (int x = 0; x < W; x++) {
 			size_t i = (size_t)y * W + x;
@@ -615,15 +780,21 @@ void sim_render_naive(struct sim *s, int c, uint32_t seed)
 			int bk = -1, ov = 0;
 			uint32_t h = hash32((uint32_t)i ^ seed);
 
-			for (int k = 0; k < a->nprims; k++) {
-				float n[3], t = sim_prim_hit(&pc[k], zero, d, n);
+			for (int k = 0; k < np; k++) {
+				float n[3], t;
 
+				t = sim_prim_hit(&pc[k], zero, d, n);
 				if (t > 0 && t * d[2] < best) {
 					best = t * d[2];
 					bt = t;
 					bk = k;
 					memcpy(bn, n, sizeof(bn));
 				}
+			}
+			if (bk >= 0 && pc[bk].detail) {
+				bt = sim_prim_displace(&pc[bk], zero, d, bt,
+						       bn);
+				best = bt * d[2];
 			}
 			sim_room_hit(&cam->pose, d, &z, &ci, nw, pw);
 			if (bk >= 0 && (z <= 0 || best < z)) {

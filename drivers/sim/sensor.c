@@ -13,8 +13,9 @@
  *  - tracking failures: a limb jumps 20-50 cm for 3-8 frames, still
  *    TRACKED; failure_rate per camera-second, scaled up by the speed of the
  *    hands and feet;
- *  - joints outside the image or nearer than 0.5 m: NOT_TRACKED; fewer than
- *    6 joints in view: the whole skeleton is lost.
+ *  - joints outside the image, nearer than 0.5 m or beyond a wall (the room
+ *    hides them): NOT_TRACKED; fewer than 6 joints in view: the whole
+ *    skeleton is lost.
  */
 #include <math.h>
 #include <string.h>
@@ -24,10 +25,17 @@
 #define BACK_ENTER_DEG 110.0
 #define BACK_LEAVE_DEG 95.0
 
-static int occluded(const struct sim_actor *a, const float cam[3],
-		    const float p[3], uint32_t own)
+/*
+ * Is the segment from the camera to p hidden by a body surface: the scene
+ * but for the primitives `own` the joint (the actor's, and all the
+ * bystander's), nearest along the ray and then moved by its surface
+ * detail, as the images see it, more than 2 cm before p?
+ */
+static int occluded(const struct sim *s, const float cam[3], const float p[3],
+		    uint32_t own)
 {
-	float d[3], n[3], len;
+	float d[3], n[3], bn[3], len, best = 1e30f;
+	int bk = -1;
 
 	for (int i = 0; i < 3; i++)
 		d[i] = p[i] - cam[i];
@@ -36,16 +44,23 @@ static int occluded(const struct sim_actor *a, const float cam[3],
 		return 0;
 	for (int i = 0; i < 3; i++)
 		d[i] /= len;
-	for (int k = 0; k < a->nprims; k++) {
+	for (int k = 0; k < s->nscene; k++) {
 		float t;
 
-		if (own & (1u << k))
+		if (k < 32 && (own & (1u << k)))
 			continue;
-		t = sim_prim_hit(&a->prim[k], cam, d, n);
-		if (t > 0 && t < len - 0.02f)
-			return 1;
+		t = sim_prim_hit(&s->scene[k], cam, d, n);
+		if (t <= 0 || t >= best)
+			continue;
+		if (!s->scene[k].detail && t < len - 0.02f)
+			return 1;	/* no need to look further */
+		best = t;
+		bk = k;
+		memcpy(bn, n, sizeof(bn));
 	}
-	return 0;
+	if (bk >= 0 && s->scene[bk].detail)
+		best = sim_prim_displace(&s->scene[bk], cam, d, best, bn);
+	return best < len - 0.02f;
 }
 
 void sim_sensor_skeleton(struct sim *s, int c, double dt)
@@ -118,13 +133,15 @@ void sim_sensor_skeleton(struct sim *s, int c, double dt)
 				p[i] += d[i] / n * a->joint_r[src];
 		}
 		pose_apply_inverse(&cam->pose, p, pc);
+		/* a joint beyond a wall is hidden by the room (leave) */
 		if (pc[2] < SIM_MIN_Z || camera_project(&s->k, pc, &u, &v) ||
 		    u < 0 || v < 0 || u >= (float)s->k.width ||
-		    v >= (float)s->k.height) {
+		    v >= (float)s->k.height ||
+		    sim_outside_room(a->joint[src])) {
 			state[j] = JOINT_NOT_TRACKED;
 		} else {
 			inview++;
-			state[j] = occluded(a, C, p, a->own_prims[src]) ?
+			state[j] = occluded(s, C, p, a->own_prims[src]) ?
 				JOINT_INFERRED : JOINT_TRACKED;
 		}
 		for (int i = 0; i < 3; i++) {
@@ -145,6 +162,8 @@ void sim_sensor_skeleton(struct sim *s, int c, double dt)
 		memcpy(rep[j], p, sizeof(p));
 	}
 	cam->skel.layout = l->njoints;
+	cam->skel.convention = SKELETON_SENSOR;
+	cam->skel.confidence = 1;
 	memset(cam->skel.joint, 0, sizeof(cam->skel.joint));
 	for (int j = 0; j < l->njoints; j++) {
 		pose_apply_inverse(&cam->pose, rep[j], cam->skel.joint[j].pos);

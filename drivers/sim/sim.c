@@ -42,10 +42,32 @@ static void look_at(struct pose *p, const double c[3], const double tg[3])
 	}
 }
 
+/*
+ * Pitch a camera by `deg` about its own x axis (+ down), keeping it
+ * upright: z' = cos z - sin y, y' = cos y + sin z, x unchanged.
+ */
+static void pitch(struct pose *p, double deg)
+{
+	double th = deg * M_PI / 180, c = cos(th), sn = sin(th);
+
+	for (int i = 0; i < 3; i++) {
+		double y = p->r[3 * i + 1], z = p->r[3 * i + 2];
+
+		p->r[3 * i + 1] = c * y + sn * z;
+		p->r[3 * i + 2] = c * z - sn * y;
+	}
+}
+
+/*
+ * Camera c's pose at time t: on the rig circle at its azimuth and height,
+ * looking at the capture centre, then pitched by its tilt.
+ */
 static void mount(const struct sim *s, int c, double t, struct pose *p)
 {
 	double a = s->az_deg[c] * M_PI / 180, R = s->o.rig_radius_m;
-	double pos[3] = {R * sin(a), s->o.camera_height_m, R * cos(a)};
+	double hc = isnan(s->o.camera_heights_m[c]) ? s->o.camera_height_m :
+		    s->o.camera_heights_m[c];
+	double pos[3] = {R * sin(a), hc, R * cos(a)};
 	double tg[3] = {0, 0.9 * s->o.actor_height_m / 1.75, 0};
 
 	if (s->o.handheld_camera == c) {
@@ -59,7 +81,13 @@ static void mount(const struct sim *s, int c, double t, struct pose *p)
 		tg[1] += 0.04 * sin(2 * M_PI * 0.27 * t);
 	}
 	look_at(p, pos, tg);
+	if (!isnan(s->o.camera_tilt_deg[c]) && s->o.camera_tilt_deg[c] != 0)
+		pitch(p, s->o.camera_tilt_deg[c]);
 }
+
+static void scene_build(struct sim *s);
+static void bystander_pose(struct sim *s, double ts);
+static int bystander_seen(const struct sim *s);
 
 static int access_ok(const char *path)
 {
@@ -72,7 +100,7 @@ static int load_face(struct sim *s, char *err, size_t errlen)
 	char path[SIM_PATH_LEN + 32];
 	const char *env = getenv("MOCAP_FACE_IMAGE");
 	const char *build = getenv("BUILD");
-	float half_w = 0.9f * 0.075f * s->actor.scale;
+	float half_w = 0.9f * 0.075f * s->actor.scale * s->actor.head_girth;
 	float ppm = s->k.fx / 1.5f;
 
 	if (s->o.face_image[0])
@@ -133,12 +161,28 @@ struct sim *sim_create(const struct sim_options *o, char *err, size_t errlen)
 		sim_rng_seed(&cam->rng_skel, o->seed, 100 + (uint64_t)c);
 		sim_rng_seed(&cam->rng_img, o->seed, 200 + (uint64_t)c);
 	}
-	if (sim_actor_init(&s->actor, o, s->az_deg, s->ncams) < 0) {
+	if (sim_actor_init(&s->actor, o, s->az_deg, s->ncams, 0) < 0) {
 		snprintf(err, errlen, "sim: cannot build the actor for layout "
 			 "%d, scenario '%s'", o->layout, o->scenario);
 		goto fail;
 	}
 	memcpy(s->prev_joint, s->actor.joint, sizeof(s->prev_joint));
+	if (o->bystander) {
+		/* its own shape: 1.68 m, slim, in other clothes */
+		struct sim_options bo = *o;
+
+		bo.actor_height_m = 1.68;
+		bo.girth = 0.8;
+		bo.leg_ratio = 1.03;
+		bo.arm_ratio = 1.02;
+		if (sim_actor_init(&s->by, &bo, s->az_deg, s->ncams, 1) < 0) {
+			snprintf(err, errlen, "sim: cannot build the "
+				 "bystander");
+			goto fail;
+		}
+		bystander_pose(s, 0);
+	}
+	scene_build(s);
 	s->sigma_d = 0.0016 * SIM_DISP_K * o->depth_noise;
 	for (int d = 1; d < SIM_DISP_MAX; d++) {
 		double z = SIM_DISP_K / d;
@@ -153,10 +197,14 @@ struct sim *sim_create(const struct sim_options *o, char *err, size_t errlen)
 
 		s->ray = malloc(npx * 3 * sizeof(float));
 		s->zbuf = malloc(npx * sizeof(float));
+		s->tbuf = malloc(npx * sizeof(float));
+		s->nbuf = malloc(npx * 3 * sizeof(float));
+		s->win = malloc(npx);
 		s->cosi = calloc(npx, 1);
 		s->flags = calloc(npx, 1);
 		s->gauss = malloc(SIM_NOISE_TABLE * sizeof(float));
-		if (!s->ray || !s->zbuf || !s->cosi || !s->flags || !s->gauss)
+		if (!s->ray || !s->zbuf || !s->cosi || !s->flags ||
+		    !s->gauss || !s->tbuf || !s->nbuf || !s->win)
 			goto oom;
 		sim_rng_seed(&g, o->seed, 7);
 		for (int i = 0; i < SIM_NOISE_TABLE; i++)
@@ -225,6 +273,9 @@ void sim_destroy(struct sim *s)
 	}
 	free(s->ray);
 	free(s->zbuf);
+	free(s->tbuf);
+	free(s->nbuf);
+	free(s->win);
 	free(s->cosi);
 	free(s->flags);
 	free(s->gauss);
@@ -249,9 +300,14 @@ int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth)
 		s->speed[j] = s->frame ? sqrtf(v3dot(d, d)) / (float)dt : 0;
 	}
 	memcpy(s->prev_joint, s->actor.joint, sizeof(s->prev_joint));
+	s->actor_in = sim_body_in_room(&s->actor);
+	if (s->o.bystander)
+		bystander_pose(s, t * s->o.speed);
+	scene_build(s);
 	if (s->o.handheld_camera >= 0)
 		mount(s, s->o.handheld_camera, t,
 		      &s->cam[s->o.handheld_camera].pose);
+	s->by_seen = s->o.bystander && bystander_seen(s);
 
 	memset(fs, 0, sizeof(*fs));
 	fs->frame = s->frame;
@@ -282,7 +338,11 @@ int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth)
 		f->sequence = s->frame;
 		f->camera = c;
 		f->k = s->k;
-		f->skel = cam->skel;
+		/* sensor_skeleton = no: a Kinect on Linux gives none (the
+		 * memset above left layout 0); the model still ran, so the
+		 * draws and the images are the same either way. */
+		if (s->o.sensor_skeleton)
+			f->skel = cam->skel;
 		f->face = FACE_UNKNOWN;
 		f->depth = s->o.render_depth ? cam->depth : NULL;
 		f->colour = s->o.render_colour ? cam->colour : NULL;
@@ -290,9 +350,15 @@ int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth)
 	if (truth) {
 		memset(truth, 0, sizeof(*truth));
 		truth->layout = l->njoints;
+		truth->convention = SKELETON_BODY;
+		truth->confidence = 1;
+		/* joints beyond a wall (leave) are nowhere to be seen:
+		 * NOT_TRACKED, at their true place */
 		for (int j = 0; j < l->njoints; j++) {
 			memcpy(truth->joint[j].pos, s->actor.joint[j], 12);
-			truth->joint[j].state = JOINT_TRACKED;
+			truth->joint[j].state =
+				sim_outside_room(s->actor.joint[j]) ?
+				JOINT_NOT_TRACKED : JOINT_TRACKED;
 		}
 	}
 	s->frame++;
@@ -304,6 +370,98 @@ int sim_extrinsics(const struct sim *s, int camera, struct pose *out)
 	if (!s || camera < 0 || camera >= s->ncams)
 		return -EINVAL;
 	*out = s->cam[camera].pose;
+	return 0;
+}
+
+/*
+ * Does any of the body's surface reach into the room? Each primitive's
+ * bounding box against the walls: beyond them the room hides it.
+ */
+static int prim_in_room(const struct sim_prim *p)
+{
+	float e = p->kind == PRIM_CAPSULE ? p->r :
+		  fmaxf(p->axes[0], fmaxf(p->axes[1], p->axes[2]));
+
+	for (int i = 0; i < 3; i += 2) {
+		float lo = p->a[i], hi = p->a[i];
+
+		if (p->kind == PRIM_CAPSULE) {
+			lo = fminf(lo, p->b[i]);
+			hi = fmaxf(hi, p->b[i]);
+		}
+		if (lo - e >= SIM_ROOM_HALF || hi + e <= -SIM_ROOM_HALF)
+			return 0;
+	}
+	return 1;
+}
+
+int sim_body_in_room(const struct sim_actor *a)
+{
+	for (int k = 0; k < a->nprims; k++)
+		if (prim_in_room(&a->prim[k]))
+			return 1;
+	return 0;
+}
+
+/* Is some of the bystander in the room and in some camera's view? */
+static int bystander_seen(const struct sim *s)
+{
+	for (int k = 0; s->by_in && k < s->by.nprims; k++) {
+		if (!prim_in_room(&s->by.prim[k]))
+			continue;
+		for (int c = 0; c < s->ncams; c++)
+			if (sim_prim_in_view(s, c, &s->by.prim[k]))
+				return 1;
+	}
+	return 0;
+}
+
+/* Pose the bystander at scenario time ts, planning its next crossing. */
+static void bystander_pose(struct sim *s, double ts)
+{
+	double xz[MOCAP_MAX_CAMERAS][2];
+
+	for (int c = 0; c < s->ncams; c++) {
+		xz[c][0] = s->cam[c].pose0.t[0];
+		xz[c][1] = s->cam[c].pose0.t[2];
+	}
+	sim_bystander_plan(&s->by, &s->actor, (const double (*)[2])xz,
+			   s->ncams, ts);
+	sim_actor_pose(&s->by, ts);
+	s->by_in = sim_body_in_room(&s->by);
+}
+
+int sim_bystander_present(const struct sim *s)
+{
+	return s->by_seen;
+}
+
+/* The scene of the last pose: the actor, then the bystander if in the room. */
+static void scene_build(struct sim *s)
+{
+	int n = 0;
+
+	for (int k = 0; k < s->actor.nprims; k++) {
+		s->scene[n] = s->actor.prim[k];
+		s->scene_label[n++] = LABEL_ACTOR;
+	}
+	for (int k = 0; s->by_in && k < s->by.nprims; k++) {
+		s->scene[n] = s->by.prim[k];
+		s->scene_label[n++] = LABEL_BYSTANDER;
+	}
+	s->nscene = n;
+}
+
+int sim_actor_present(const struct sim *s)
+{
+	return s->actor_in;
+}
+
+int sim_kinect_skeleton(const struct sim *s, int camera, struct skeleton *out)
+{
+	if (!s || camera < 0 || camera >= s->ncams || !out)
+		return -EINVAL;
+	*out = s->cam[camera].skel;
 	return 0;
 }
 
@@ -351,8 +509,8 @@ int sim_surface_z(const struct sim *s, int camera, float u, float v,
 		  float *z_m, int *body)
 {
 	const struct sim_cam *cam;
-	float d[3], n[3], nw[3], pw[3], z, ci, best = 1e30f;
-	const float zero[3] = {0, 0, 0};
+	float d[3], nw[3], pw[3], z, ci, best = 0;
+	int label;
 
 	if (!s || camera < 0 || camera >= s->ncams)
 		return -EINVAL;
@@ -362,33 +520,19 @@ int sim_surface_z(const struct sim *s, int camera, float u, float v,
 	d[2] = 1;
 	z = sqrtf(v3dot(d, d));
 	d[0] /= z, d[1] /= z, d[2] /= z;
-	for (int k = 0; k < s->actor.nprims; k++) {
-		struct sim_prim q = s->actor.prim[k];
-		float t;
+	{
+		struct sim_prim pc[SIM_MAX_SCENE];
 
-		pose_apply_inverse(&cam->pose, s->actor.prim[k].a, q.a);
-		if (q.kind == PRIM_CAPSULE) {
-			pose_apply_inverse(&cam->pose, s->actor.prim[k].b, q.b);
-		} else {
-			for (int i = 0; i < 3; i++) {
-				const float *w = s->actor.prim[k].rot + 3 * i;
-				const double *r = cam->pose.r;
-
-				for (int j = 0; j < 3; j++)
-					q.rot[3 * i + j] = (float)(
-						r[j] * w[0] + r[3 + j] * w[1] +
-						r[6 + j] * w[2]);
-			}
-		}
-		t = sim_prim_hit(&q, zero, d, n);
-		if (t > 0 && t * d[2] < best)
-			best = t * d[2];
+		for (int k = 0; k < s->nscene; k++)
+			sim_prim_to_cam(&cam->pose, &s->scene[k], &pc[k]);
+		sim_room_hit(&cam->pose, d, &z, &ci, nw, pw);
+		label = sim_cast_bodies(pc, s->nscene, NULL, NULL, 0, 0, d,
+					z, &best, s->scene_label);
 	}
-	sim_room_hit(&cam->pose, d, &z, &ci, nw, pw);
-	if (best < 1e29f && (z <= 0 || best < z)) {
+	if (label != LABEL_ROOM) {
 		*z_m = best;
 		if (body)
-			*body = 1;
+			*body = label;
 	} else {
 		*z_m = z > 0 ? z : 0;
 		if (body)

@@ -26,7 +26,8 @@ extern "C" {
 #define SIM_PATH_LEN 256
 
 struct sim_options {
-	char scenario[SIM_SCENARIO_LEN];	/* walk, turn, box, idle, crouch */
+	char scenario[SIM_SCENARIO_LEN];	/* walk, turn, box, idle, crouch,
+					   leave, spin, figure8, dance, reach */
 	uint64_t seed;
 	int ncameras;			/* 1..MOCAP_MAX_CAMERAS */
 	int width, height;		/* 640x480, 320x240 or 160x120 */
@@ -55,6 +56,19 @@ struct sim_options {
 					   auto (box: away from the last camera) */
 	double view_noise;		/* side views: jitter and failures x
 					   (1 + view_noise sin^2(facing)) */
+	/* Added for the depth-only tracker (docs/simulator.md). */
+	int sensor_skeleton;		/* 0: frames carry no skeleton (layout
+					   0), as a Kinect on Linux */
+	double camera_heights_m[MOCAP_MAX_CAMERAS];	/* NAN = camera_height */
+	double camera_tilt_deg[MOCAP_MAX_CAMERAS];	/* pitch from the look-at
+							   direction, + down;
+							   NAN = 0 */
+	double girth;			/* body radii, torso width and depth
+					   factor (head 0.3x as much), 1 */
+	int bystander;			/* 1: a second person crosses the room
+					   every ~12 s (never in the truth) */
+	int surface_detail;		/* 1: clothing folds, a loose hem and
+					   hair volume on the bodies */
 };
 
 /* Fill *o with the defaults (4 cameras, walk, 640x480, seed 1). */
@@ -88,13 +102,37 @@ void sim_destroy(struct sim *s);			/* accepts NULL */
 /*
  * Render the next frameset into *fs. fs->cam[c].depth / .colour point into
  * the sim's own buffers, valid until the next sim_next() or sim_destroy().
- * Dropped frames have fs->present[c] = 0. *truth (may be NULL) receives the
- * world-frame ground truth at the frameset's instant (all joints TRACKED).
+ * Dropped frames have fs->present[c] = 0. Each frame's skeleton is the
+ * Kinect-like one (SKELETON_SENSOR, confidence 1), or none (layout 0) with
+ * sensor_skeleton = no. *truth (may be NULL) receives the world-frame
+ * ground truth at the frameset's instant (SKELETON_BODY, confidence 1, the
+ * joints TRACKED but those beyond a wall, NOT_TRACKED).
  * fs->frame = 0, 1, 2, ...; fs->utime = start + frame * period, and each
  * camera's utime adds its clock offset. Returns 0, or -ENODATA after
  * o->frames framesets (frames = 0: endless). Never allocates.
  */
 int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth);
+
+/*
+ * The Kinect-like skeleton camera c computed for the last frameset, in the
+ * camera frame, exactly as a frame carries it with sensor_skeleton = yes
+ * (also for dropped frames, and also with sensor_skeleton = no, when the
+ * frames carry none: the same draws, so images and truth do not change).
+ * Layout 0 before the first sim_next(). 0 or -EINVAL for a bad camera.
+ */
+int sim_kinect_skeleton(const struct sim *s, int camera, struct skeleton *out);
+
+/*
+ * 1 when some of the actor is inside the room at the last frameset (so a
+ * body pixel could be seen), 0 while it is away beyond the walls (leave).
+ */
+int sim_actor_present(const struct sim *s);
+
+/*
+ * 1 while some of the bystander (bystander = yes) is inside the room and in
+ * some camera's view at the last frameset; 0 otherwise or without one.
+ */
+int sim_bystander_present(const struct sim *s);
 
 /* True extrinsics (world from camera) at the last frameset. 0 or -EINVAL. */
 int sim_extrinsics(const struct sim *s, int camera, struct pose *out);
@@ -128,12 +166,24 @@ int sim_camera_truth(const struct sim *s, int camera,
 
 /*
  * Noise-free surface depth (z, metres, camera frame) that camera c sees at
- * pixel (u, v) at the last frameset: the body if `body` is not NULL and set
- * to 1, else the room; 0 with *z_m = 0 when nothing is in range. 0 or
- * -EINVAL.
+ * pixel (u, v) at the last frameset: a body, and then *body (if not NULL)
+ * is 1 for the actor, 2 for the bystander; else the room (*body = 0); *z_m
+ * = 0 when nothing is in range. 0 or -EINVAL.
  */
 int sim_surface_z(const struct sim *s, int camera, float u, float v,
 		  float *z_m, int *body);
+
+/*
+ * Ground truth segmentation of camera c's last frameset, for tests and
+ * training: out[v * width + u] = 0 room (or nothing), 1 actor, 2
+ * bystander, from the same ray casts as the depth (a pixel whose reading
+ * dropped out still says what it would have shown). Needs len >= width x
+ * height; re-casts the rays over the bodies' screen rectangles (about 5
+ * ms per camera at 640x480, docs/simulator.md); never allocates. 0 or
+ * -EINVAL.
+ */
+int sim_label_image(const struct sim *s, int camera, uint8_t *out,
+		    size_t len);
 
 /*
  * The depth noise model: standard deviation (m) and quantisation step (m)

@@ -29,7 +29,8 @@ static void test_options(void)
 		{"cameras", "9", "an integer between 1 and 8"},
 		{"cameras", "two", "an integer between 1 and 8"},
 		{"layout", "21", "20 (Kinect v1) or 25 (Kinect v2)"},
-		{"scenario", "jump", "one of walk, turn, box, idle, crouch"},
+		{"scenario", "jump", "one of walk, turn, box, idle, crouch, "
+		 "leave, spin, figure8, dance, reach"},
 		{"fps", "0", "a number between 1 and 120"},
 		{"drop_rate", "1.5", "a number between 0 and 0.9"},
 		{"view_noise", "-1", "a number between 0 and 10"},
@@ -112,7 +113,17 @@ static uint64_t fnv(uint64_t h, const void *p, size_t n)
 	return h;
 }
 
+static uint64_t run_hash_kv(uint64_t seed, const char *scenario, int frames,
+			    const char *const *kv);
+
 static uint64_t run_hash(uint64_t seed, const char *scenario, int frames)
+{
+	return run_hash_kv(seed, scenario, frames, NULL);
+}
+
+/* kv: NULL or key, value, ..., NULL: more options. */
+static uint64_t run_hash_kv(uint64_t seed, const char *scenario, int frames,
+			    const char *const *kv)
 {
 	struct sim_options o;
 	char err[256];
@@ -129,6 +140,9 @@ static uint64_t run_hash(uint64_t seed, const char *scenario, int frames)
 	o.frames = frames;
 	o.start_utime = 1000000;
 	snprintf(o.scenario, sizeof(o.scenario), "%s", scenario);
+	for (; kv && kv[0]; kv += 2)
+		if (sim_options_set(&o, kv[0], kv[1], err, sizeof(err)) < 0)
+			printf("# %s: %s\n", kv[0], err);
 	s = sim_create(&o, err, sizeof(err));
 	if (!s) {
 		printf("# %s\n", err);
@@ -161,6 +175,32 @@ static void test_determinism(uint64_t seed)
 	CHECK(a != 0 && a == b, "same seed: byte-identical framesets "
 	      "(%016llx)", (unsigned long long)a);
 	CHECK(a != c, "different seed: different framesets");
+	{
+		static const char *const sc[] = {
+			"leave", "spin", "figure8", "dance", "reach",
+		};
+
+		for (int i = 0; i < 5; i++) {
+			a = run_hash(seed, sc[i], 30);
+			b = run_hash(seed, sc[i], 30);
+			c = run_hash(seed + 1, sc[i], 30);
+			CHECK(a && a == b && a != c, "%s: one seed, one stream; "
+			      "another seed, another", sc[i]);
+		}
+	}
+	{
+		/* the first crossing is in the room from about 3 s */
+		static const char *const kv[] = {
+			"surface_detail", "yes", "bystander", "yes",
+			"body", "petite", "camera_tilts", "5,-5,10,0", NULL,
+		};
+
+		a = run_hash_kv(seed, "walk", 150, kv);
+		b = run_hash_kv(seed, "walk", 150, kv);
+		c = run_hash_kv(seed + 1, "walk", 150, kv);
+		CHECK(a && a == b && a != c, "surface detail, bystander, body, "
+		      "tilts: one seed, one stream; another seed, another");
+	}
 }
 
 static void test_stream(uint64_t seed)
@@ -231,6 +271,145 @@ static void test_stream(uint64_t seed)
 	CHECK(sim_extrinsics(s, 4, &p0) == -EINVAL,
 	      "extrinsics of a camera past the rig: -EINVAL");
 	sim_destroy(s);
+}
+
+/*
+ * Per-camera heights and tilts: each camera stands at its height, aims at
+ * the capture centre and is then pitched by its tilt (+ down), upright.
+ */
+static void test_rig_heights_tilts(void)
+{
+	static const double hgt[3] = {0.6, 1.4, 2.2}, tilt[3] = {0, 10, -15};
+	struct sim_options o;
+	char err[256], why[192];
+	struct sim *s;
+	int bad = 0;
+
+	sim_options_default(&o);
+	o.render_depth = o.render_colour = 0;
+	o.ncameras = 3;
+	CHECK(sim_options_set(&o, "camera_tilts", "0,30", why, sizeof(why)) ==
+	      -EINVAL && strstr(why, "between -25 and 25"),
+	      "camera_tilts beyond 25 deg rejected: %s", why);
+	CHECK(sim_options_set(&o, "camera_heights", "0.6,1.4", why,
+			      sizeof(why)) == 0 &&
+	      sim_options_check(&o, why, sizeof(why)) == -EINVAL &&
+	      strstr(why, "camera_heights"), "2 heights for 3 cameras: %s",
+	      why);
+	if (!CHECK(sim_options_set(&o, "camera_heights", "0.6, 1.4, 2.2", why,
+				   sizeof(why)) == 0 &&
+		   sim_options_set(&o, "camera_tilts", "0,10,-15", why,
+				   sizeof(why)) == 0,
+		   "camera_heights and camera_tilts lists parsed"))
+		return;
+	s = sim_create(&o, err, sizeof(err));
+	if (!CHECK(s, "rig with per-camera heights and tilts: %s",
+		   s ? "ok" : err))
+		return;
+	for (int c = 0; c < 3; c++) {
+		struct pose p;
+		double fx, fy, fz, want, got, horiz, aim;
+
+		sim_extrinsics(s, c, &p);
+		fx = p.r[2], fy = p.r[5], fz = p.r[8];
+		horiz = hypot(p.t[0], p.t[2]);
+		want = atan2(0.9 - hgt[c], horiz) * 180 / M_PI - tilt[c];
+		got = asin(fy) * 180 / M_PI;
+		/* the optical axis still points at the centre's vertical */
+		aim = fx * p.t[2] - fz * p.t[0];
+		if (fabs(p.t[1] - hgt[c]) > 1e-9 || fabs(got - want) > 1e-6 ||
+		    fabs(p.r[3]) > 1e-9 || fabs(aim) > 1e-9 ||
+		    fx * p.t[0] + fz * p.t[2] >= 0)
+			bad++;
+		printf("# camera %d: height %.2f m, pitch %.2f deg (want "
+		       "%.2f)\n", c, p.t[1], got, want);
+	}
+	CHECK(bad == 0, "extrinsics: configured heights, pitch = elevation "
+	      "of the centre - tilt, no roll, aimed at the centre");
+	sim_destroy(s);
+}
+
+/*
+ * sensor_skeleton = no: every frame carries layout 0, while depth, colour,
+ * truth and the Kinect-like skeleton kept for tests are byte for byte those
+ * of sensor_skeleton = yes (the same draws).
+ */
+static void test_no_sensor_skeleton(uint64_t seed)
+{
+	struct sim_options o;
+	char err[256], why[128];
+	struct sim *a, *b;
+	struct frameset fa, fb;
+	struct skeleton ta, tb, k;
+	long frames = 0, empty = 0, same_img = 0, same_truth = 0;
+	long kin_same = 0, kin_frames = 0, conv_ok = 0, present = 0;
+
+	sim_options_default(&o);
+	face_path(&o);
+	o.seed = seed;
+	o.width = 160;
+	o.height = 120;
+	o.frames = 45;
+	o.start_utime = 1000000;
+	o.drop_rate = 0.05;
+	a = sim_create(&o, err, sizeof(err));
+	CHECK(sim_options_set(&o, "sensor_skeleton", "no", why,
+			      sizeof(why)) == 0 && !o.sensor_skeleton,
+	      "sensor_skeleton = no parsed");
+	b = sim_create(&o, err, sizeof(err));
+	if (!CHECK(a && b, "rigs with and without the sensor skeleton")) {
+		sim_destroy(a);
+		sim_destroy(b);
+		return;
+	}
+	while (sim_next(a, &fa, &ta) == 0 && sim_next(b, &fb, &tb) == 0) {
+		frames++;
+		same_truth += !memcmp(&ta, &tb, sizeof(ta));
+		conv_ok += ta.convention == SKELETON_BODY &&
+			   ta.confidence == 1.0f;
+		for (int c = 0; c < fa.ncameras; c++) {
+			const struct camera_frame *x = &fa.cam[c], *y = &fb.cam[c];
+			int zeroed = 1;
+
+			if (fa.present[c] != fb.present[c])
+				continue;
+			if (!fa.present[c])
+				continue;
+			present++;
+			for (int j = 0; j < SKELETON_MAX_JOINTS; j++)
+				if (y->skel.joint[j].state ||
+				    y->skel.joint[j].pos[0] ||
+				    y->skel.joint[j].pos[1] ||
+				    y->skel.joint[j].pos[2])
+					zeroed = 0;
+			empty += y->skel.layout == 0 && zeroed;
+			same_img += !memcmp(x->depth, y->depth, 160 * 120 * 2) &&
+				    !memcmp(x->colour, y->colour,
+					    160 * 120 * 3);
+			kin_frames++;
+			kin_same += sim_kinect_skeleton(b, c, &k) == 0 &&
+				    !memcmp(&k, &x->skel, sizeof(k)) &&
+				    x->skel.layout == 20 &&
+				    x->skel.convention == SKELETON_SENSOR &&
+				    x->skel.confidence == 1.0f;
+		}
+	}
+	CHECK(frames == 45 && present > 150, "45 framesets each (%ld frames)",
+	      present);
+	CHECK(empty == present, "sensor_skeleton = no: every frame has layout "
+	      "0 and zeroed joints (%ld/%ld)", empty, present);
+	CHECK(same_img == present, "depth and colour identical with and "
+	      "without the sensor skeleton (%ld/%ld)", same_img, present);
+	CHECK(same_truth == frames && conv_ok == frames, "truth identical, "
+	      "SKELETON_BODY, confidence 1 (%ld/%ld)", same_truth, frames);
+	CHECK(kin_same == kin_frames, "sim_kinect_skeleton() of the no-skeleton "
+	      "rig is what the other rig's frames carry (SKELETON_SENSOR, "
+	      "confidence 1) (%ld/%ld)", kin_same, kin_frames);
+	CHECK(sim_kinect_skeleton(b, 4, &k) == -EINVAL &&
+	      sim_kinect_skeleton(b, -1, &k) == -EINVAL,
+	      "sim_kinect_skeleton of a bad camera: -EINVAL");
+	sim_destroy(a);
+	sim_destroy(b);
 }
 
 static void test_source(void)
@@ -335,6 +514,16 @@ static void test_tool(void)
 		     ".lots.: expected a number' $D/err") == 0,
 	      "mocap-sim: a bad config value names file, line, key, value, "
 	      "expectation");
+	snprintf(path, sizeof(path), "%s/depth_only.ini", dir);
+	f = fopen(path, "w");
+	if (f) {
+		fputs("[sim]\nsensor_skeleton = no\nbystander = yes\n", f);
+		fclose(f);
+	}
+	CHECK(system("$SIMBIN --config $D/depth_only.ini --frames 20 "
+		     "-o $D/e.lcmlog 2>/dev/null && test -s $D/e.lcmlog") == 0,
+	      "mocap-sim: frames without a skeleton are recorded (all "
+	      "NOT_TRACKED on the wire)");
 	snprintf(path, sizeof(path), "rm -rf %s", dir);
 	if (system(path) != 0)
 		printf("# could not remove %s\n", dir);
@@ -348,6 +537,8 @@ int main(void)
 	test_create_errors();
 	test_determinism(seed);
 	test_stream(seed);
+	test_rig_heights_tilts();
+	test_no_sensor_skeleton(seed);
 	test_source();
 	test_tool();
 	return test_done();
