@@ -356,7 +356,7 @@ float Fitter::Pass(const Scene &sc, const Vec3 *pts, int npts,
   // the person's size in the image.
   const double np = std::max(1, inl);
   double e_rest = 0;
-  for (int d = kLumbarFlex; d < N; d++) {
+  for (int d = kLumbarFlex; d < kNumDof; d++) {
     if (RestWeight(d) > 0) {
       const double w = p.w_rest * RestWeight(d) * np * 1e-3;
       e_rest += w * pose.q[d] * pose.q[d];

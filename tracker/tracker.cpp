@@ -681,7 +681,7 @@ TRACKER_API struct tracker *tracker_create(const struct tracker_config *c,
     std::snprintf(err, errlen, "tracker: %s", why);
     return nullptr;
   }
-  tracker *t = new (std::nothrow) tracker;
+  tracker *t = new (std::nothrow) tracker();
   if (!t) {
     std::snprintf(err, errlen, "tracker: out of memory");
     return nullptr;

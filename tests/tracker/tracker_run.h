@@ -133,11 +133,13 @@ static inline bool RunTracker(const char *scenario, int ncams, int frames,
   skeleton truth;
   for (int i = 0; i < frames; i++) {
     if (sim_next(sm, fs, &truth) < 0) break;
-    bool actor_there = truth.joint[0].state != JOINT_NOT_TRACKED;
+    bool actor_there = sim_actor_present(sm) &&
+                       truth.joint[0].state != JOINT_NOT_TRACKED;
     for (int c = 0; c < ncams; c++) {
       if (!fs->present[c]) continue;
       camera_frame f = fs->cam[c];
-      skeleton kin = f.skel;
+      skeleton kin;  // the simulator's Kinect-like skeleton, for comparison
+      sim_kinect_skeleton(sm, c, &kin);
       skeleton out;
       tracker_report rep;
       tracker_step(tr[c], &f, &out, &rep);
