@@ -74,6 +74,7 @@ struct tracker {
   int acquisitions = 0, losses = 0;
   int64_t frames_tracked = 0;
   int64_t frames_learned = 0;  // frames the shape was learned from
+  float girth = 1.0f;          // body radii over the generic ones
   int ch_next = 0;           // the challengers' rota
   int challenges_won = 0;
   int bad_fit = 0;           // frames in a row the model explained too little
@@ -318,6 +319,7 @@ void Acquire(tracker *t, const tk::Region &g, bool new_person) {
                      std::min(2.3f, std::max(1.0f, top / t->top_ratio)),
                      &t->shape);
     t->frames_learned = 0;
+    t->girth = 1.0f;
   }
   // The hip centre: the points at hip height, pushed back from the
   // surface the camera sees toward the body's axis.
@@ -410,47 +412,96 @@ void Acquire(tracker *t, const tk::Region &g, bool new_person) {
   t->frames_tracked = 0;
 }
 
-// Radii from the points each capsule explained: their mean distance from
-// its axis, a running mean, left and right together.
-void LearnRadii(tracker *t, float rate) {
+// Half the width of the person's silhouette at working pixel (u, v) along
+// image direction (du, dv): marched both ways while the depth stays on the
+// same surface. Only a clean measurement counts: on both sides the march
+// must end on the room (not on another part of the body, nor a depth jump to
+// one), so a limb touching the torso or the other leg gives none. The
+// smaller side, in pixels, or -1.
+float HalfWidthPx(const Scene &sc, float u, float v, float du, float dv,
+                  float zsurf) {
+  const int x0 = static_cast<int>(u + 0.5f), y0 = static_cast<int>(v + 0.5f);
+  if (x0 < 0 || y0 < 0 || x0 >= sc.w() || y0 >= sc.h()) return -1;
+  const int i0 = y0 * sc.w() + x0;
+  if (!sc.actor(i0) || std::fabs(sc.z(i0) - zsurf) > 0.08f) return -1;
+  float side[2];
+  for (int s = 0; s < 2; s++) {
+    const float sg = s ? -1.0f : 1.0f;
+    float zl = sc.z(i0);
+    int k = 1, last = 0, holes = 0;
+    bool clean = false;
+    for (; k < 40; k++) {
+      const int x = static_cast<int>(u + sg * du * k + 0.5f);
+      const int y = static_cast<int>(v + sg * dv * k + 0.5f);
+      if (x < 0 || y < 0 || x >= sc.w() || y >= sc.h()) return -1;
+      const int i = y * sc.w() + x;
+      const float z = sc.z(i);
+      if (z <= 0) {  // no reading (a speckle hole): look past it
+        if (++holes > 2) break;
+        continue;
+      }
+      holes = 0;
+      if (!sc.actor(i)) {
+        clean = sc.label(i) != tk::kPxForeground;  // the room, not a person
+        break;
+      }
+      // a depth jump: another part of the body (depth changes fast toward
+      // a curved edge, so the allowance grows with the gap)
+      if (std::fabs(z - zl) > 0.05f + 0.03f * (k - last)) break;
+      zl = z;
+      last = k;
+    }
+    if (!clean) return -1;
+    side[s] = last + 0.5f;
+  }
+  return std::min(side[0], side[1]);
+}
+
+// The body's girth from its silhouette. A capsule of radius r is 2r wide in
+// the image whatever its depth; the depth points alone cannot tell it from
+// a thinner one nearer the camera, and a wrong girth puts every joint off by
+// the difference. Limbs seen clear against the room give their width across
+// the projected axis; their ratio to the generic radii is one girth factor
+// (a running mean) that scales every radius and the torso's width.
+void LearnGirth(tracker *t, float rate) {
+  const Scene &sc = t->scene;
   Prim prims[tk::kMaxPrims];
   const int np = t->body.Prims(t->shape, prims);
   Shape ref;
   tk::DefaultShape(t->lay, t->shape.stature, &ref);
-  float sum[tk::kMaxLenGroups] = {};
-  int cnt[tk::kMaxLenGroups] = {};
-  float tsum = 0, hsum = 0;
-  int tcnt = 0, hcnt = 0;
+  t->body.Forward(t->pose, t->shape, &t->kin);
+  double sum = 0;
+  int cnt = 0;
   for (int k = 0; k < np; k++) {
-    if (t->st.prim_points[k] < 20) continue;
-    const float d = t->st.prim_dist[k];
-    if (prims[k].bone != 255) {
-      const int g = t->body.len_group(prims[k].bone);
-      if (g >= 0) sum[g] += d, cnt[g]++;
-    } else if (prims[k].part == tk::kPartTorso) {
-      tsum += d, tcnt++;
-    } else {
-      hsum += d, hcnt++;
+    const Prim &pr = prims[k];
+    if (pr.part != tk::kPartArm && pr.part != tk::kPartLeg) continue;
+    if (pr.bone == 255 || ref.rad[pr.bone] <= 0) continue;
+    const Vec3 &A = t->kin.p[pr.a], &B = t->kin.p[pr.b];
+    float ua, va, ub, vb;
+    if (!sc.Project(A, &ua, &va) || !sc.Project(B, &ub, &vb)) continue;
+    float du = ub - ua, dv = vb - va;
+    const float len = std::sqrt(du * du + dv * dv);
+    if (len < 6.0f) continue;  // seen end-on: no width to measure
+    du /= len;
+    dv /= len;
+    for (float f = 0.35f; f < 0.7f; f += 0.15f) {
+      const Vec3 X = A + f * (B - A);
+      const float hw = HalfWidthPx(sc, ua + f * (ub - ua), va + f * (vb - va),
+                                   -dv, du, X.z() - pr.r);
+      if (hw <= 0) continue;
+      sum += (hw * X.z() / sc.fy()) / ref.rad[pr.bone];
+      cnt++;
     }
   }
-  auto blend = [&](float cur, float meas, float r0) {
-    const float v = cur + rate * (meas - cur);
-    return std::max(0.6f * r0, std::min(1.6f * r0, v));
-  };
-  for (int b = 0; b < t->lay->nbones; b++) {
-    const int g = t->body.len_group(b);
-    if (g < 0 || !cnt[g] || t->shape.rad[b] <= 0) continue;
-    t->shape.rad[b] = blend(t->shape.rad[b], sum[g] / cnt[g], ref.rad[b]);
-  }
-  if (tcnt) t->shape.torso_r = blend(t->shape.torso_r, tsum / tcnt, ref.torso_r);
-  if (std::getenv("TRK_DBGRAD")) {
-    std::fprintf(stderr, "radii:");
-    for (int b = 0; b < t->lay->nbones; b++) std::fprintf(stderr, " %.3f", t->shape.rad[b]);
-    std::fprintf(stderr, " torso %.3f head %.3f | ", t->shape.torso_r, t->shape.head_r);
-    for (int k = 0; k < np; k++) std::fprintf(stderr, " %d:%.3f", t->st.prim_points[k], t->st.prim_dist[k]);
-    std::fprintf(stderr, "\n");
-  }
-  if (hcnt) t->shape.head_r = blend(t->shape.head_r, hsum / hcnt, ref.head_r);
+  if (cnt < 3) return;
+  const float meas = std::max(0.6f, std::min(1.6f, static_cast<float>(sum / cnt)));
+  t->girth += rate * (meas - t->girth);
+  for (int b = 0; b < t->lay->nbones; b++) t->shape.rad[b] = ref.rad[b] * t->girth;
+  t->shape.torso_r = ref.torso_r * t->girth;
+  t->shape.torso_half_w = ref.torso_half_w * t->girth;
+  t->shape.head_r = ref.head_r * (0.5f + 0.5f * t->girth);
+  if (std::getenv("TRK_DBGRAD"))
+    std::fprintf(stderr, "girth %.3f (meas %.3f n %d)\n", t->girth, meas, cnt);
 }
 
 // Challengers: the fit can settle in a wrong minimum (turned by a few tens
@@ -863,7 +914,7 @@ TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
         t->pose = cur;
         t->frames_tracked++;
         if (p.learn_lengths && !std::getenv("TRK_NORAD"))
-          LearnRadii(t, learning ? 0.05f : 0.01f);
+          LearnGirth(t, learning ? 0.05f : 0.01f);
         if (learning && t->st.inliers > kMinInlierFrac * t->npts)
           t->frames_learned++;
         // the colour cue at the head
