@@ -51,7 +51,7 @@ LDLIBS = $(PKG_LIBS) -lm -ldl
 LCM_TYPES := $(wildcard lcm_types/*.lcm)
 GEN_C := $(patsubst lcm_types/%.lcm,$(GEN)/mocap_%.c,$(LCM_TYPES))
 LIB_C := $(filter-out daemon/main.c,$(wildcard daemon/*.c)) \
-	$(wildcard model/*.c drivers/*.c drivers/*/*.c)
+	$(wildcard model/*.c util/*.c drivers/*.c drivers/*/*.c)
 LIB_CXX := $(wildcard fusion/*.cpp)
 TOOL_SRC := $(wildcard tools/*.c tools/*.cpp)
 TEST_SRC := $(wildcard tests/*/test_*.c tests/*/test_*.cpp)

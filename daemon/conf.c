@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "../drivers/source.h"
+#include "../util/num.h"
 #include "log.h"
 #include "trigger.h"
 
@@ -53,43 +54,25 @@ static void set_err(struct parse *p, const char *section, const char *key,
 		 p->line, section, key, value, what);
 }
 
+/* Numbers and booleans: util/num.h, the one parser. */
 static int parse_int(const char *v, long lo, long hi, long *out)
 {
-	char *end;
-	long n;
+	int64_t n;
 
-	errno = 0;
-	n = strtol(v, &end, 10);
-	if (errno || end == v || *end || n < lo || n > hi)
+	if (num_int(v, lo, hi, &n) < 0)
 		return -EINVAL;
-	*out = n;
+	*out = (long)n;
 	return 0;
 }
 
 static int parse_double(const char *v, double lo, double hi, double *out)
 {
-	char *end;
-	double d;
-
-	errno = 0;
-	d = strtod(v, &end);
-	if (errno || end == v || *end || !isfinite(d) || d < lo || d > hi)
-		return -EINVAL;
-	*out = d;
-	return 0;
+	return num_double(v, lo, hi, out) < 0 ? -EINVAL : 0;
 }
 
 static int parse_bool(const char *v, int *out)
 {
-	if (!strcmp(v, "1") || !strcmp(v, "yes") || !strcmp(v, "true") ||
-	    !strcmp(v, "on"))
-		*out = 1;
-	else if (!strcmp(v, "0") || !strcmp(v, "no") || !strcmp(v, "false") ||
-		 !strcmp(v, "off"))
-		*out = 0;
-	else
-		return -EINVAL;
-	return 0;
+	return num_bool(v, out) < 0 ? -EINVAL : 0;
 }
 
 static int copy_str(char *dst, size_t cap, const char *v)

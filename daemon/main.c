@@ -19,6 +19,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "../util/num.h"
 #include "conf.h"
 #include "log.h"
 #include "loop.h"
@@ -88,9 +89,9 @@ static int apply_flags(const struct flags *fl, struct conf *c, char *err,
 		snprintf(c->lcm_url, sizeof(c->lcm_url), "%s", fl->lcm_url);
 	}
 	if (fl->duration) {
-		char *end;
-		double d = strtod(fl->duration, &end);
-		if (end == fl->duration || *end || !(d >= 0.0 && d < 1e9)) {
+		double d;
+
+		if (num_double(fl->duration, 0.0, 1e9, &d) < 0) {
 			snprintf(err, errlen, "--duration '%s': expected "
 				 "seconds >= 0", fl->duration);
 			return -EINVAL;

@@ -16,6 +16,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "../util/num.h"
 #include "clock.h"
 
 struct held {
@@ -50,12 +51,9 @@ void fault_options_default(struct fault_options *o)
 static int parse_int(const char *key, const char *value, int64_t lo,
 		     int64_t hi, int64_t *out, char *why, size_t whylen)
 {
-	char *end;
-	long long v;
+	int64_t v;
 
-	errno = 0;
-	v = strtoll(value, &end, 10);
-	if (errno || end == value || *end || v < lo || v > hi) {
+	if (num_int(value, lo, hi, &v) < 0) {	/* util/num.h */
 		snprintf(why, whylen, "faulty: %s = '%s', expected an integer "
 			 "%lld..%lld", key, value, (long long)lo,
 			 (long long)hi);

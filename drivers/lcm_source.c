@@ -16,6 +16,7 @@
 
 #include <lcm/lcm.h>
 
+#include "../util/num.h"
 #include "camera_msg.h"
 
 /* Messages dispatched per read() at most, so one read stays short. */
@@ -72,16 +73,14 @@ static int bad(char *why, size_t whylen, const char *key, const char *value,
 	return -EINVAL;
 }
 
+/* Numbers: util/num.h, the one parser. */
 static int to_long(const char *value, long lo, long hi, long *out)
 {
-	char *end;
-	long v;
+	int64_t v;
 
-	errno = 0;
-	v = strtol(value, &end, 10);
-	if (errno || end == value || *end || v < lo || v > hi)
+	if (num_int(value, lo, hi, &v) < 0)
 		return -1;
-	*out = v;
+	*out = (long)v;
 	return 0;
 }
 
@@ -95,10 +94,9 @@ int lcm_source_options_set(struct lcm_source_options *o, const char *key,
 			return bad(why, whylen, key, value, "an integer 1..8");
 		o->cameras = (int)v;
 	} else if (!strcmp(key, "fps")) {
-		char *end;
-		double d = strtod(value, &end);
+		double d;
 
-		if (end == value || *end || !(d >= 1.0 && d <= 240.0))
+		if (num_double(value, 1.0, 240.0, &d) < 0)
 			return bad(why, whylen, key, value,
 				   "a number 1..240");
 		o->fps = d;

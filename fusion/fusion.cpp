@@ -27,6 +27,7 @@
 #include <Eigen/Core>
 #include <Eigen/LU>
 
+#include "../util/num.h"
 #include "calib.h"
 #include "front.h"
 #include "normals.h"
@@ -169,21 +170,17 @@ extern "C" void fusion_config_default(fusion_config *c, int ncameras,
 
 namespace {
 
+// Numbers: util/num.h, the one parser.
 bool ParseFloat(const char *v, float lo, float hi, float *out) {
-  char *end;
-  errno = 0;
-  double d = std::strtod(v, &end);
-  if (errno || end == v || *end || !std::isfinite(d) || d < lo || d > hi)
-    return false;
+  double d;
+  if (num_double(v, lo, hi, &d) < 0) return false;
   *out = static_cast<float>(d);
   return true;
 }
 
 bool ParseInt(const char *v, long lo, long hi, int *out) {
-  char *end;
-  errno = 0;
-  long l = std::strtol(v, &end, 10);
-  if (errno || end == v || *end || l < lo || l > hi) return false;
+  int64_t l;
+  if (num_int(v, lo, hi, &l) < 0) return false;
   *out = static_cast<int>(l);
   return true;
 }
@@ -279,37 +276,32 @@ extern "C" int fusion_config_set(fusion_config *c, const char *key,
   }
   if (!std::strcmp(key, "ideal_bones")) {
     // Comma-separated lengths in metres, in the layout's bone order
-    // (fusion/skeleton.cpp), or "learn" to learn them from the first frames.
+    // (model/skeleton.c), or "learn" to learn them from the first frames.
     if (!std::strcmp(value, "learn")) {
       c->have_ideal_bones = 0;
       return 0;
     }
     const skeleton_layout *lay = skeleton_layout_get(c->layout);
     int want = lay ? lay->nbones : SKELETON_MAX_BONES;
+    double list[SKELETON_MAX_BONES];
     float tmp[SKELETON_MAX_BONES];
     int n = 0;
-    const char *p = value;
-    while (*p) {
-      char *end;
-      errno = 0;
-      double d = std::strtod(p, &end);
-      if (end == p || errno || !std::isfinite(d) || d <= 0.0 || d > 2.0 ||
-          n >= SKELETON_MAX_BONES) {
+    if (num_list(value, 0.0, 2.0, list, SKELETON_MAX_BONES, &n) < 0) {
+      char exp[96];
+      std::snprintf(exp, sizeof(exp),
+                    "%d comma-separated lengths in metres (0 to 2), or learn",
+                    want);
+      return Bad(why, whylen, key, value, exp);
+    }
+    for (int b = 0; b < n; b++) {
+      if (!(list[b] > 0.0)) {
         char exp[96];
         std::snprintf(exp, sizeof(exp),
                       "%d comma-separated lengths in metres (0 to 2), or learn",
                       want);
         return Bad(why, whylen, key, value, exp);
       }
-      tmp[n++] = static_cast<float>(d);
-      while (*end == ' ') end++;
-      if (*end == ',') end++;
-      else if (*end) {
-        return Bad(why, whylen, key, value,
-                   "lengths separated by commas, or learn");
-      }
-      p = end;
-      while (*p == ' ') p++;
+      tmp[b] = static_cast<float>(list[b]);
     }
     if (n != want) {
       char exp[96];

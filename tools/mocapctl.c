@@ -27,6 +27,7 @@
 #include <lcm/lcm.h>
 
 #include "daemon/conf.h"
+#include "util/num.h"
 #include "mocap_status_t.h"
 #include "mocap_trigger_t.h"
 
@@ -302,10 +303,8 @@ int main(int argc, char **argv)
 		if (!strcmp(argv[i], "--lcm-url") && i + 1 < argc) {
 			url = argv[++i];
 		} else if (!strcmp(argv[i], "--timeout") && i + 1 < argc) {
-			char *end;
-
-			timeout = strtod(argv[++i], &end);
-			if (*end || !(timeout > 0 && timeout <= 3600)) {
+			if (num_double(argv[++i], 0.0, 3600.0, &timeout) < 0 ||
+			    !(timeout > 0)) {
 				fprintf(stderr, "mocapctl: --timeout '%s': "
 					"expected seconds in (0, 3600]\n",
 					argv[i]);

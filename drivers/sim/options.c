@@ -10,6 +10,7 @@
 #include <string.h>
 #include <strings.h>
 
+#include "../../util/num.h"
 #include "sim_internal.h"
 
 static const char *const scenario_names[] = {
@@ -65,17 +66,13 @@ void sim_options_default(struct sim_options *o)
 	o->facing_deg = NAN;
 }
 
+/* Numbers and booleans: util/num.h, the one parser. */
 static int get_int(const char *v, long long lo, long long hi, long long *out,
 		   char *why, size_t whylen)
 {
-	char *end;
-	long long x;
+	int64_t x;
 
-	errno = 0;
-	x = strtoll(v, &end, 0);
-	while (*end == ' ' || *end == '\t')
-		end++;
-	if (errno || end == v || *end || x < lo || x > hi) {
+	if (num_int(v, lo, hi, &x) < 0) {
 		snprintf(why, whylen, "an integer between %lld and %lld", lo,
 			 hi);
 		return -EINVAL;
@@ -87,67 +84,33 @@ static int get_int(const char *v, long long lo, long long hi, long long *out,
 static int get_double(const char *v, double lo, double hi, double *out,
 		      char *why, size_t whylen)
 {
-	char *end;
-	double x;
-
-	errno = 0;
-	x = strtod(v, &end);
-	while (*end == ' ' || *end == '\t')
-		end++;
-	if (errno || end == v || *end || !isfinite(x) || x < lo || x > hi) {
+	if (num_double(v, lo, hi, out) < 0) {
 		snprintf(why, whylen, "a number between %g and %g", lo, hi);
 		return -EINVAL;
 	}
-	*out = x;
 	return 0;
 }
 
 static int get_bool(const char *v, int *out, char *why, size_t whylen)
 {
-	if (!strcasecmp(v, "1") || !strcasecmp(v, "yes") ||
-	    !strcasecmp(v, "true") || !strcasecmp(v, "on")) {
-		*out = 1;
-		return 0;
+	if (num_bool(v, out) < 0) {
+		snprintf(why, whylen, "a boolean (yes/no, true/false, 1/0)");
+		return -EINVAL;
 	}
-	if (!strcasecmp(v, "0") || !strcasecmp(v, "no") ||
-	    !strcasecmp(v, "false") || !strcasecmp(v, "off")) {
-		*out = 0;
-		return 0;
-	}
-	snprintf(why, whylen, "a boolean (yes/no, true/false, 1/0)");
-	return -EINVAL;
+	return 0;
 }
 
 /* A comma-separated list of up to MOCAP_MAX_CAMERAS numbers. */
 static int get_list(const char *v, double lo, double hi, double *out,
 		    int *n, char *why, size_t whylen)
 {
-	const char *p = v;
-
-	*n = 0;
-	for (;;) {
-		char *end;
-		double x;
-
-		errno = 0;
-		x = strtod(p, &end);
-		if (errno || end == p || !isfinite(x) || x < lo || x > hi ||
-		    *n >= MOCAP_MAX_CAMERAS)
-			goto bad;
-		out[(*n)++] = x;
-		while (*end == ' ' || *end == '\t')
-			end++;
-		if (!*end)
-			return 0;
-		if (*end != ',')
-			goto bad;
-		p = end + 1;
+	if (num_list(v, lo, hi, out, MOCAP_MAX_CAMERAS, n) < 0) {
+		snprintf(why, whylen,
+			 "a comma-separated list of 1 to %d numbers between "
+			 "%g and %g", MOCAP_MAX_CAMERAS, lo, hi);
+		return -EINVAL;
 	}
-bad:
-	snprintf(why, whylen,
-		 "a comma-separated list of 1 to %d numbers between %g and %g",
-		 MOCAP_MAX_CAMERAS, lo, hi);
-	return -EINVAL;
+	return 0;
 }
 
 int sim_options_set(struct sim_options *o, const char *key,
@@ -197,12 +160,9 @@ int sim_options_set(struct sim_options *o, const char *key,
 		return rc; \
 	}
 	if (!strcmp(key, "seed")) {
-		char *end;
-		unsigned long long u;
+		uint64_t u;
 
-		errno = 0;
-		u = strtoull(value, &end, 0);
-		if (errno || end == value || *end || value[0] == '-') {
+		if (num_uint64(value, &u) < 0) {
 			snprintf(why, whylen,
 				 "an unsigned 64-bit integer");
 			return -EINVAL;
