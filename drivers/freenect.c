@@ -133,11 +133,9 @@ static void fit_slope(struct kinect_tsmap *m)
 int64_t kinect_tsmap_add(struct kinect_tsmap *m, uint32_t raw,
 			 int64_t host_us)
 {
-	int64_t dev;
-	double best, mx, my;
-	int last;
+	int64_t dev, t;
 
-	if (m->n == 0)
+	if (clock_offset_samples(&m->win) == 0)
 		m->ext = raw;
 	else
 		m->ext += (uint32_t)(raw - m->last_raw);	/* wraps */
@@ -157,24 +155,10 @@ int64_t kinect_tsmap_add(struct kinect_tsmap *m, uint32_t raw,
 		m->inblock = 0;
 		fit_slope(m);
 	}
-	m->dev[m->head] = dev;
-	m->host[m->head] = host_us;
-	last = m->head;
-	m->head = (m->head + 1) % KINECT_TS_WINDOW;
-	if (m->n < KINECT_TS_WINDOW)
-		m->n++;
-	mx = (double)m->dev[last];
-	my = (double)m->host[last];
-	best = 1e300;
-	for (int i = 0; i < m->n; i++) {
-		double o = ((double)m->host[i] - my) -
-			   m->slope * ((double)m->dev[i] - mx);
-
-		if (o < best)
-			best = o;
-	}
-	m->offset = (int64_t)llround(my + best - m->slope * mx);
-	return (int64_t)llround(my + best);
+	clock_offset_add(&m->win, dev, host_us);
+	clock_offset_estimate(&m->win, m->slope, 0, &m->offset);
+	t = clock_offset_to_host(&m->win, m->slope, 0, dev);
+	return t;
 }
 
 static struct kinect_src *src_of_ctx(freenect_context *ctx)

@@ -21,7 +21,8 @@
  * KINECT_TS_BLOCK frames is kept (KINECT_TS_BLOCKS blocks, about a minute)
  * and the slope is the least-squares fit through those (clamped to
  * 1 +- 1000 ppm: a crystal, not a jump); the offset is the least
- * host - slope * device over the last KINECT_TS_WINDOW frames. Capture time is that minus nothing more: the sensor's
+ * host - slope * device over the last KINECT_TS_WINDOW frames
+ * (drivers/clock_offset.h). Capture time is that minus nothing more: the sensor's
  * own exposure-to-USB latency (~90 ms end to end, FACTS.md) is not
  * measurable here and is left to the rig's clock offsets.
  *
@@ -51,6 +52,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "clock_offset.h"
 #include "source.h"
 
 #ifdef __cplusplus
@@ -60,7 +62,7 @@ extern "C" {
 #define KINECT_MAX_SENSORS 4
 #define KINECT_SERIAL_LEN 32
 #define KINECT_TICKS_PER_US 60	/* the sensor's frame counter: 60 MHz */
-#define KINECT_TS_WINDOW 64
+#define KINECT_TS_WINDOW CLOCK_OFFSET_WINDOW
 #define KINECT_TS_BLOCK 30
 #define KINECT_TS_BLOCKS 64
 
@@ -99,8 +101,7 @@ uint16_t kinect_raw_to_mm(uint16_t raw);
  * counter, host arrival µs) pairs, get capture times on the host clock.
  */
 struct kinect_tsmap {
-	int64_t dev[KINECT_TS_WINDOW], host[KINECT_TS_WINDOW];
-	int n, head;
+	struct clock_offset win;	/* the last KINECT_TS_WINDOW frames */
 	int64_t bdev[KINECT_TS_BLOCKS], bhost[KINECT_TS_BLOCKS];
 	int nb, bhead, inblock;
 	int64_t cur_dev, cur_host;	/* least-delayed sample of the block */

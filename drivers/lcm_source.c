@@ -18,14 +18,10 @@
 
 #include "../util/num.h"
 #include "camera_msg.h"
+#include "clock_offset.h"
 
 /* Messages dispatched per read() at most, so one read stays short. */
 #define HANDLE_PER_READ 32
-
-struct offset_ring {
-	int64_t v[LCM_SOURCE_OFFSET_WINDOW];
-	int n, head;
-};
 
 struct lcm_source {
 	struct lcm_source_options o;
@@ -36,7 +32,7 @@ struct lcm_source {
 	struct lcm_source_stats st;
 	uint8_t slot_sender[LCM_SOURCE_MAX_RING + 1];	/* sender per slot */
 	int read_sender;	/* sender of the frame read() handed out last */
-	struct offset_ring off[MOCAP_MAX_CAMERAS];
+	struct clock_offset off[MOCAP_MAX_CAMERAS];
 	int64_t last_arrival[MOCAP_MAX_CAMERAS];
 	char err[256];
 };
@@ -243,14 +239,6 @@ static void drop(struct lcm_source *s, int sender, int camera, int reason,
 		 reason_names[reason], why);
 }
 
-static void offset_add(struct offset_ring *r, int64_t v)
-{
-	r->v[r->head] = v;
-	r->head = (r->head + 1) % LCM_SOURCE_OFFSET_WINDOW;
-	if (r->n < LCM_SOURCE_OFFSET_WINDOW)
-		r->n++;
-}
-
 void lcm_source_inject(struct lcm_source *s, const void *data, size_t len,
 		       int64_t recv_utime)
 {
@@ -288,7 +276,7 @@ void lcm_source_inject_channel(struct lcm_source *s, const char *channel,
 	}
 	/* The offset is estimated before the window check, so a sender whose
 	 * clock is off shows by how much even while all its frames drop. */
-	offset_add(&s->off[c], recv_utime - fb->f.utime);
+	clock_offset_add(&s->off[c], fb->f.utime, recv_utime);
 	if (recv_utime - fb->f.utime > s->o.stale_us) {
 		snprintf(why, sizeof(why), "utime %lld is %lld ms behind the "
 			 "host clock, expected at most %lld ms",
@@ -448,28 +436,13 @@ void lcm_source_get_stats(const struct lcm_source *s,
 int lcm_source_clock_offset(const struct lcm_source *s, int camera,
 			    int64_t *offset_us, int *samples)
 {
-	const struct offset_ring *r;
-	int64_t v[LCM_SOURCE_OFFSET_WINDOW];
-	int n;
-
 	if (camera < 0 || camera >= MOCAP_MAX_CAMERAS)
 		return -EINVAL;
-	r = &s->off[camera];
-	n = r->n;
-	if (!n)
+	if (clock_offset_estimate(&s->off[camera], 1.0,
+				  LCM_SOURCE_OFFSET_REJECT, offset_us) < 0)
 		return -ENOENT;
-	/* insertion sort of at most 64 values: status runs at 1 Hz */
-	for (int i = 0; i < n; i++) {
-		int64_t x = r->v[i];
-		int k = i;
-
-		for (; k > 0 && v[k - 1] > x; k--)
-			v[k] = v[k - 1];
-		v[k] = x;
-	}
-	*offset_us = v[n / LCM_SOURCE_OFFSET_REJECT];
 	if (samples)
-		*samples = n;
+		*samples = clock_offset_samples(&s->off[camera]);
 	return 0;
 }
 

@@ -30,8 +30,8 @@
  *   channel regex, default MOCAP_CAMERA(/.+)?: the plain channel and every
  *   node's).
  *
- * Clock offsets: for every camera the source keeps the last
- * LCM_SOURCE_OFFSET_WINDOW samples of (arrival time - sender utime) and
+ * Clock offsets (drivers/clock_offset.h): for every camera the source keeps
+ * the last LCM_SOURCE_OFFSET_WINDOW samples of (arrival time - sender utime) and
  * reports a low order statistic of them, the (n/16)-th smallest: the sample
  * with the least network and scheduling delay is the best estimate of the
  * sender's clock error (the min filter of NTP's clock filter), and skipping
@@ -52,6 +52,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "clock_offset.h"
 #include "source.h"
 
 #ifdef __cplusplus
@@ -61,7 +62,7 @@ extern "C" {
 #define LCM_SOURCE_URL_LEN 256
 #define LCM_SOURCE_CHANNEL_LEN 64
 #define LCM_SOURCE_MAX_RING 64
-#define LCM_SOURCE_OFFSET_WINDOW 64
+#define LCM_SOURCE_OFFSET_WINDOW CLOCK_OFFSET_WINDOW
 #define LCM_SOURCE_OFFSET_REJECT 16	/* skip the lowest n/16 samples */
 #define LCM_SOURCE_MAX_SENDERS 16	/* channels with their own counters */
 

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "clock.h"
+#include "clock_offset.h"
 
 /* OniCTypes.h declares handles the C++ way ("_OniDevice*"): name them. */
 typedef struct _OniDevice _OniDevice;
@@ -20,7 +21,6 @@ typedef struct _OniStream _OniStream;
 typedef struct _OniRecorder _OniRecorder;
 #include <OniCAPI.h>
 
-#define OFFSET_WINDOW 64
 #define LOST_PERIODS 3
 
 struct stream {
@@ -29,8 +29,7 @@ struct stream {
 	OniVideoMode mode;
 	int have;		/* a complete frame is in buf */
 	int64_t utime;
-	int64_t off[OFFSET_WINDOW];
-	int noff, offhead;
+	struct clock_offset off;	/* device time -> host, min filter */
 };
 
 struct oni_src {
@@ -63,17 +62,8 @@ static void ONI_CALLBACK_TYPE on_frame(OniStreamHandle s, void *cookie)
 
 static int64_t map_time(struct stream *s, int64_t dev_us, int64_t host)
 {
-	int64_t m;
-
-	s->off[s->offhead] = host - dev_us;
-	s->offhead = (s->offhead + 1) % OFFSET_WINDOW;
-	if (s->noff < OFFSET_WINDOW)
-		s->noff++;
-	m = s->off[0];
-	for (int i = 1; i < s->noff; i++)
-		if (s->off[i] < m)
-			m = s->off[i];
-	return dev_us + m;
+	clock_offset_add(&s->off, dev_us, host);
+	return clock_offset_to_host(&s->off, 1.0, 0, dev_us);
 }
 
 static void stream_close(struct stream *s)
