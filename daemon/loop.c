@@ -3,8 +3,9 @@
  *
  * Order of work in one turn of the loop: read what the source has ready
  * into the sync's staging buffer, complete framesets, fuse and publish
- * each, then the fixed-rate housekeeping (status and calibration at 1 Hz,
- * the watchdog), then sleep in ppoll() until the nearest deadline.
+ * each, then the triggers and takes (takes.h), USB hotplug when the source
+ * asks for it, status and calibration at 1 Hz (status.h), the watchdog,
+ * then sleep in ppoll() until the nearest deadline.
  */
 #include "loop.h"
 
@@ -13,26 +14,22 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/statvfs.h>
 #include <time.h>
 #include <unistd.h>
 
 #include "../drivers/clock.h"
-#include "../drivers/freenect.h"
 #include "../drivers/source.h"
 #include "../drivers/usb_hotplug.h"
 #include "../fusion/fusion.h"
 #include "lcm_out.h"
 #include "log.h"
 #include "notify.h"
-#include "recorder.h"
+#include "status.h"
 #include "sync.h"
+#include "takes.h"
 #include "trigger.h"
 
-#define LAT_RING 64		/* latencies kept for the 1 Hz percentiles */
-#define STATUS_PERIOD_US 1000000
 #define READS_PER_TURN 64	/* bound the work between housekeeping */
-#define REQUESTS 8		/* MOCAP_TRIGGER requests kept per turn */
 
 struct loop {
 	struct conf conf;
@@ -41,40 +38,18 @@ struct loop {
 	struct lcm_out *out;
 	struct sync *sync;
 	struct notify *notify;
-	struct recorder *rec;	/* NULL without record_dir */
-	struct trigger *trig;	/* NULL without [trigger] */
-	struct usb_hotplug *usb;	/* Kinect plug/unplug, kinect source */
-	int take_active;	/* we started a take that has not stopped */
+	struct takes *takes;
+	struct status *status;
+	struct usb_hotplug *usb;	/* SOURCE_CAP_USB_HOTPLUG */
 	int ncameras;
 	int64_t period_us;
 	int ended;		/* the source has no more frames */
 	int ready_sent;
-	int64_t start_mono, start_real;
-	int64_t next_status;
+	int started;
 	struct frameset fs;
 	struct unified_skeleton unified;
 	struct skeleton truth;
 	struct loop_stats stats;
-	/* fusion latency (frameset complete -> published), µs */
-	int64_t lat[LAT_RING];
-	int nlat, lat_head;
-	int64_t last_frames[MOCAP_MAX_CAMERAS];	/* for fps */
-	int64_t last_status_mono;
-	int cam_state[MOCAP_MAX_CAMERAS];	/* as last published */
-	/* status strings live here: status_t points into them */
-	char cam_error[MOCAP_MAX_CAMERAS][128];
-	char message[128];
-	char take_file[RECORDER_PATH_MAX];
-	mocap_status_t status;
-	mocap_calibration_t calib;
-	/* trigger requests heard on MOCAP_TRIGGER, handled in the loop */
-	struct { int action, source; int64_t utime; } req[REQUESTS];
-	int nreq;
-	int64_t malformed_requests;
-	struct recorder_status rst;
-	struct source_camera_status cst;
-	struct source_sender_status sst;
-	int64_t sender_logged[SOURCE_MAX_SENDERS];	/* drops already logged */
 };
 
 /* Give fusion the extrinsics the source knows (the simulator's truth, a
@@ -93,114 +68,18 @@ static int seed_extrinsics(struct loop *l)
 	return known;
 }
 
-/*
- * A message on MOCAP_TRIGGER: a request (from mocapctl or any client) is
- * queued for the loop; our own events echo back and are ignored. Untrusted:
- * trigger_t is fixed-size, so the generated decoder allocates nothing, and
- * every field is checked before use.
- */
-static void on_trigger_request(const lcm_recv_buf_t *rbuf,
-			       const char *channel, void *user)
+/* The frame number trigger events refer to: the last frameset's. */
+static int64_t last_frame(const struct loop *l)
 {
-	struct loop *l = user;
-	mocap_trigger_t t;
-
-	if (mocap_trigger_t_decode(rbuf->data, 0, (int)rbuf->data_size, &t) !=
-	    (int)rbuf->data_size) {
-		l->malformed_requests++;
-		return;
-	}
-	if (t.kind != MOCAP_TRIGGER_T_KIND_REQUEST)
-		return;
-	if (t.action < MOCAP_TRIGGER_T_ACTION_START ||
-	    t.action > MOCAP_TRIGGER_T_ACTION_TOGGLE ||
-	    t.source < MOCAP_TRIGGER_T_SOURCE_GPIO ||
-	    t.source > MOCAP_TRIGGER_T_SOURCE_SIGNAL) {
-		l->malformed_requests++;
-		return;
-	}
-	if (l->nreq >= REQUESTS) {
-		l->malformed_requests++;	/* a flood: dropped, counted */
-		return;
-	}
-	l->req[l->nreq].action = t.action;
-	l->req[l->nreq].source = t.source;
-	l->req[l->nreq].utime = t.utime;
-	l->nreq++;
+	return l->stats.framesets ? l->fs.frame : 0;
 }
 
-/* Publish a trigger event (into the take too, while one is recording). */
-static void trigger_event(struct loop *l, int action, int source,
-			  int64_t utime, int take)
+static void status_input(const struct loop *l, struct status_input *in)
 {
-	mocap_trigger_t t;
-
-	memset(&t, 0, sizeof(t));
-	t.utime = utime ? utime : real_us();
-	t.kind = MOCAP_TRIGGER_T_KIND_EVENT;
-	t.source = (int8_t)source;
-	t.action = (int8_t)action;
-	t.take = take;
-	t.frame = l->stats.framesets ? l->fs.frame : 0;
-	lcm_out_trigger(l->out, &t);
-}
-
-/*
- * Do what a trigger asks: start or stop a take. Every start and stop is a
- * trigger event on MOCAP_TRIGGER and inside the take: the start event is
- * the take's first message, the stop event its last.
- */
-static void take_action(struct loop *l, int action, int source, int64_t utime)
-{
-	int a, take = 0;
-
-	if (!l->rec) {
-		if (source != MOCAP_TRIGGER_T_SOURCE_SIGNAL)
-			log_warnx("trigger: no record_dir configured, %s "
-				  "ignored", action == TRIGGER_ACTION_STOP
-						     ? "stop" : "start");
-		return;
-	}
-	a = trigger_resolve(action, recorder_recording(l->rec));
-	if (a == TRIGGER_ACTION_START) {
-		if (recorder_start(l->rec, utime ? utime : real_us(), &take) < 0) {
-			log_warnx("take: cannot start (writer busy)");
-			return;
-		}
-		l->take_active = 1;
-		lcm_out_set_tap(l->out, recorder_tap, l->rec);
-		trigger_event(l, a, source, utime, take);
-		if (l->trig)
-			trigger_set_tally(l->trig, 1);
-		log_info("take %d started", take);
-	} else if (a == TRIGGER_ACTION_STOP) {
-		recorder_status(l->rec, &l->rst);
-		trigger_event(l, a, source, utime, l->rst.take);
-		recorder_stop(l->rec);
-		lcm_out_set_tap(l->out, NULL, NULL);
-		l->take_active = 0;
-		if (l->trig)
-			trigger_set_tally(l->trig, 0);
-		log_info("take %d stopped", l->rst.take);
-	}
-}
-
-/* A take that ended by itself (full disk, I/O error) is stopped here. */
-static void take_check(struct loop *l)
-{
-	if (!l->take_active || recorder_recording(l->rec))
-		return;
-	recorder_status(l->rec, &l->rst);
-	if (l->rst.state != RECORDER_ERROR)
-		return;
-	log_err("take %d: %s", l->rst.take, l->rst.error);
-	lcm_out_set_tap(l->out, NULL, NULL);
-	trigger_event(l, TRIGGER_ACTION_STOP, MOCAP_TRIGGER_T_SOURCE_SIGNAL, 0,
-		      l->rst.take);
-	recorder_stop(l->rec);
-	l->take_active = 0;
-	if (l->trig)
-		trigger_set_tally(l->trig, 0);
+	in->framesets = l->stats.framesets;
+	in->published = l->stats.published;
+	in->fusion_errors = l->stats.fusion_errors;
+	in->ended = l->ended;
 }
 
 /* Log Kinects that arrived or left; an arrival sends the source looking
@@ -221,34 +100,12 @@ static void usb_events(struct loop *l)
 	}
 }
 
-/* Handle the trigger fd and the queued LCM requests. */
-static void triggers(struct loop *l)
-{
-	struct trigger_event ev[8];
-	int n;
-
-	lcm_handle_timeout(lcm_out_lcm(l->out), 0);
-	for (int i = 0; i < l->nreq; i++)
-		take_action(l, l->req[i].action, l->req[i].source,
-			    l->req[i].utime);
-	l->nreq = 0;
-	if (!l->trig)
-		return;
-	n = trigger_read(l->trig, ev, 8);
-	if (n < 0 && n != -EAGAIN)
-		log_warnx("trigger: %s", strerror(-n));
-	for (int i = 0; i < n; i++)
-		take_action(l, ev[i].action, MOCAP_TRIGGER_T_SOURCE_GPIO,
-			    ev[i].utime);
-}
-
 struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 {
 	struct loop *l = calloc(1, sizeof(*l));
 	struct source_options so = { 0 };
 	struct fusion_config fc;
 	size_t pixels = (size_t)MOCAP_MAX_WIDTH * MOCAP_MAX_HEIGHT;
-	char url[2 * CONF_PATH_LEN + 8];
 
 	if (!l) {
 		snprintf(err, errlen, "out of memory");
@@ -259,24 +116,17 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 	so.realtime = c->realtime;
 	so.speed = c->replay_speed;
 	so.want_images = 1;
-	/* "lcm" alone listens where this node publishes: [mocapd] lcm_url. */
-	if (!strcmp(c->source, "lcm") || !strncmp(c->source, "lcm#", 4)) {
-		snprintf(url, sizeof(url), "lcm:%s%s", c->lcm_url,
-			 c->source + 3);
-		l->src = source_open(url, &so, err, errlen);
-	} else {
-		l->src = source_open(c->source, &so, err, errlen);
-	}
+	so.lcm_url = c->lcm_url;	/* "lcm" alone listens where we publish */
+	l->src = source_open(c->source, &so, err, errlen);
 	if (!l->src)
 		goto fail;
 	l->ncameras = source_ncameras(l->src);
-	/* Depth sensors on Linux come without a skeleton tracker: say so. */
-	if (!strcmp(source_scheme(l->src), "kinect") ||
-	    !strcmp(source_scheme(l->src), "openni2"))
-		log_warnx("%s", kinect_no_skeleton_reason());
-	/* Kinects plugged in or out are news for the installer's journal; the
-	 * kinect source itself reopens a lost sensor by serial. */
-	if (!strcmp(source_scheme(l->src), "kinect")) {
+	/* e.g. depth sensors on Linux come without a skeleton tracker */
+	if (source_notice(l->src)[0])
+		log_warnx("%s", source_notice(l->src));
+	/* Devices plugged in or out are news for the installer's journal;
+	 * the source itself reopens a lost sensor. */
+	if (source_caps(l->src) & SOURCE_CAP_USB_HOTPLUG) {
 		char why[256];
 
 		l->usb = usb_hotplug_open(NULL, why, sizeof(why));
@@ -311,45 +161,20 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 		snprintf(err, errlen, "node '%s': name too long", c->node);
 		goto fail;
 	}
-	if (c->record_dir[0]) {
-		struct recorder_config rc = { 0 };
-
-		rc.dir = c->record_dir;
-		rc.queue_bytes = (size_t)c->recorder_queue_mb << 20;
-		rc.fsync_ms = (unsigned)c->recorder_fsync_ms;
-		l->rec = recorder_open(&rc, err, errlen);
-		if (!l->rec)
-			goto fail;
-	}
-	if (c->trigger_enabled) {
-		struct trigger_config tc;
-
-		trigger_config_default(&tc);
-		tc.chip = c->trigger_chip;
-		tc.line = c->trigger_line[0] ? c->trigger_line : NULL;
-		tc.offset = c->trigger_offset;
-		tc.active_low = c->trigger_active_low;
-		tc.bias = c->trigger_bias;
-		tc.debounce_ms = c->trigger_debounce_ms;
-		if (c->trigger_tally[0]) {
-			char *end;
-			long off = strtol(c->trigger_tally, &end, 10);
-			if (*end == '\0' && end != c->trigger_tally)
-				tc.tally_offset = (int)off;
-			else
-				tc.tally_line = c->trigger_tally;
-		}
-		trigger_config_set_edges(&tc, c->trigger_edge,
-					 c->trigger_action);
-		l->trig = trigger_open(&tc, err, errlen);
-		if (!l->trig)
-			goto fail;
-		log_info("trigger: %s", trigger_describe(l->trig));
-	}
-	lcm_subscribe(lcm_out_lcm(l->out), CH_TRIGGER, on_trigger_request, l);
+	l->takes = takes_open(c, l->out, err, errlen);
+	if (!l->takes)
+		goto fail;
 	l->notify = notify_open();
 	if (!l->notify) {
 		snprintf(err, errlen, "notify: out of memory");
+		goto fail;
+	}
+	l->status = status_create(&(struct status_deps){
+		.out = l->out, .notify = l->notify, .src = l->src,
+		.sync = l->sync, .fusion = l->fusion, .takes = l->takes,
+		.conf = &l->conf });
+	if (!l->status) {
+		snprintf(err, errlen, "status: out of memory");
 		goto fail;
 	}
 	if (c->calibration_file[0] && access(c->calibration_file, R_OK) == 0) {
@@ -362,11 +187,6 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 		log_info("source knows no extrinsics for some cameras: fusion "
 			 "calibrates them from skeletons");
 	}
-	for (int i = 0; i < 8; i++)
-		l->status.cameras[i].last_error =
-			l->cam_error[i < MOCAP_MAX_CAMERAS ? i : 0];
-	l->status.take_file = l->take_file;
-	l->status.message = l->message;
 	log_info("source %s: %d cameras, %.1f fps; publishing on %s",
 		 c->source, l->ncameras, 1e6 / (double)l->period_us,
 		 c->lcm_url);
@@ -388,10 +208,10 @@ void loop_destroy(struct loop *l)
 	    fusion_save_calibration(l->fusion, l->conf.calibration_file, err,
 				    sizeof(err)) < 0)
 		log_warnx("calibration not saved: %s", err);
+	status_destroy(l->status);
 	notify_close(l->notify);
 	usb_hotplug_close(l->usb);
-	trigger_close(l->trig);
-	recorder_close(l->rec);	/* drains, syncs and closes a running take */
+	takes_close(l->takes);	/* drains, syncs and closes a running take */
 	lcm_out_close(l->out);
 	sync_destroy(l->sync);
 	fusion_destroy(l->fusion);
@@ -403,37 +223,6 @@ void loop_get_stats(const struct loop *l, struct loop_stats *out)
 {
 	*out = l->stats;
 	out->malformed = source_malformed(l->src);
-}
-
-static void note_latency(struct loop *l, int64_t us)
-{
-	l->lat[l->lat_head] = us;
-	l->lat_head = (l->lat_head + 1) % LAT_RING;
-	if (l->nlat < LAT_RING)
-		l->nlat++;
-}
-
-/* p50 and p99 of the kept latencies, ms (insertion sort: n <= 64). */
-static void latency_percentiles(const struct loop *l, float *p50, float *p99)
-{
-	int64_t v[LAT_RING];
-	int n = l->nlat;
-
-	*p50 = *p99 = 0.0f;
-	if (!n)
-		return;
-	memcpy(v, l->lat, sizeof(v[0]) * (size_t)n);
-	for (int i = 1; i < n; i++) {
-		int64_t x = v[i];
-		int j = i - 1;
-		while (j >= 0 && v[j] > x) {
-			v[j + 1] = v[j];
-			j--;
-		}
-		v[j + 1] = x;
-	}
-	*p50 = (float)v[n / 2] / 1000.0f;
-	*p99 = (float)v[(n * 99) / 100 < n ? (n * 99) / 100 : n - 1] / 1000.0f;
 }
 
 /* Fuse one frameset and publish what it gives. No allocation. */
@@ -450,7 +239,7 @@ static void process(struct loop *l, const struct frameset *fs)
 		/* a capture node only sends its cameras to the fusion node */
 		l->stats.published++;
 		notify_progress(l->notify);
-		note_latency(l, mono_us() - t0);
+		status_latency(l->status, mono_us() - t0);
 		return;
 	}
 	if (l->conf.publish_truth &&
@@ -467,179 +256,7 @@ static void process(struct loop *l, const struct frameset *fs)
 		l->stats.published++;
 		notify_progress(l->notify);
 	}
-	note_latency(l, mono_us() - t0);
-}
-
-static void publish_calibration(struct loop *l, int64_t now_real)
-{
-	mocap_calibration_t *m = &l->calib;
-	int truth = 0;
-
-	/* The source's extrinsics (truth when simulated) ... */
-	memset(m, 0, sizeof(*m));
-	m->utime = now_real;
-	m->source = MOCAP_CALIBRATION_T_SOURCE_TRUTH;
-	m->ncameras = (int8_t)l->ncameras;
-	for (int c = 0; c < l->ncameras; c++) {
-		struct pose p;
-
-		m->cameras[c].camera = (int8_t)c;
-		if (source_extrinsics(l->src, c, &p) < 0)
-			continue;
-		m->cameras[c].valid = 1;
-		memcpy(m->cameras[c].rotation, p.r, sizeof(p.r));
-		memcpy(m->cameras[c].translation, p.t, sizeof(p.t));
-		truth++;
-	}
-	if (truth && !strncmp(l->conf.source, "sim", 3))
-		lcm_out_calibration(l->out, m);
-	/* ... and what fusion works with. */
-	m->source = l->conf.fusion.calibration == FUSION_CALIB_FIXED
-			    ? MOCAP_CALIBRATION_T_SOURCE_FILE
-			    : MOCAP_CALIBRATION_T_SOURCE_SKELETON;
-	m->reference = (int8_t)l->conf.fusion.reference_camera;
-	for (int c = 0; c < l->ncameras; c++) {
-		struct pose p;
-		float res = 0.0f;
-		int used = 0;
-
-		m->cameras[c].valid = 0;
-		if (fusion_get_extrinsics(l->fusion, c, &p, &res, &used) < 0)
-			continue;
-		m->cameras[c].valid = 1;
-		memcpy(m->cameras[c].rotation, p.r, sizeof(p.r));
-		memcpy(m->cameras[c].translation, p.t, sizeof(p.t));
-		m->cameras[c].residual_m = res;
-		m->cameras[c].joints_used = used;
-	}
-	lcm_out_calibration(l->out, m);
-}
-
-/*
- * 0 absent (never seen), 1 streaming, 2 lost: nothing for 2.5 frame
- * periods, so a camera that stops is marked lost within 3 frames.
- */
-static int camera_state(const struct loop *l,
-			const struct sync_camera_stats *st, int64_t now_mono)
-{
-	if (!st->last_mono)
-		return 0;
-	if (!l->ended && now_mono - st->last_mono > 5 * l->period_us / 2)
-		return 2;
-	return 1;
-}
-
-static void publish_status(struct loop *l, int64_t now_mono);
-
-/*
- * A camera lost or back is news: log it and publish status now rather
- * than at the next 1 Hz tick.
- */
-static void watch_cameras(struct loop *l, int64_t now_mono)
-{
-	int changed = 0;
-
-	for (int c = 0; c < l->ncameras; c++) {
-		struct sync_camera_stats st;
-		int state;
-
-		sync_camera_stats(l->sync, c, &st);
-		state = camera_state(l, &st, now_mono);
-		if (state == l->cam_state[c])
-			continue;
-		if (state == 2)
-			log_warnx("camera %d lost: nothing for %lld ms", c,
-				  (long long)(now_mono - st.last_mono) / 1000);
-		else if (l->cam_state[c] == 2)
-			log_info("camera %d back", c);
-		l->cam_state[c] = state;
-		changed = 1;
-	}
-	if (changed)
-		publish_status(l, now_mono);
-}
-
-/* Remote senders whose frames were dropped since the last call, with the
- * counts by reason: from the 1 Hz status, and once more at stop. */
-static void log_sender_drops(struct loop *l)
-{
-	for (int i = 0; i < SOURCE_MAX_SENDERS &&
-			source_get_sender_status(l->src, i, &l->sst) == 0; i++) {
-		if (l->sst.dropped <= l->sender_logged[i])
-			continue;
-		log_warnx("sender %s: %lld of %lld frames dropped (%s)",
-			  l->sst.name, (long long)l->sst.dropped,
-			  (long long)l->sst.received, l->sst.why);
-		l->sender_logged[i] = l->sst.dropped;
-	}
-}
-
-static void publish_status(struct loop *l, int64_t now_mono)
-{
-	mocap_status_t *s = &l->status;
-	int streaming = 0;
-	struct statvfs vfs;
-
-	s->utime = real_us();
-	s->uptime_us = now_mono - l->start_mono;
-	s->framesets = l->stats.framesets;
-	s->published = l->stats.published;
-	s->dropped = l->stats.fusion_errors;
-	s->malformed = source_malformed(l->src);
-	latency_percentiles(l, &s->fusion_p50_ms, &s->fusion_p99_ms);
-	s->ncameras = (int8_t)l->ncameras;
-	for (int c = 0; c < l->ncameras; c++) {
-		struct sync_camera_stats st;
-		mocap_camera_status_t *cs = &s->cameras[c];
-
-		sync_camera_stats(l->sync, c, &st);
-		source_get_camera_status(l->src, c, &l->cst);
-		cs->camera = (int8_t)c;
-		cs->clock_offset_us = l->cst.have_offset ? l->cst.clock_offset_us
-							 : 0;
-		/* A camera's problem is logged when it appears and when it
-		 * clears, not every second (its text may count retries). */
-		if (l->cst.error[0] && !l->cam_error[c][0])
-			log_warnx("camera %d: %s", c, l->cst.error);
-		else if (!l->cst.error[0] && l->cam_error[c][0])
-			log_info("camera %d: ok again (was: %s)", c,
-				 l->cam_error[c]);
-		snprintf(l->cam_error[c], sizeof(l->cam_error[c]), "%s",
-			 l->cst.error);
-		cs->fps = l->last_status_mono && now_mono > l->last_status_mono
-				  ? (float)((double)(st.frames - l->last_frames[c]) *
-					    1e6 / (double)(now_mono -
-							   l->last_status_mono))
-				  : 0.0f;
-		l->last_frames[c] = st.frames;
-		cs->frames = st.frames;
-		cs->dropped = st.late + st.overflow + st.missing +
-			      l->cst.dropped;
-		cs->state = (int8_t)camera_state(l, &st, now_mono);
-		streaming += cs->state == 1;
-	}
-	s->take_state = 0;
-	s->disk_free_bytes = -1;
-	s->malformed += l->malformed_requests;
-	if (l->rec) {
-		recorder_status(l->rec, &l->rst);
-		s->take_state = (int8_t)l->rst.state;
-		s->take_number = l->rst.take;
-		snprintf(l->take_file, sizeof(l->take_file), "%s",
-			 l->rst.file);
-		s->take_bytes = l->rst.bytes;
-		s->take_dropped = l->rst.drops;
-		s->disk_free_bytes = l->rst.disk_free;
-	} else if (l->conf.record_dir[0] &&
-		   statvfs(l->conf.record_dir, &vfs) == 0) {
-		s->disk_free_bytes = (int64_t)vfs.f_bavail * (int64_t)vfs.f_frsize;
-	}
-	log_sender_drops(l);
-	l->last_status_mono = now_mono;
-	snprintf(l->message, sizeof(l->message), "streaming %d of %d cameras",
-		 streaming, l->ncameras);
-	lcm_out_status(l->out, s);
-	notify_status(l->notify, l->message);
+	status_latency(l->status, mono_us() - t0);
 }
 
 /* Read what the source has ready and complete framesets. */
@@ -718,17 +335,18 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 	struct pollfd pfd[4];
 
 	sigemptyset(&unblocked);
-	if (!l->start_mono) {
-		l->start_mono = mono_us();
-		l->start_real = real_us();
-		l->next_status = l->start_mono;
+	if (!l->started) {
+		l->started = 1;
+		status_start(l->status, mono_us());
 		if (l->conf.record_at_start)
-			take_action(l, TRIGGER_ACTION_START,
-				    MOCAP_TRIGGER_T_SOURCE_STARTUP, 0);
+			takes_action(l->takes, TRIGGER_ACTION_START,
+				     MOCAP_TRIGGER_T_SOURCE_STARTUP, 0,
+				     last_frame(l));
 	}
 	if (l->conf.duration_s > 0)
 		end = mono_us() + (int64_t)(l->conf.duration_s * 1e6);
 	for (;;) {
+		struct status_input in;
 		int64_t due, timeout_us;
 		int nfd = 0, fd;
 
@@ -741,26 +359,21 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 			break;
 		}
 		if (pump(l, NULL) < 0) {
-			take_action(l, TRIGGER_ACTION_STOP,
-				    MOCAP_TRIGGER_T_SOURCE_SIGNAL, 0);
+			takes_action(l->takes, TRIGGER_ACTION_STOP,
+				     MOCAP_TRIGGER_T_SOURCE_SIGNAL, 0,
+				     last_frame(l));
 			return -EIO;
 		}
-		triggers(l);
+		takes_poll(l->takes, last_frame(l));
 		usb_events(l);
-		take_check(l);
 		now = mono_us();
-		watch_cameras(l, now);
+		status_input(l, &in);
+		status_watch(l->status, &in, now);
 		if (l->stats.published && !l->ready_sent) {
 			notify_ready(l->notify, "streaming");
 			l->ready_sent = 1;
 		}
-		if (now >= l->next_status) {
-			publish_status(l, now);
-			publish_calibration(l, real_us());
-			l->next_status += STATUS_PERIOD_US;
-			if (l->next_status < now)
-				l->next_status = now + STATUS_PERIOD_US;
-		}
+		status_tick(l->status, &in, now);
 		notify_tick(l->notify, now);
 		if (l->ended) {
 			log_info("source %s ended after %lld framesets",
@@ -775,7 +388,7 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 		}
 		due = source_next_due(l->src);
 		due = min_due(due, sync_deadline(l->sync));
-		due = min_due(due, l->next_status);
+		due = min_due(due, status_next_due(l->status));
 		due = min_due(due, notify_next_due(l->notify));
 		if (end)
 			due = min_due(due, end);
@@ -789,8 +402,8 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 		}
 		pfd[nfd].fd = lcm_get_fileno(lcm_out_lcm(l->out));
 		pfd[nfd++].events = POLLIN;
-		if (l->trig) {
-			pfd[nfd].fd = trigger_fd(l->trig);
+		if (takes_fd(l->takes) >= 0) {
+			pfd[nfd].fd = takes_fd(l->takes);
 			pfd[nfd++].events = POLLIN;
 		}
 		if (l->usb) {
@@ -806,8 +419,9 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 		}
 	}
 	/* Stop: the take gets its stop event and is flushed and closed. */
-	log_sender_drops(l);
-	take_action(l, TRIGGER_ACTION_STOP, MOCAP_TRIGGER_T_SOURCE_SIGNAL, 0);
+	status_log_sender_drops(l->status);
+	takes_action(l->takes, TRIGGER_ACTION_STOP,
+		     MOCAP_TRIGGER_T_SOURCE_SIGNAL, 0, last_frame(l));
 	notify_stopping(l->notify);
 	return LOOP_STOPPED;
 }

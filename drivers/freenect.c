@@ -739,6 +739,17 @@ int kinect_info(void *impl, int camera, struct kinect_info *out)
 	return 0;
 }
 
+/* Kinects come and go on USB: the daemon watches hotplug for us. */
+static unsigned kinect_caps(void *impl)
+{
+	return SOURCE_CAP_USB_HOTPLUG;
+}
+
+static const char *kinect_notice(void *impl)
+{
+	return kinect_no_skeleton_reason();
+}
+
 const struct source_ops kinect_source_ops = {
 	.scheme = "kinect",
 	.open = kinect_open,
@@ -752,4 +763,6 @@ const struct source_ops kinect_source_ops = {
 	.error = kinect_error,
 	.camera_status = kinect_camera_status,
 	.device_arrived = kinect_device_arrived,
+	.caps = kinect_caps,
+	.notice = kinect_notice,
 };

@@ -463,6 +463,16 @@ static int op_open(void **impl, const char *arg,
 
 	if (lcm_source_options_parse(&o, arg ? arg : "", err, errlen) < 0)
 		return -EINVAL;
+	/* "lcm" alone listens where this node publishes. */
+	if (!o.url[0] && opt && opt->lcm_url && opt->lcm_url[0]) {
+		if (strlen(opt->lcm_url) >= sizeof(o.url)) {
+			snprintf(err, errlen, "lcm source: URL of %zu bytes, "
+				 "expected < %zu", strlen(opt->lcm_url),
+				 sizeof(o.url));
+			return -EINVAL;
+		}
+		snprintf(o.url, sizeof(o.url), "%s", opt->lcm_url);
+	}
 	s = lcm_source_open(&o, !opt || opt->want_images, err, errlen);
 	if (!s)
 		return -EINVAL;

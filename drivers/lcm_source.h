@@ -23,7 +23,9 @@
  * counted against the sender of the frame it pushed out.
  *
  * URL form:  lcm[:LCM_URL][#KEY=VALUE,...]
- *   "lcm" uses LCM's default URL ($LCM_DEFAULT_URL or udpm default).
+ *   "lcm" listens on the URL the caller's source_options.lcm_url names
+ *   (mocapd: its own [mocapd] lcm_url), else on LCM's default URL
+ *   ($LCM_DEFAULT_URL or udpm default).
  *   Keys: cameras (1..8, default 4), fps (default 30), stale_ms (default
  *   500), future_ms (default 100), layout (0 = any, 20 or 25; default 0),
  *   ring (frames buffered, 2..64, default 16), channel (an LCM

@@ -14,6 +14,7 @@
 
 #include "clock.h"
 #include "clock_offset.h"
+#include "freenect.h"
 
 /* OniCTypes.h declares handles the C++ way ("_OniDevice*"): name them. */
 typedef struct _OniDevice _OniDevice;
@@ -406,6 +407,12 @@ int64_t openni2_frames(void *impl)
 	return ((struct oni_src *)impl)->frames;
 }
 
+/* For now the same words as the kinect source's. */
+static const char *oni_notice(void *impl)
+{
+	return kinect_no_skeleton_reason();
+}
+
 const struct source_ops openni2_source_ops = {
 	.scheme = "openni2",
 	.open = oni_open,
@@ -417,4 +424,5 @@ const struct source_ops openni2_source_ops = {
 	.read = oni_read,
 	.malformed = oni_malformed,
 	.error = oni_error,
+	.notice = oni_notice,
 };

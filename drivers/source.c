@@ -170,6 +170,18 @@ void source_device_arrived(struct source *s)
 		s->ops->device_arrived(s->impl);
 }
 
+unsigned source_caps(struct source *s)
+{
+	return s->ops->caps ? s->ops->caps(s->impl) : 0;
+}
+
+const char *source_notice(struct source *s)
+{
+	const char *n = s->ops->notice ? s->ops->notice(s->impl) : NULL;
+
+	return n ? n : "";
+}
+
 int source_get_sender_status(struct source *s, int i,
 			     struct source_sender_status *out)
 {

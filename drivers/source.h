@@ -52,7 +52,22 @@ struct source_options {
 	int realtime;			/* 1: pace frames at capture rate */
 	double speed;			/* replay speed factor (realtime=1) */
 	int want_images;		/* 0: skeletons only, skip images */
+	/* The LCM URL this node publishes on, or NULL: a source that reads
+	 * LCM ("lcm" with no URL of its own) listens there. */
+	const char *lcm_url;
 };
+
+/*
+ * What a source needs from the daemon, or says about its data, so that the
+ * daemon never has to know which source it runs (caps(), bits):
+ *   SOURCE_CAP_TRUTH_EXTRINSICS  extrinsics() are the rig's ground truth (a
+ *                                simulator), worth publishing as such;
+ *   SOURCE_CAP_USB_HOTPLUG       the source owns USB devices: the daemon
+ *                                watches libusb hotplug and calls
+ *                                device_arrived() when one is plugged in.
+ */
+#define SOURCE_CAP_TRUTH_EXTRINSICS (1u << 0)
+#define SOURCE_CAP_USB_HOTPLUG (1u << 1)
 
 /* What a source knows of one of its cameras, for status. */
 struct source_camera_status {
@@ -107,6 +122,12 @@ struct source_ops {
 	/* A device this source may own arrived (USB hotplug): look for
 	 * missing sensors now rather than at the next retry; may be NULL. */
 	void (*device_arrived)(void *impl);
+	/* SOURCE_CAP_* bits (above); may be NULL (none). */
+	unsigned (*caps)(void *impl);
+	/* Something the operator should know once, at start-up (e.g. why
+	 * frames carry no skeleton): static text, or NULL / "" for nothing;
+	 * may be NULL. */
+	const char *(*notice)(void *impl);
 };
 
 struct source;
@@ -135,6 +156,10 @@ int source_get_camera_status(struct source *s, int camera,
 			 struct source_camera_status *out);
 /* A device arrived: the source retries its missing sensors at once. */
 void source_device_arrived(struct source *s);
+/* SOURCE_CAP_* bits. Never fails. */
+unsigned source_caps(struct source *s);
+/* The start-up notice, "" for none. Never fails, never NULL. */
+const char *source_notice(struct source *s);
 /* Sender i: 0 with *out, -ENOENT past the last (or no senders). */
 int source_get_sender_status(struct source *s, int i,
 			     struct source_sender_status *out);

@@ -225,6 +225,12 @@ static int64_t src_malformed(void *impl)
 	return 0;
 }
 
+/* The simulator's extrinsics are the rig's ground truth. */
+static unsigned src_caps(void *impl)
+{
+	return SOURCE_CAP_TRUTH_EXTRINSICS;
+}
+
 const struct source_ops sim_source_ops = {
 	.scheme = "sim",
 	.open = src_open,
@@ -237,4 +243,5 @@ const struct source_ops sim_source_ops = {
 	.truth = src_truth,
 	.extrinsics = src_extrinsics,
 	.malformed = src_malformed,
+	.caps = src_caps,
 };

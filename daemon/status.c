@@ -1,0 +1,275 @@
+/*
+ * status.c - see status.h.
+ */
+#include "status.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../drivers/clock.h"
+#include "log.h"
+
+struct status {
+	struct status_deps d;
+	int ncameras;
+	int64_t period_us;
+	unsigned caps;		/* the source's SOURCE_CAP_* */
+	int64_t start_mono;
+	int64_t next;		/* next 1 Hz tick */
+	/* fusion latency (frameset complete -> published), µs */
+	int64_t lat[STATUS_LAT_RING];
+	int nlat, lat_head;
+	int64_t last_frames[MOCAP_MAX_CAMERAS];	/* for fps */
+	int64_t last_mono;			/* of the last status */
+	int cam_state[MOCAP_MAX_CAMERAS];	/* as last published */
+	/* status strings live here: status_t points into them */
+	char cam_error[MOCAP_MAX_CAMERAS][128];
+	char message[128];
+	char take_file[RECORDER_PATH_MAX];
+	mocap_status_t msg;
+	mocap_calibration_t calib;
+	struct recorder_status rst;
+	struct source_camera_status cst;
+	struct source_sender_status sst;
+	int64_t sender_logged[SOURCE_MAX_SENDERS];	/* drops already logged */
+};
+
+struct status *status_create(const struct status_deps *d)
+{
+	struct status *s = calloc(1, sizeof(*s));
+
+	if (!s)
+		return NULL;
+	s->d = *d;
+	s->ncameras = source_ncameras(d->src);
+	s->period_us = source_period_us(d->src);
+	s->caps = source_caps(d->src);
+	for (int i = 0; i < 8; i++)
+		s->msg.cameras[i].last_error =
+			s->cam_error[i < MOCAP_MAX_CAMERAS ? i : 0];
+	s->msg.take_file = s->take_file;
+	s->msg.message = s->message;
+	return s;
+}
+
+void status_destroy(struct status *s)
+{
+	free(s);
+}
+
+void status_start(struct status *s, int64_t start_mono)
+{
+	s->start_mono = start_mono;
+	s->next = start_mono;
+}
+
+void status_latency(struct status *s, int64_t us)
+{
+	s->lat[s->lat_head] = us;
+	s->lat_head = (s->lat_head + 1) % STATUS_LAT_RING;
+	if (s->nlat < STATUS_LAT_RING)
+		s->nlat++;
+}
+
+/* p50 and p99 of the kept latencies, ms (insertion sort: n <= 64). */
+static void latency_percentiles(const struct status *s, float *p50,
+				float *p99)
+{
+	int64_t v[STATUS_LAT_RING];
+	int n = s->nlat;
+
+	*p50 = *p99 = 0.0f;
+	if (!n)
+		return;
+	memcpy(v, s->lat, sizeof(v[0]) * (size_t)n);
+	for (int i = 1; i < n; i++) {
+		int64_t x = v[i];
+		int j = i - 1;
+		while (j >= 0 && v[j] > x) {
+			v[j + 1] = v[j];
+			j--;
+		}
+		v[j + 1] = x;
+	}
+	*p50 = (float)v[n / 2] / 1000.0f;
+	*p99 = (float)v[(n * 99) / 100 < n ? (n * 99) / 100 : n - 1] / 1000.0f;
+}
+
+static void publish_calibration(struct status *s, int64_t now_real)
+{
+	mocap_calibration_t *m = &s->calib;
+	const struct fusion_config *fc = &s->d.conf->fusion;
+	int truth = 0;
+
+	/* The source's extrinsics (truth when simulated) ... */
+	memset(m, 0, sizeof(*m));
+	m->utime = now_real;
+	m->source = MOCAP_CALIBRATION_T_SOURCE_TRUTH;
+	m->ncameras = (int8_t)s->ncameras;
+	for (int c = 0; c < s->ncameras; c++) {
+		struct pose p;
+
+		m->cameras[c].camera = (int8_t)c;
+		if (source_extrinsics(s->d.src, c, &p) < 0)
+			continue;
+		m->cameras[c].valid = 1;
+		memcpy(m->cameras[c].rotation, p.r, sizeof(p.r));
+		memcpy(m->cameras[c].translation, p.t, sizeof(p.t));
+		truth++;
+	}
+	if (truth && (s->caps & SOURCE_CAP_TRUTH_EXTRINSICS))
+		lcm_out_calibration(s->d.out, m);
+	/* ... and what fusion works with. */
+	m->source = fc->calibration == FUSION_CALIB_FIXED
+			    ? MOCAP_CALIBRATION_T_SOURCE_FILE
+			    : MOCAP_CALIBRATION_T_SOURCE_SKELETON;
+	m->reference = (int8_t)fc->reference_camera;
+	for (int c = 0; c < s->ncameras; c++) {
+		struct pose p;
+		float res = 0.0f;
+		int used = 0;
+
+		m->cameras[c].valid = 0;
+		if (fusion_get_extrinsics(s->d.fusion, c, &p, &res, &used) < 0)
+			continue;
+		m->cameras[c].valid = 1;
+		memcpy(m->cameras[c].rotation, p.r, sizeof(p.r));
+		memcpy(m->cameras[c].translation, p.t, sizeof(p.t));
+		m->cameras[c].residual_m = res;
+		m->cameras[c].joints_used = used;
+	}
+	lcm_out_calibration(s->d.out, m);
+}
+
+/*
+ * 0 absent (never seen), 1 streaming, 2 lost: nothing for 2.5 frame
+ * periods, so a camera that stops is marked lost within 3 frames.
+ */
+static int camera_state(const struct status *s, const struct status_input *in,
+			const struct sync_camera_stats *st, int64_t now_mono)
+{
+	if (!st->last_mono)
+		return 0;
+	if (!in->ended && now_mono - st->last_mono > 5 * s->period_us / 2)
+		return 2;
+	return 1;
+}
+
+void status_log_sender_drops(struct status *s)
+{
+	for (int i = 0; i < SOURCE_MAX_SENDERS &&
+			source_get_sender_status(s->d.src, i, &s->sst) == 0;
+	     i++) {
+		if (s->sst.dropped <= s->sender_logged[i])
+			continue;
+		log_warnx("sender %s: %lld of %lld frames dropped (%s)",
+			  s->sst.name, (long long)s->sst.dropped,
+			  (long long)s->sst.received, s->sst.why);
+		s->sender_logged[i] = s->sst.dropped;
+	}
+}
+
+static void publish_status(struct status *s, const struct status_input *in,
+			   int64_t now_mono)
+{
+	mocap_status_t *m = &s->msg;
+	int streaming = 0;
+
+	m->utime = real_us();
+	m->uptime_us = now_mono - s->start_mono;
+	m->framesets = in->framesets;
+	m->published = in->published;
+	m->dropped = in->fusion_errors;
+	m->malformed = source_malformed(s->d.src);
+	latency_percentiles(s, &m->fusion_p50_ms, &m->fusion_p99_ms);
+	m->ncameras = (int8_t)s->ncameras;
+	for (int c = 0; c < s->ncameras; c++) {
+		struct sync_camera_stats st;
+		mocap_camera_status_t *cs = &m->cameras[c];
+
+		sync_camera_stats(s->d.sync, c, &st);
+		source_get_camera_status(s->d.src, c, &s->cst);
+		cs->camera = (int8_t)c;
+		cs->clock_offset_us = s->cst.have_offset ? s->cst.clock_offset_us
+							 : 0;
+		/* A camera's problem is logged when it appears and when it
+		 * clears, not every second (its text may count retries). */
+		if (s->cst.error[0] && !s->cam_error[c][0])
+			log_warnx("camera %d: %s", c, s->cst.error);
+		else if (!s->cst.error[0] && s->cam_error[c][0])
+			log_info("camera %d: ok again (was: %s)", c,
+				 s->cam_error[c]);
+		snprintf(s->cam_error[c], sizeof(s->cam_error[c]), "%s",
+			 s->cst.error);
+		cs->fps = s->last_mono && now_mono > s->last_mono
+				  ? (float)((double)(st.frames - s->last_frames[c]) *
+					    1e6 / (double)(now_mono - s->last_mono))
+				  : 0.0f;
+		s->last_frames[c] = st.frames;
+		cs->frames = st.frames;
+		cs->dropped = st.late + st.overflow + st.missing +
+			      s->cst.dropped;
+		cs->state = (int8_t)camera_state(s, in, &st, now_mono);
+		streaming += cs->state == 1;
+	}
+	m->take_state = 0;
+	m->disk_free_bytes = -1;
+	m->malformed += takes_malformed(s->d.takes);
+	if (takes_status(s->d.takes, &s->rst) == 0) {
+		m->take_state = (int8_t)s->rst.state;
+		m->take_number = s->rst.take;
+		snprintf(s->take_file, sizeof(s->take_file), "%s", s->rst.file);
+		m->take_bytes = s->rst.bytes;
+		m->take_dropped = s->rst.drops;
+		m->disk_free_bytes = s->rst.disk_free;
+	}
+	status_log_sender_drops(s);
+	s->last_mono = now_mono;
+	snprintf(s->message, sizeof(s->message), "streaming %d of %d cameras",
+		 streaming, s->ncameras);
+	lcm_out_status(s->d.out, m);
+	notify_status(s->d.notify, s->message);
+}
+
+void status_watch(struct status *s, const struct status_input *in,
+		  int64_t now_mono)
+{
+	int changed = 0;
+
+	for (int c = 0; c < s->ncameras; c++) {
+		struct sync_camera_stats st;
+		int state;
+
+		sync_camera_stats(s->d.sync, c, &st);
+		state = camera_state(s, in, &st, now_mono);
+		if (state == s->cam_state[c])
+			continue;
+		if (state == 2)
+			log_warnx("camera %d lost: nothing for %lld ms", c,
+				  (long long)(now_mono - st.last_mono) / 1000);
+		else if (s->cam_state[c] == 2)
+			log_info("camera %d back", c);
+		s->cam_state[c] = state;
+		changed = 1;
+	}
+	if (changed)
+		publish_status(s, in, now_mono);
+}
+
+void status_tick(struct status *s, const struct status_input *in,
+		 int64_t now_mono)
+{
+	if (now_mono < s->next)
+		return;
+	publish_status(s, in, now_mono);
+	publish_calibration(s, real_us());
+	s->next += STATUS_PERIOD_US;
+	if (s->next < now_mono)
+		s->next = now_mono + STATUS_PERIOD_US;
+}
+
+int64_t status_next_due(const struct status *s)
+{
+	return s->next;
+}

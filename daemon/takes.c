@@ -1,0 +1,253 @@
+/*
+ * takes.c - see takes.h.
+ */
+#include "takes.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../drivers/clock.h"
+#include "log.h"
+#include "trigger.h"
+
+struct takes {
+	struct lcm_out *out;		/* borrowed */
+	lcm_subscription_t *sub;	/* MOCAP_TRIGGER requests */
+	struct recorder *rec;		/* NULL without record_dir */
+	struct trigger *trig;		/* NULL without [trigger] */
+	int active;		/* we started a take that has not stopped */
+	/* trigger requests heard on MOCAP_TRIGGER, handled in takes_poll() */
+	struct { int action, source; int64_t utime; } req[TAKES_REQUESTS];
+	int nreq;
+	int64_t malformed;
+	struct recorder_status rst;
+};
+
+/*
+ * A message on MOCAP_TRIGGER: a request (from mocapctl or any client) is
+ * queued for the loop; our own events echo back and are ignored. Untrusted:
+ * trigger_t is fixed-size, so the generated decoder allocates nothing, and
+ * every field is checked before use.
+ */
+static void on_request(const lcm_recv_buf_t *rbuf, const char *channel,
+		       void *user)
+{
+	struct takes *t = user;
+	mocap_trigger_t m;
+
+	if (mocap_trigger_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) !=
+	    (int)rbuf->data_size) {
+		t->malformed++;
+		return;
+	}
+	if (m.kind != MOCAP_TRIGGER_T_KIND_REQUEST)
+		return;
+	if (m.action < MOCAP_TRIGGER_T_ACTION_START ||
+	    m.action > MOCAP_TRIGGER_T_ACTION_TOGGLE ||
+	    m.source < MOCAP_TRIGGER_T_SOURCE_GPIO ||
+	    m.source > MOCAP_TRIGGER_T_SOURCE_SIGNAL) {
+		t->malformed++;
+		return;
+	}
+	if (t->nreq >= TAKES_REQUESTS) {
+		t->malformed++;	/* a flood: dropped, counted */
+		return;
+	}
+	t->req[t->nreq].action = m.action;
+	t->req[t->nreq].source = m.source;
+	t->req[t->nreq].utime = m.utime;
+	t->nreq++;
+}
+
+static int open_trigger(struct takes *t, const struct conf *c, char *err,
+			size_t errlen)
+{
+	struct trigger_config tc;
+
+	trigger_config_default(&tc);
+	tc.chip = c->trigger_chip;
+	tc.line = c->trigger_line[0] ? c->trigger_line : NULL;
+	tc.offset = c->trigger_offset;
+	tc.active_low = c->trigger_active_low;
+	tc.bias = c->trigger_bias;
+	tc.debounce_ms = c->trigger_debounce_ms;
+	if (c->trigger_tally[0]) {
+		char *end;
+		long off = strtol(c->trigger_tally, &end, 10);
+		if (*end == '\0' && end != c->trigger_tally)
+			tc.tally_offset = (int)off;
+		else
+			tc.tally_line = c->trigger_tally;
+	}
+	trigger_config_set_edges(&tc, c->trigger_edge, c->trigger_action);
+	t->trig = trigger_open(&tc, err, errlen);
+	if (!t->trig)
+		return -EINVAL;
+	log_info("trigger: %s", trigger_describe(t->trig));
+	return 0;
+}
+
+struct takes *takes_open(const struct conf *c, struct lcm_out *out, char *err,
+			 size_t errlen)
+{
+	struct takes *t = calloc(1, sizeof(*t));
+
+	if (!t) {
+		snprintf(err, errlen, "takes: out of memory");
+		return NULL;
+	}
+	t->out = out;
+	if (c->record_dir[0]) {
+		struct recorder_config rc = { 0 };
+
+		rc.dir = c->record_dir;
+		rc.queue_bytes = (size_t)c->recorder_queue_mb << 20;
+		rc.fsync_ms = (unsigned)c->recorder_fsync_ms;
+		t->rec = recorder_open(&rc, err, errlen);
+		if (!t->rec)
+			goto fail;
+	}
+	if (c->trigger_enabled && open_trigger(t, c, err, errlen) < 0)
+		goto fail;
+	t->sub = lcm_subscribe(lcm_out_lcm(out), CH_TRIGGER, on_request, t);
+	return t;
+fail:
+	takes_close(t);
+	return NULL;
+}
+
+void takes_close(struct takes *t)
+{
+	if (!t)
+		return;
+	if (t->sub)
+		lcm_unsubscribe(lcm_out_lcm(t->out), t->sub);
+	trigger_close(t->trig);
+	recorder_close(t->rec);	/* drains, syncs and closes a running take */
+	free(t);
+}
+
+/* Publish a trigger event (into the take too, while one is recording). */
+static void event(struct takes *t, int action, int source, int64_t utime,
+		  int take, int64_t frame)
+{
+	mocap_trigger_t m;
+
+	memset(&m, 0, sizeof(m));
+	m.utime = utime ? utime : real_us();
+	m.kind = MOCAP_TRIGGER_T_KIND_EVENT;
+	m.source = (int8_t)source;
+	m.action = (int8_t)action;
+	m.take = take;
+	m.frame = frame;
+	lcm_out_trigger(t->out, &m);
+}
+
+/* The take is over: no tap, no tally. */
+static void ended(struct takes *t)
+{
+	lcm_out_set_tap(t->out, NULL, NULL);
+	t->active = 0;
+	if (t->trig)
+		trigger_set_tally(t->trig, 0);
+}
+
+/*
+ * Every start and stop is a trigger event on MOCAP_TRIGGER and inside the
+ * take: the start event is the take's first message, the stop event its
+ * last.
+ */
+void takes_action(struct takes *t, int action, int source, int64_t utime,
+		  int64_t frame)
+{
+	int a, take = 0;
+
+	if (!t->rec) {
+		if (source != MOCAP_TRIGGER_T_SOURCE_SIGNAL)
+			log_warnx("trigger: no record_dir configured, %s "
+				  "ignored", action == TRIGGER_ACTION_STOP
+						     ? "stop" : "start");
+		return;
+	}
+	a = trigger_resolve(action, recorder_recording(t->rec));
+	if (a == TRIGGER_ACTION_START) {
+		if (recorder_start(t->rec, utime ? utime : real_us(), &take) < 0) {
+			log_warnx("take: cannot start (writer busy)");
+			return;
+		}
+		t->active = 1;
+		lcm_out_set_tap(t->out, recorder_tap, t->rec);
+		event(t, a, source, utime, take, frame);
+		if (t->trig)
+			trigger_set_tally(t->trig, 1);
+		log_info("take %d started", take);
+	} else if (a == TRIGGER_ACTION_STOP) {
+		recorder_status(t->rec, &t->rst);
+		event(t, a, source, utime, t->rst.take, frame);
+		recorder_stop(t->rec);
+		ended(t);
+		log_info("take %d stopped", t->rst.take);
+	}
+}
+
+/* A take that ended by itself (full disk, I/O error) is stopped here. */
+static void check(struct takes *t, int64_t frame)
+{
+	if (!t->active || recorder_recording(t->rec))
+		return;
+	recorder_status(t->rec, &t->rst);
+	if (t->rst.state != RECORDER_ERROR)
+		return;
+	log_err("take %d: %s", t->rst.take, t->rst.error);
+	lcm_out_set_tap(t->out, NULL, NULL);
+	event(t, TRIGGER_ACTION_STOP, MOCAP_TRIGGER_T_SOURCE_SIGNAL, 0,
+	      t->rst.take, frame);
+	recorder_stop(t->rec);
+	ended(t);
+}
+
+void takes_poll(struct takes *t, int64_t frame)
+{
+	struct trigger_event ev[8];
+	int n;
+
+	lcm_handle_timeout(lcm_out_lcm(t->out), 0);
+	for (int i = 0; i < t->nreq; i++)
+		takes_action(t, t->req[i].action, t->req[i].source,
+			     t->req[i].utime, frame);
+	t->nreq = 0;
+	if (t->trig) {
+		n = trigger_read(t->trig, ev, 8);
+		if (n < 0 && n != -EAGAIN)
+			log_warnx("trigger: %s", strerror(-n));
+		for (int i = 0; i < n; i++)
+			takes_action(t, ev[i].action,
+				     MOCAP_TRIGGER_T_SOURCE_GPIO, ev[i].utime,
+				     frame);
+	}
+	check(t, frame);
+}
+
+int takes_fd(const struct takes *t)
+{
+	return t->trig ? trigger_fd(t->trig) : -1;
+}
+
+int takes_recording(const struct takes *t)
+{
+	return t->rec && recorder_recording(t->rec);
+}
+
+int64_t takes_malformed(const struct takes *t)
+{
+	return t->malformed;
+}
+
+int takes_status(struct takes *t, struct recorder_status *out)
+{
+	if (!t->rec)
+		return -ENOENT;
+	return recorder_status(t->rec, out);
+}

@@ -1,0 +1,75 @@
+/*
+ * takes.h - take control: what starts and stops a take, and the take's
+ * first and last message.
+ *
+ * A take starts and stops on a trigger: the GPIO line of [trigger]
+ * (daemon/trigger.h), a request heard on MOCAP_TRIGGER (mocapctl or any
+ * client), start-up (record_at_start) or a signal. Every start and stop is
+ * published as a trigger event on MOCAP_TRIGGER and is the first and last
+ * message of its take: while a take records, the recorder
+ * (daemon/recorder.h) is lcm_out's tap, so the take holds exactly what was
+ * published plus the camera frames recorded without being published. A
+ * take that ends by itself (full disk, I/O error) is stopped by
+ * takes_poll() with its stop event.
+ *
+ * Requests from the network are untrusted: trigger_t is fixed-size (its
+ * generated decoder allocates nothing) and every field is checked; at most
+ * TAKES_REQUESTS are kept per turn, the rest are dropped and counted with
+ * the malformed ones.
+ *
+ * Ownership: takes_open() opens the recorder (with record_dir) and the
+ * trigger line (with [trigger]) and owns both; takes_close() frees them.
+ * `out` is borrowed and must outlive the object (takes_close() before
+ * lcm_out_close()). Nothing allocates after takes_open(). Used from the
+ * loop's thread only. Logs through daemon/log.h.
+ */
+#ifndef MOCAP_TAKES_H
+#define MOCAP_TAKES_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "conf.h"
+#include "lcm_out.h"
+#include "recorder.h"
+
+#define TAKES_REQUESTS 8	/* MOCAP_TRIGGER requests kept per turn */
+
+struct takes;
+
+/* Returns NULL with a message (recorder, trigger) in err. */
+struct takes *takes_open(const struct conf *c, struct lcm_out *out, char *err,
+			 size_t errlen);
+/* Accepts NULL. A take still running is drained, synced and closed (no
+ * stop event: stop it first with takes_action()). */
+void takes_close(struct takes *t);
+
+/*
+ * Do what a trigger asks (enum trigger_action; source: trigger_t's
+ * SOURCE_*): start or stop a take, publishing the event. utime: the
+ * trigger's time, µs since the epoch, 0 = now; frame: the frame number the
+ * event refers to. Without a recorder it only warns (signals silently).
+ */
+void takes_action(struct takes *t, int action, int source, int64_t utime,
+		  int64_t frame);
+
+/*
+ * One turn's work: what LCM has for lcm_out's instance (the trigger
+ * requests are its only subscription), the requests, the trigger line's
+ * edges, and a take that ended by itself. Never blocks.
+ */
+void takes_poll(struct takes *t, int64_t frame);
+
+/* The trigger line's fd for the loop's ppoll(), or -1. Never fails. */
+int takes_fd(const struct takes *t);
+
+/* 1 while a take records. */
+int takes_recording(const struct takes *t);
+
+/* Requests on MOCAP_TRIGGER dropped as malformed or a flood. */
+int64_t takes_malformed(const struct takes *t);
+
+/* The recorder's status into *out: 0, or -ENOENT without a recorder. */
+int takes_status(struct takes *t, struct recorder_status *out);
+
+#endif /* MOCAP_TAKES_H */
