@@ -70,7 +70,7 @@ struct SelectParams {
   // (measured: a walking foot 2.2 cm mean |len - ideal| filtered, 1.8 cm
   // raw; docs/fusion.md).
   int relative = 0;
-  // Side and back views (all_views: fusion.cpp): the TRACKED joints of the
+  // Side and back views (all_views: views.h): the TRACKED joints of the
   // cameras not judged front. They join the blend at the best camera's
   // weight when within 8 cm of the chosen sample. One is chosen instead of
   // the front cameras' sample when no front camera has the joint, and when
