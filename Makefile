@@ -5,6 +5,7 @@
 #   make test    deps, build, run every test: one "N passed, N failed" line
 #   make demo    deps, build, run the daemon on the simulated rig for ~10 s
 #   make bench   deps, build, run the benchmarks
+#   make sweep   the scenario tests over twelve seeds: figures for docs
 #   make asan    ASan+UBSan build under build/asan and its test run
 #   make fuzz    run each fuzz target longer than make test does
 #   make install PREFIX=/usr DESTDIR=/tmp/stage
@@ -68,7 +69,7 @@ BENCH := $(foreach t,$(BENCH_SRC),$(BUILD)/bench/$(basename $(notdir $(t))))
 SHIM := $(BUILD)/lib/malloc_count.so
 FACE := $(BUILD)/share/face.ppm
 
-.PHONY: all deps test demo bench asan fuzz install clean check
+.PHONY: all deps test demo bench asan fuzz install clean check sweep
 all: $(BUILD)/bin/mocapd $(TOOLS) $(SHIM) $(FACE) $(BUILD)/py/.stamp
 
 deps:
@@ -154,9 +155,10 @@ $(FACE): $(BUILD)/bin/mocap-mkface
 	@mkdir -p $(dir $@)
 	$(BUILD)/bin/mocap-mkface /usr/share/doc/opencv-doc/examples/data/messi5.jpg $@
 
+# One fixed seed (tests/harness.h), whatever the caller's environment.
 test: deps
 	$(MAKE) all-tests
-	BUILD=$(BUILD) bash tests/run.sh
+	env -u TEST_SEED BUILD=$(BUILD) bash tests/run.sh
 check: test
 
 .PHONY: all-tests
@@ -169,6 +171,12 @@ demo: deps
 bench: deps
 	$(MAKE) all $(BENCH)
 	BUILD=$(BUILD) bash tools/bench.sh
+
+# The scenario tests on twelve seeds (tools/sweep.py); not part of make
+# test: its figures go into docs/fusion.md.
+sweep: deps
+	$(MAKE) all-tests
+	BUILD=$(BUILD) python3 tools/sweep.py
 
 asan: deps
 	$(MAKE) BUILD=build/asan SAN=1 all-tests

@@ -5,9 +5,10 @@
 //  - unified bone-length deviation below every camera's, every bone (mean
 //    absolute deviation per frame over each camera's frames; the paper's
 //    |mean - ideal| and the unpaired comparison are printed);
-//  - mean xi_t of the unified skeleton >= 1.07 x the front cameras' xi_r
-//    recording, >= 1.03 x live (boxes tight round the limbs, sized on the
-//    truth: eval.h);
+//  - mean xi_t of the unified skeleton above the front cameras' xi_r
+//    (boxes tight round the limbs, sized on the truth: eval.h): the claim
+//    is 1.07 x recording and 1.03 x live; what make test asserts is below
+//    that, see "Seeds and margins";
 //  - unified MPJPE below the best single camera's, no frame left/right
 //    swapped;
 //  - back-facing cameras (the sim's mirrored skeletons) judged back in
@@ -24,6 +25,16 @@
 // face is a flat photograph, which the profile cascade cannot find past
 // about 40 deg of yaw (docs/fusion.md), so gaps are longer than a real
 // profile's would be; the root normal still ends a gap at 70 deg.
+//
+// Seeds and margins. make test runs one fixed seed (the harness's default,
+// 20261212; the Makefile clears TEST_SEED): walk on it, turn on seed + 1,
+// box on seed + 2, the calibration on seed + 3, so a correct build gives
+// the same figures every day. make sweep (tools/sweep.py) runs twelve
+// seeds and reports every figure's spread against the claims without a
+// margin; docs/fusion.md keeps its table. The bars here sit below the
+// twelve seeds' worst by a margin (xi: 0.02, about the spread of one
+// scenario across seeds), so a change that only moves the randomness, as a
+// new seed does, does not fail CI; the claims are the sweep's to check.
 #include <cmath>
 
 #include "tests/fusion/scenario.h"
@@ -36,16 +47,18 @@
 struct Profile {
   const char *label;
   const char *fopts;
-  double xi_min;  // asserted mean xi_t / mean xi_r
+  double xi_min;    // asserted mean xi_t / mean xi_r (make test)
+  double xi_claim;  // the claim, reported (make sweep checks it)
 };
 #define LIVE_KEYS                                                          \
   "face_detection=1 face_gap_max=30 blend=1 blend_margin=1 hysteresis=0.3 " \
   "smoothing=0.4 coherence=0.6 relative_filter=1 all_views=1"
-// The 1.07 (the paper saw 7-10 %) for recordings; live, what was
-// measured over 12 seeds (1.043 at worst) less a margin (docs/fusion.md).
-static const Profile kLive = {"live", LIVE_KEYS, 1.03};
+// Claims: the 1.07 (the paper saw 7-10 %) for recordings, 1.03
+// live. Over 12 seeds (make sweep, docs/fusion.md) the worst were 1.071
+// (turn) recording and 1.046 (turn) live; asserted: those less 0.02.
+static const Profile kLive = {"live", LIVE_KEYS, 1.02, 1.03};
 static const Profile kRecording = {"recording", LIVE_KEYS " smoothing=0 smooth_lookahead=4",
-                                   1.07};
+                                   1.05, 1.07};
 
 static void CheckScenario(const char *scenario, int ncams, uint64_t seed,
                           const Profile &pr) {
@@ -106,11 +119,12 @@ static void CheckScenario(const char *scenario, int ncams, uint64_t seed,
         "bone (%d of %d bone x camera pairs not; smallest margin %.4f m)",
         name, worse, pairs, margin);
   double xu = e.MeanXiUnified(), xr = e.MeanXiFront(), xt = e.MeanXiTruth();
-  printf("# %s: xi_t / xi_r = %.3f (the truth's ceiling %.3f)\n", name,
-         xu / xr, xt / xr);
+  printf("# %s: xi_t / xi_r = %.3f (the truth's ceiling %.3f; the claim "
+         "%.2f %s on this seed)\n", name, xu / xr, xt / xr, pr.xi_claim,
+         xu >= pr.xi_claim * xr ? "met" : "NOT met");
   CHECK(xu >= pr.xi_min * xr, "%s: mean xi_t %.4f >= %.2f x mean xi_r %.4f "
-        "(ratio %.3f; the truth's ratio %.3f)", name, xu, pr.xi_min, xr, xu / xr,
-        xt / xr);
+        "(ratio %.3f; the truth's ratio %.3f; claim %.2f: make sweep)", name, xu,
+        pr.xi_min, xr, xu / xr, xt / xr, pr.xi_claim);
   double best = 1e9;
   int best_cam = -1;
   for (int c = 0; c < ncams; c++) {
