@@ -50,6 +50,7 @@ struct loop {
 	struct unified_skeleton unified;
 	struct skeleton truth;
 	struct loop_stats stats;
+	char fusion_error[FUSION_ERROR_LEN];	/* as last logged */
 };
 
 /* Give fusion the extrinsics the source knows (the simulator's truth, a
@@ -249,7 +250,18 @@ static void process(struct loop *l, const struct frameset *fs)
 	if (rc == -EAGAIN)	/* look-ahead filling: no skeleton yet */
 		return;
 	if (rc < 0) {
+		/* An exception inside fusion is logged when it first appears
+		 * and when its text changes, not every frameset; status counts
+		 * every dropped frameset. */
+		const char *why = fusion_last_error(l->fusion);
+
 		l->stats.fusion_errors++;
+		if (why[0] && strcmp(why, l->fusion_error)) {
+			log_err("frameset %lld dropped: %s",
+				(long long)fs->frame, why);
+			snprintf(l->fusion_error, sizeof(l->fusion_error), "%s",
+				 why);
+		}
 		return;
 	}
 	if (lcm_out_skeleton(l->out, &l->unified) == 0) {

@@ -32,7 +32,7 @@ int SaveCalibrationFile(const Calibrator &c, int ncameras, const char *path,
                         char *err, size_t errlen) {
   FILE *fp = std::fopen(path, "w");
   if (!fp) {
-    int e = errno;
+    int e = errno ? errno : EIO;
     std::snprintf(err, errlen, "%s: %s", path, std::strerror(e));
     return -e;
   }
@@ -48,7 +48,7 @@ int SaveCalibrationFile(const Calibrator &c, int ncameras, const char *path,
                  c.Residual(cam), c.JointsUsed(cam));
   }
   if (std::fclose(fp) != 0) {
-    int e = errno;
+    int e = errno ? errno : EIO;
     std::snprintf(err, errlen, "%s: %s", path, std::strerror(e));
     return -e;
   }
@@ -59,7 +59,7 @@ int LoadCalibrationFile(Calibrator *c, int ncameras, const char *path,
                         char *err, size_t errlen) {
   FILE *fp = std::fopen(path, "r");
   if (!fp) {
-    int e = errno;
+    int e = errno ? errno : EIO;
     std::snprintf(err, errlen, "%s: %s", path, std::strerror(e));
     return -e;
   }

@@ -9,12 +9,14 @@
 #include "../util/num.h"
 #include "config.h"
 #include "fusion.h"
+#include "guard.h"
 #include "smooth.h"
 
 using namespace mocap;
 
-extern "C" void fusion_config_default(fusion_config *c, int ncameras,
-                                      int layout) {
+namespace {
+
+void ConfigDefault(fusion_config *c, int ncameras, int layout) {
   std::memset(c, 0, sizeof(*c));
   c->ncameras = ncameras;
   c->layout = layout;
@@ -48,8 +50,6 @@ extern "C" void fusion_config_default(fusion_config *c, int ncameras,
   c->face_keep_deg = 70.0f;
 }
 
-namespace {
-
 // Numbers: util/num.h, the one parser.
 bool ParseFloat(const char *v, float lo, float hi, float *out) {
   double d;
@@ -73,10 +73,8 @@ int Bad(char *why, size_t n, const char *key, const char *value,
   return -EINVAL;
 }
 
-}  // namespace
-
-extern "C" int fusion_config_set(fusion_config *c, const char *key,
-                                 const char *value, char *why, size_t whylen) {
+int ConfigSet(fusion_config *c, const char *key, const char *value, char *why,
+              size_t whylen) {
   struct FloatKey {
     const char *name;
     float *dst;
@@ -206,8 +204,7 @@ extern "C" int fusion_config_set(fusion_config *c, const char *key,
   return -ENOENT;
 }
 
-extern "C" int fusion_config_check(const fusion_config *c, char *why,
-                                   size_t whylen) {
+int ConfigCheck(const fusion_config *c, char *why, size_t whylen) {
   if (c->ncameras < 1 || c->ncameras > MOCAP_MAX_CAMERAS) {
     std::snprintf(why, whylen, "ncameras = %d: expected 1 to %d", c->ncameras,
                   MOCAP_MAX_CAMERAS);
@@ -266,4 +263,28 @@ extern "C" int fusion_config_check(const fusion_config *c, char *why,
     }
   }
   return 0;
+}
+
+}  // namespace
+
+// The entry points: nothing above throws, and Guard() makes sure of it.
+extern "C" void fusion_config_default(fusion_config *c, int ncameras,
+                                      int layout) {
+  char dummy[8];
+  Guard("fusion_config_default", dummy, sizeof(dummy), [&] {
+    ConfigDefault(c, ncameras, layout);
+    return 0;
+  });
+}
+
+extern "C" int fusion_config_set(fusion_config *c, const char *key,
+                                 const char *value, char *why, size_t whylen) {
+  return Guard("fusion_config_set", why, whylen,
+               [&] { return ConfigSet(c, key, value, why, whylen); });
+}
+
+extern "C" int fusion_config_check(const fusion_config *c, char *why,
+                                   size_t whylen) {
+  return Guard("fusion_config_check", why, whylen,
+               [&] { return ConfigCheck(c, why, whylen); });
 }

@@ -15,8 +15,9 @@
 //
 // Everything the per-frame path needs is allocated in fusion_create(); the
 // step itself allocates nothing except inside OpenCV's face detector (see
-// docs/fusion.md). No exception leaves this file: every entry point is
-// noexcept-by-construction (nothing below throws; allocations use nothrow).
+// docs/fusion.md). No exception leaves this file: every extern "C" entry
+// point runs its body in Guard() (guard.h), which maps whatever was thrown
+// (std::bad_alloc, cv::Exception, ...) to -ENOMEM or -EIO and a message.
 #include "fusion.h"
 
 #include <algorithm>
@@ -37,6 +38,7 @@
 #include "calib_file.h"
 #include "config.h"
 #include "front.h"
+#include "guard.h"
 #include "normals.h"
 #include "score.h"
 #include "select.h"
@@ -119,22 +121,17 @@ struct fusion {
   int64_t steps;
   fusion_timing timing;
   bool timing_valid;
+  // What the last failed call without an err buffer of its own (fusion_step,
+  // ...) caught: fusion_last_error().
+  char error[FUSION_ERROR_LEN];
 };
 
 // ---------------------------------------------------------------- create
 
-extern "C" fusion *fusion_create(const fusion_config *c, char *err,
-                                 size_t errlen) {
-  char why[200];
-  if (fusion_config_check(c, why, sizeof(why)) < 0) {
-    std::snprintf(err, errlen, "fusion: %s", why);
-    return nullptr;
-  }
-  fusion *f = new (std::nothrow) fusion();
-  if (!f) {
-    std::snprintf(err, errlen, "fusion: out of memory");
-    return nullptr;
-  }
+namespace {
+
+// Everything fusion_create() allocates; 0, or a negative errno with err.
+int Init(fusion *f, const fusion_config *c, char *err, size_t errlen) {
   f->cfg = *c;
   f->lay = skeleton_layout_get(c->layout);
   f->views.Reset();
@@ -198,24 +195,19 @@ extern "C" fusion *fusion_create(const fusion_config *c, char *err,
   f->fwd.setZero();
   if (!bones_ok) {
     std::snprintf(err, errlen, "fusion: out of memory");
-    fusion_destroy(f);
-    return nullptr;
+    return -ENOMEM;
   }
   if (c->face_detection) {
-    f->det.reset(new (std::nothrow) FaceDetector());
+    f->det.reset(new FaceDetector());
     FaceParams fparams;
-    if (!f->det || !f->det->Load(c->cascade_dir, fparams, err, errlen)) {
-      fusion_destroy(f);
-      return nullptr;
-    }
+    if (!f->det->Load(c->cascade_dir, fparams, err, errlen)) return -ENOENT;
   }
   if (c->face_lookahead > 0) {
     f->nheld = c->face_lookahead + 1;
     f->held = new (std::nothrow) Held[f->nheld]();
     if (!f->held) {
       std::snprintf(err, errlen, "fusion: out of memory");
-      fusion_destroy(f);
-      return nullptr;
+      return -ENOMEM;
     }
     for (int h = 0; h < f->nheld; h++) {
       for (int k = 0; k < c->ncameras; k++) {
@@ -223,17 +215,15 @@ extern "C" fusion *fusion_create(const fusion_config *c, char *err,
             sizeof(uint16_t) * MOCAP_MAX_WIDTH * MOCAP_MAX_HEIGHT));
         if (!f->held[h].depth[k]) {
           std::snprintf(err, errlen, "fusion: out of memory (look-ahead)");
-          fusion_destroy(f);
-          return nullptr;
+          return -ENOMEM;
         }
       }
     }
   }
-  return f;
+  return 0;
 }
 
-extern "C" void fusion_destroy(fusion *f) {
-  if (!f) return;
+void Destroy(fusion *f) {
   if (f->held) {
     for (int h = 0; h < f->nheld; h++)
       for (int k = 0; k < MOCAP_MAX_CAMERAS; k++) std::free(f->held[h].depth[k]);
@@ -242,26 +232,74 @@ extern "C" void fusion_destroy(fusion *f) {
   delete f;
 }
 
+// For the entry points without an err buffer of their own.
+int GuardError(const char *fn, const fusion *f) {
+  return CaughtException(fn, const_cast<fusion *>(f)->error,
+                         sizeof(f->error));
+}
+
+}  // namespace
+
+extern "C" fusion *fusion_create(const fusion_config *c, char *err,
+                                 size_t errlen) {
+  char why[200];
+  int rc = Guard("fusion_create", err, errlen, [&] {
+    return fusion_config_check(c, why, sizeof(why));
+  });
+  if (rc < 0) {
+    if (rc == -EINVAL) std::snprintf(err, errlen, "fusion: %s", why);
+    return nullptr;
+  }
+  fusion *f = new (std::nothrow) fusion();
+  if (!f) {
+    std::snprintf(err, errlen, "fusion: out of memory");
+    return nullptr;
+  }
+  rc = Guard("fusion_create", err, errlen, [&] { return Init(f, c, err, errlen); });
+  if (rc < 0) {
+    fusion_destroy(f);
+    return nullptr;
+  }
+  return f;
+}
+
+extern "C" void fusion_destroy(fusion *f) {
+  if (!f) return;
+  char dummy[8];
+  Guard("fusion_destroy", dummy, sizeof(dummy), [&] {
+    Destroy(f);
+    return 0;
+  });
+}
+
 extern "C" int fusion_set_extrinsics(fusion *f, int camera, const pose *p) {
   if (!f || !p || camera < 0 || camera >= f->cfg.ncameras) return -EINVAL;
-  Matrix3d r;
-  Vector3d t;
-  if (!PoseToRigid(*p, &r, &t)) return -EINVAL;
-  f->calib.SetGiven(camera, r, t);
-  return 0;
+  try {
+    Matrix3d r;
+    Vector3d t;
+    if (!PoseToRigid(*p, &r, &t)) return -EINVAL;
+    f->calib.SetGiven(camera, r, t);
+    return 0;
+  } catch (...) {
+    return GuardError("fusion_set_extrinsics", f);
+  }
 }
 
 extern "C" int fusion_get_extrinsics(const fusion *f, int camera, pose *out,
                                      float *residual_m, int *joints_used) {
   if (!f || camera < 0 || camera >= f->cfg.ncameras || !f->calib.Known(camera))
     return -ENOENT;
-  const Matrix3d &r = f->calib.R(camera);
-  const Vector3d &t = f->calib.T(camera);
-  for (int i = 0; i < 9; i++) out->r[i] = r(i / 3, i % 3);
-  for (int i = 0; i < 3; i++) out->t[i] = t(i);
-  if (residual_m) *residual_m = f->calib.Residual(camera);
-  if (joints_used) *joints_used = f->calib.JointsUsed(camera);
-  return 0;
+  try {
+    const Matrix3d &r = f->calib.R(camera);
+    const Vector3d &t = f->calib.T(camera);
+    for (int i = 0; i < 9; i++) out->r[i] = r(i / 3, i % 3);
+    for (int i = 0; i < 3; i++) out->t[i] = t(i);
+    if (residual_m) *residual_m = f->calib.Residual(camera);
+    if (joints_used) *joints_used = f->calib.JointsUsed(camera);
+    return 0;
+  } catch (...) {
+    return GuardError("fusion_get_extrinsics", f);
+  }
 }
 
 // ---------------------------------------------------------------- step
@@ -675,11 +713,8 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   }
 }
 
-}  // namespace
-
-extern "C" int fusion_step(fusion *f, const frameset *fs,
-                           unified_skeleton *out) {
-  if (!f || !out) return -EINVAL;
+// fusion_step()'s body.
+int Step(fusion *f, const frameset *fs, unified_skeleton *out) {
   int rc = ValidateFrameset(f, fs);
   if (rc < 0) return rc;
   StageClock clk;
@@ -743,6 +778,20 @@ extern "C" int fusion_step(fusion *f, const frameset *fs,
   return ready ? 0 : -EAGAIN;
 }
 
+}  // namespace
+
+extern "C" int fusion_step(fusion *f, const frameset *fs,
+                           unified_skeleton *out) {
+  if (!f || !out) return -EINVAL;
+  f->error[0] = '\0';
+  return Guard("fusion_step", f->error, sizeof(f->error),
+               [&] { return Step(f, fs, out); });
+}
+
+extern "C" const char *fusion_last_error(const fusion *f) {
+  return f ? f->error : "";
+}
+
 extern "C" int fusion_camera_report(const fusion *f, int camera,
                                     struct fusion_camera_report *out) {
   if (!f || !out || camera < 0 || camera >= f->cfg.ncameras) return -EINVAL;
@@ -759,22 +808,30 @@ extern "C" int fusion_last_timing(const fusion *f, fusion_timing *out) {
 
 extern "C" int fusion_ideal_bones(const fusion *f, float *out) {
   if (!f || !out) return -EINVAL;
-  if (f->bones.Known()) {
-    std::memcpy(out, f->bones.Ideal(), sizeof(float) * f->lay->nbones);
-    return 1;
+  try {
+    if (f->bones.Known()) {
+      std::memcpy(out, f->bones.Ideal(), sizeof(float) * f->lay->nbones);
+      return 1;
+    }
+    skeleton_ideal_bone_lengths(f->lay, 1.75f, out);
+    return 0;
+  } catch (...) {
+    return GuardError("fusion_ideal_bones", f);
   }
-  skeleton_ideal_bone_lengths(f->lay, 1.75f, out);
-  return 0;
 }
 
 extern "C" int fusion_save_calibration(const fusion *f, const char *path,
                                        char *err, size_t errlen) {
   if (!f || !path) return -EINVAL;
-  return SaveCalibrationFile(f->calib, f->cfg.ncameras, path, err, errlen);
+  return Guard("fusion_save_calibration", err, errlen, [&] {
+    return SaveCalibrationFile(f->calib, f->cfg.ncameras, path, err, errlen);
+  });
 }
 
 extern "C" int fusion_load_calibration(fusion *f, const char *path, char *err,
                                        size_t errlen) {
   if (!f || !path) return -EINVAL;
-  return LoadCalibrationFile(&f->calib, f->cfg.ncameras, path, err, errlen);
+  return Guard("fusion_load_calibration", err, errlen, [&] {
+    return LoadCalibrationFile(&f->calib, f->cfg.ncameras, path, err, errlen);
+  });
 }

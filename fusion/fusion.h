@@ -7,7 +7,12 @@
  * per-joint selection. The modules behind it are listed in docs/fusion.md.
  *
  * Conventions: functions return 0 or a negative errno value; no exception
- * crosses this header; fusion_create() allocates everything the frame loop
+ * crosses this header: every entry point catches whatever the C++ core or
+ * OpenCV throws and returns -ENOMEM (std::bad_alloc, OpenCV out of memory)
+ * or -EIO (cv::Exception: a cascade file that does not parse, ...; any
+ * other exception), with one line saying what in the caller's err / why
+ * buffer or, for calls without one, in fusion_last_error(). Nothing here
+ * logs. fusion_create() allocates everything the frame loop
  * will need, and fusion_step() allocates nothing (see docs/fusion.md for the
  * one stage, face detection, whose OpenCV calls do).
  *
@@ -33,6 +38,7 @@ extern "C" {
 #endif
 
 #define FUSION_PATH_LEN 256
+#define FUSION_ERROR_LEN 256	/* fusion_last_error()'s text, with NUL */
 
 /* How extrinsics are obtained (the paper's dynamic extrinsic calibration). */
 enum fusion_calibration {
@@ -118,7 +124,8 @@ FUSION_API int fusion_get_extrinsics(const struct fusion *f, int camera,
 				     int *joints_used);
 
 /*
- * Fuse one frameset into *out. 0, -EINVAL on a malformed frameset. With
+ * Fuse one frameset into *out. 0, -EINVAL on a malformed frameset, -ENOMEM
+ * or -EIO when something threw (fusion_last_error() says what). With
  * L = face_lookahead + smooth_lookahead > 0 the output is the frameset L
  * steps back (its own frame number and utime), and the first L calls
  * return -EAGAIN (*out is then no result). fusion_camera_report describes
@@ -127,6 +134,14 @@ FUSION_API int fusion_get_extrinsics(const struct fusion *f, int camera,
  */
 FUSION_API int fusion_step(struct fusion *f, const struct frameset *fs,
 			   struct unified_skeleton *out);
+
+/*
+ * What the last failed fusion_step() (or other call without an err buffer)
+ * caught, "fusion_step: OpenCV(...) ... error: ...", one printable line;
+ * "" after a fusion_step() that threw nothing. Valid until the next call on
+ * f; never NULL.
+ */
+FUSION_API const char *fusion_last_error(const struct fusion *f);
 
 /* How a camera's skeleton was used for the frameset processed last. */
 enum fusion_view {

@@ -7,9 +7,15 @@
  * see calls from objects linked statically; the preload sees them all.
  * The program under test finds the control functions with dlsym():
  *   void malloc_count_arm(int on);  long malloc_count_get(void);
+ *   void malloc_count_fail(long nth, int persist);
+ * malloc_count_fail() injects allocation failures (SQLite's test_malloc
+ * does the same): while armed, the nth allocation from now (1 = the next)
+ * returns NULL, and with persist every one after it too; nth 0 stops
+ * failing. Failures are counted by malloc_count_failed().
  * With MALLOC_COUNT_TRACE=1 the first few armed allocations print a
  * backtrace to stderr, to find who allocated.
  */
+#include <errno.h>
 #include <execinfo.h>
 #include <stdatomic.h>
 #include <stddef.h>
@@ -25,11 +31,16 @@ extern void __libc_free(void *);
 
 void malloc_count_arm(int on);
 long malloc_count_get(void);
+void malloc_count_fail(long nth, int persist);
+long malloc_count_failed(void);
 
 static atomic_int armed;
 static atomic_long count;
 static atomic_int traced;
 static __thread int in_trace;
+static atomic_long fail_at;	/* count value that fails, 0 none */
+static atomic_int fail_persist;
+static atomic_long failed;
 
 void malloc_count_arm(int on)
 {
@@ -41,41 +52,58 @@ long malloc_count_get(void)
 	return atomic_load(&count);
 }
 
-static void note(void)
+void malloc_count_fail(long nth, int persist)
+{
+	atomic_store(&fail_persist, persist);
+	atomic_store(&fail_at, nth > 0 ? atomic_load(&count) + nth : 0);
+}
+
+long malloc_count_failed(void)
+{
+	return atomic_load(&failed);
+}
+
+/* Count an allocation; 1 when it is to fail. */
+static int note(void)
 {
 	const char *t;
 	void *frames[24];
+	long c, at;
 	int n;
 
 	if (!atomic_load(&armed) || in_trace)
-		return;
-	atomic_fetch_add(&count, 1);
+		return 0;
+	c = atomic_fetch_add(&count, 1) + 1;
+	at = atomic_load(&fail_at);
+	if (at && (c == at || (c > at && atomic_load(&fail_persist)))) {
+		atomic_fetch_add(&failed, 1);
+		errno = ENOMEM;	/* as malloc(3) does */
+		return 1;
+	}
 	t = getenv("MALLOC_COUNT_TRACE");
 	if (!t || *t != '1' || atomic_fetch_add(&traced, 1) >= 8)
-		return;
+		return 0;
 	in_trace = 1;
 	n = backtrace(frames, 24);
 	write(2, "malloc_count: allocation while armed:\n", 38);
 	backtrace_symbols_fd(frames, n, 2);
 	in_trace = 0;
+	return 0;
 }
 
 void *malloc(size_t n)
 {
-	note();
-	return __libc_malloc(n);
+	return note() ? NULL : __libc_malloc(n);
 }
 
 void *calloc(size_t a, size_t b)
 {
-	note();
-	return __libc_calloc(a, b);
+	return note() ? NULL : __libc_calloc(a, b);
 }
 
 void *realloc(void *p, size_t n)
 {
-	note();
-	return __libc_realloc(p, n);
+	return note() ? NULL : __libc_realloc(p, n);
 }
 
 void free(void *p)
@@ -85,28 +113,25 @@ void free(void *p)
 
 void *memalign(size_t align, size_t n)
 {
-	note();
-	return __libc_memalign(align, n);
+	return note() ? NULL : __libc_memalign(align, n);
 }
 
 void *aligned_alloc(size_t align, size_t n)
 {
-	note();
-	return __libc_memalign(align, n);
+	return note() ? NULL : __libc_memalign(align, n);
 }
 
 void *valloc(size_t n)
 {
-	note();
-	return __libc_memalign((size_t)sysconf(_SC_PAGESIZE), n);
+	return note() ? NULL
+		      : __libc_memalign((size_t)sysconf(_SC_PAGESIZE), n);
 }
 
 int posix_memalign(void **out, size_t align, size_t n)
 {
 	void *p;
 
-	note();
-	p = __libc_memalign(align, n);
+	p = note() ? NULL : __libc_memalign(align, n);
 	if (!p)
 		return 12; /* ENOMEM */
 	*out = p;

@@ -26,5 +26,16 @@ check "an unknown source scheme exits 2: $out" [ "$rc" -eq 2 ]
 check "an unknown flag exits 2" [ "$rc" -eq 2 ]
 "$BIN/mocapd" --help | grep -q -- '--check-config'
 check "--help lists the flags" [ "$?" -eq 0 ]
+# An exception inside the C++ core (OpenCV cannot parse a cascade) stops
+# at fusion.h: the daemon logs it and exits 1, it does not abort.
+mkdir "$tmp/cascades"
+head -c 3000 /usr/share/opencv4/haarcascades/haarcascade_frontalface_alt2.xml \
+	>"$tmp/cascades/haarcascade_frontalface_alt2.xml"
+cp /usr/share/opencv4/haarcascades/haarcascade_profileface.xml "$tmp/cascades/"
+printf '[mocapd]\nsource = sim\nlcm_url = memq://\n[fusion]\ncascade_dir = %s\n' \
+	"$tmp/cascades" >"$tmp/cascade.conf"
+out=$("$BIN/mocapd" --config "$tmp/cascade.conf" --foreground --duration 1 2>&1); rc=$?
+check "a corrupt cascade file: exit 1 with OpenCV's error logged, no abort (rc $rc): $(echo "$out" | grep -m1 OpenCV)" \
+	bash -c '[ "$1" -eq 1 ] && [[ "$0" == *"fusion_create: OpenCV"*"Parsing error"*"frontalface_alt2.xml"* ]]' "$out" "$rc"
 rm -rf "$tmp"
 done_testing
