@@ -4,20 +4,30 @@
  * inih gives no line numbers unless built with INI_HANDLER_LINENO, which
  * Debian's is not: we feed it through ini_parse_stream() with a reader that
  * counts lines, so every error can name its line.
+ *
+ * The file is input like any other: it must be a regular file (open with
+ * O_NONBLOCK, so a FIFO cannot hang us, then fstat before reading a byte:
+ * a directory, FIFO or device is refused), at most CONF_MAX_BYTES, and
+ * UTF-8 text (util/text.h); it is read whole, checked, then parsed. What
+ * an error message echoes from it is escaped.
  */
 #include "conf.h"
 
 #include <ctype.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <ini.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "../drivers/source.h"
 #include "../util/num.h"
+#include "../util/text.h"
 #include "log.h"
 #include "trigger.h"
 
@@ -30,7 +40,6 @@ struct parse {
 	char *err;
 	size_t errlen;
 	/* reader state */
-	FILE *f;
 	const char *text;
 };
 
@@ -41,7 +50,8 @@ static void set_err(struct parse *p, const char *section, const char *key,
 static void set_err(struct parse *p, const char *section, const char *key,
 		    const char *value, const char *fmt, ...)
 {
-	char what[256];
+	char what[256], ewhat[320], name[CONF_PATH_LEN + 64], sec[96], k[96],
+		v[256];
 	va_list ap;
 
 	if (p->failed)
@@ -50,8 +60,11 @@ static void set_err(struct parse *p, const char *section, const char *key,
 	va_start(ap, fmt);
 	vsnprintf(what, sizeof(what), fmt, ap);
 	va_end(ap);
-	snprintf(p->err, p->errlen, "%s:%d: [%s] %s = '%s': %s", p->name,
-		 p->line, section, key, value, what);
+	snprintf(p->err, p->errlen, "%s:%d: [%s] %s = '%s': %s",
+		 text_escape(p->name, name, sizeof(name)), p->line,
+		 text_escape(section, sec, sizeof(sec)),
+		 text_escape(key, k, sizeof(k)), text_escape(value, v, sizeof(v)),
+		 text_escape(what, ewhat, sizeof(ewhat)));
 }
 
 /* Numbers and booleans: util/num.h, the one parser. */
@@ -323,15 +336,13 @@ static int handler(void *user, const char *section, const char *key,
 	return p->failed ? 0 : 1;
 }
 
-/* ini_reader over a FILE or a string, counting lines. */
+/* ini_reader over the text, counting lines. */
 static char *reader(char *str, int num, void *stream)
 {
 	struct parse *p = stream;
 	char *r = NULL;
 
-	if (p->f) {
-		r = fgets(str, num, p->f);
-	} else if (p->text && *p->text) {
+	if (p->text && *p->text) {
 		const char *nl = strchr(p->text, '\n');
 		size_t n = nl ? (size_t)(nl - p->text) + 1 : strlen(p->text);
 
@@ -371,19 +382,47 @@ void conf_default(struct conf *c)
 	fusion_config_default(&c->fusion, c->sim.ncameras, c->layout);
 }
 
-static int run(struct parse *p, struct conf *c)
+/* The text is UTF-8 without control bytes (but tab and line ends). */
+static int check_text(struct parse *p, size_t len)
 {
+	char name[CONF_PATH_LEN + 64];
+	size_t bad, col = 0;
+	int line = 1;
+
+	if (text_utf8_check(p->text, len, &bad) == 0)
+		return 0;
+	for (size_t i = 0; i < bad; i++) {
+		col++;
+		if (p->text[i] == '\n') {
+			line++;
+			col = 0;
+		}
+	}
+	snprintf(p->err, p->errlen, "%s:%d: byte %zu of the line is 0x%02x, "
+		 "expected UTF-8 text without control bytes (is this a "
+		 "configuration file?)", text_escape(p->name, name,
+						     sizeof(name)),
+		 line, col + 1, (unsigned char)p->text[bad]);
+	return -EINVAL;
+}
+
+static int run(struct parse *p, struct conf *c, size_t len)
+{
+	char name[CONF_PATH_LEN + 64];
 	int rc;
 
 	conf_default(c);
 	snprintf(c->path, sizeof(c->path), "%s", p->name);
+	if (check_text(p, len) < 0)
+		return -EINVAL;
+	text_escape(p->name, name, sizeof(name));
 	rc = ini_parse_stream(reader, p, handler, p);
 	if (p->failed)
 		return -EINVAL;
 	if (rc != 0) {
 		/* inih reports the first line it could not parse. */
 		snprintf(p->err, p->errlen, "%s:%d: not an INI line, expected "
-			 "[section] or key = value", p->name, rc > 0 ? rc :
+			 "[section] or key = value", name, rc > 0 ? rc :
 			 p->line);
 		return -EINVAL;
 	}
@@ -393,7 +432,7 @@ static int run(struct parse *p, struct conf *c)
 	if (c->sim.layout != c->layout) {
 		snprintf(p->err, p->errlen, "%s: [sim] layout = %d but [mocapd] "
 			 "layout = %d: expected the same joint layout",
-			 p->name, c->sim.layout, c->layout);
+			 name, c->sim.layout, c->layout);
 		return -EINVAL;
 	}
 	c->fusion.layout = c->layout;
@@ -401,20 +440,114 @@ static int run(struct parse *p, struct conf *c)
 	return conf_check(c, p->err, p->errlen);
 }
 
+/* What a file that is not a regular file is, for the message. */
+static const char *file_kind(mode_t m)
+{
+	if (S_ISDIR(m))
+		return "a directory";
+	if (S_ISFIFO(m))
+		return "a FIFO";
+	if (S_ISCHR(m))
+		return "a character device";
+	if (S_ISBLK(m))
+		return "a block device";
+	if (S_ISSOCK(m))
+		return "a socket";
+	return "not a regular file";
+}
+
+/*
+ * Read a regular file of at most CONF_MAX_BYTES into a new NUL-terminated
+ * buffer (*out, freed by the caller) without ever blocking on it.
+ */
+static int read_file(const char *path, char **out, size_t *len, char *err,
+		     size_t errlen)
+{
+	char name[CONF_PATH_LEN + 64];
+	struct stat st;
+	char *buf = NULL;
+	size_t n = 0;
+	int fd, e;
+
+	text_escape(path, name, sizeof(name));
+	fd = open(path, O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+	if (fd < 0) {
+		e = errno;
+		snprintf(err, errlen, "%s: cannot open: %s", name, strerror(e));
+		return e == ENOENT ? -ENOENT : -EINVAL;
+	}
+	if (fstat(fd, &st) < 0) {
+		e = errno;
+		snprintf(err, errlen, "%s: cannot stat: %s", name, strerror(e));
+		close(fd);
+		return -EINVAL;
+	}
+	if (!S_ISREG(st.st_mode)) {
+		snprintf(err, errlen, "%s: is %s, expected a configuration file "
+			 "(a regular file)", name, file_kind(st.st_mode));
+		close(fd);
+		return -EINVAL;
+	}
+	if (st.st_size > CONF_MAX_BYTES) {
+		snprintf(err, errlen, "%s: %lld bytes, expected a configuration "
+			 "file of at most %d bytes", name,
+			 (long long)st.st_size, CONF_MAX_BYTES);
+		close(fd);
+		return -EINVAL;
+	}
+	buf = malloc(CONF_MAX_BYTES + 1);
+	if (!buf) {
+		snprintf(err, errlen, "%s: out of memory", name);
+		close(fd);
+		return -ENOMEM;
+	}
+	/* st_size can lie (procfs) or grow: read at most one byte more */
+	for (;;) {
+		ssize_t r = read(fd, buf + n, CONF_MAX_BYTES + 1 - n);
+
+		if (r < 0 && errno == EINTR)
+			continue;
+		if (r < 0) {
+			e = errno;
+			snprintf(err, errlen, "%s: cannot read: %s", name,
+				 strerror(e));
+			free(buf);
+			close(fd);
+			return -EINVAL;
+		}
+		if (r == 0)
+			break;
+		n += (size_t)r;
+		if (n > CONF_MAX_BYTES) {
+			snprintf(err, errlen, "%s: more than %d bytes, expected "
+				 "a configuration file of at most %d bytes",
+				 name, CONF_MAX_BYTES, CONF_MAX_BYTES);
+			free(buf);
+			close(fd);
+			return -EINVAL;
+		}
+	}
+	close(fd);
+	buf[n] = '\0';
+	*out = buf;
+	*len = n;
+	return 0;
+}
+
 int conf_load(struct conf *c, const char *path, char *err, size_t errlen)
 {
 	struct parse p = { .c = c, .name = path, .err = err,
 			   .errlen = errlen };
+	char *buf;
+	size_t len;
 	int rc;
 
-	p.f = fopen(path, "r");
-	if (!p.f) {
-		snprintf(err, errlen, "%s: cannot open: %s", path,
-			 strerror(errno));
-		return -ENOENT;
-	}
-	rc = run(&p, c);
-	fclose(p.f);
+	rc = read_file(path, &buf, &len, err, errlen);
+	if (rc < 0)
+		return rc;
+	p.text = buf;
+	rc = run(&p, c, len);
+	free(buf);
 	return rc;
 }
 
@@ -424,17 +557,18 @@ int conf_parse_string(struct conf *c, const char *name, const char *text,
 	struct parse p = { .c = c, .name = name, .err = err,
 			   .errlen = errlen, .text = text };
 
-	return run(&p, c);
+	return run(&p, c, strlen(text));
 }
 
 int conf_check(const struct conf *c, char *err, size_t errlen)
 {
-	char why[192] = "";
-	const char *file = c->path[0] ? c->path : "(defaults)";
+	char why[192] = "", file[CONF_PATH_LEN + 64], v[CONF_PATH_LEN + 64];
 
+	text_escape(c->path[0] ? c->path : "(defaults)", file, sizeof(file));
 	if (!source_known(c->source)) {
 		snprintf(err, errlen, "%s: [mocapd] source = '%s': expected "
-			 "%s", file, c->source, SOURCE_SCHEMES);
+			 "%s", file, text_escape(c->source, v, sizeof(v)),
+			 SOURCE_SCHEMES);
 		return -EINVAL;
 	}
 	if (sim_options_check(&c->sim, why, sizeof(why)) < 0) {

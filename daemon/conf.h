@@ -20,6 +20,7 @@
 #include "../fusion/fusion.h"
 
 #define CONF_PATH_LEN 512
+#define CONF_MAX_BYTES 65536	/* largest configuration file read */
 #define CONF_DEFAULT_PATH "/etc/mocapd/mocapd.conf"
 #define CONF_DEFAULT_URL "udpm://239.255.76.67:7667?ttl=0"
 
@@ -69,13 +70,18 @@ void conf_default(struct conf *c);
 
 /*
  * Load path into *c (which conf_load fills from the defaults first).
- * Returns 0, or -EINVAL / -ENOENT with the message in err.
+ * The file must be a regular file (a directory, FIFO or device is refused
+ * before a byte is read; nothing here blocks), of at most CONF_MAX_BYTES,
+ * and UTF-8 text without control bytes other than tab and line ends.
+ * Whatever a message echoes from the file or its name is escaped
+ * (util/text.h). Returns 0, or -EINVAL / -ENOENT / -ENOMEM with the
+ * message in err.
  */
 int conf_load(struct conf *c, const char *path, char *err, size_t errlen);
 
 /*
  * Parse INI text as if it came from a file called `name` (tests, fuzzing).
- * Same contract as conf_load.
+ * Same contract as conf_load (the text is checked as UTF-8 the same way).
  */
 int conf_parse_string(struct conf *c, const char *name, const char *text,
 		      char *err, size_t errlen);

@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include "../util/num.h"
+#include "../util/text.h"
 #include "conf.h"
 #include "log.h"
 #include "loop.h"
@@ -57,10 +58,28 @@ struct flags {
 	int fast, foreground, verbose;
 };
 
+/* A flag's value is text: UTF-8 without control bytes. */
+static int text_flag(const char *flag, const char *v, char *err,
+		     size_t errlen)
+{
+	char e[256];
+
+	if (!v || text_utf8_check(v, strlen(v), NULL) == 0)
+		return 0;
+	snprintf(err, errlen, "%s '%s': expected UTF-8 text without control "
+		 "bytes", flag, text_escape(v, e, sizeof(e)));
+	return -EINVAL;
+}
+
 /* Apply command-line overrides to a loaded configuration. */
 static int apply_flags(const struct flags *fl, struct conf *c, char *err,
 		       size_t errlen)
 {
+	if (text_flag("--source", fl->source, err, errlen) < 0 ||
+	    text_flag("--lcm-url", fl->lcm_url, err, errlen) < 0 ||
+	    text_flag("--duration", fl->duration, err, errlen) < 0 ||
+	    text_flag("--record", fl->record, err, errlen) < 0)
+		return -EINVAL;
 	if (fl->source) {
 		if (strlen(fl->source) >= sizeof(c->source)) {
 			snprintf(err, errlen, "--source: URL too long");
@@ -170,8 +189,10 @@ int main(int argc, char **argv)
 		}
 	}
 	if (optind < argc) {
+		char e[256];
+
 		fprintf(stderr, "mocapd: unexpected argument '%s'\n",
-			argv[optind]);
+			text_escape(argv[optind], e, sizeof(e)));
 		usage(stderr);
 		return 2;
 	}
@@ -210,7 +231,10 @@ int main(int argc, char **argv)
 		return 1;
 	}
 	while ((rc = loop_run(loop, &g_signal)) == LOOP_RELOAD) {
-		log_info("SIGHUP: reloading %s", fl.config);
+		char e[CONF_PATH_LEN + 64];
+
+		log_info("SIGHUP: reloading %s",
+			 text_escape(fl.config, e, sizeof(e)));
 		if (load(&fl, &next, err, sizeof(err)) < 0 ||
 		    loop_reload(loop, &next, err, sizeof(err)) < 0) {
 			log_err("reload refused: %s", err);

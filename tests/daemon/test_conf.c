@@ -3,9 +3,15 @@
  * line, the section and key, the value and what was expected.
  */
 #include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
 
 #include "daemon/conf.h"
+#include "drivers/clock.h"
 #include "tests/harness.h"
 
 static struct conf c;
@@ -19,6 +25,95 @@ static void bad(const char *what, const char *text, const char *n1,
 
 	CHECK(rc == -EINVAL && strstr(err, n1) && strstr(err, n2) &&
 	      strstr(err, n3), "%s -> %s", what, err);
+}
+
+/* No raw control byte in a message. */
+static int clean(const char *m)
+{
+	for (; *m; m++)
+		if ((unsigned char)*m < 0x20 || (unsigned char)*m == 0x7f)
+			return 0;
+	return 1;
+}
+
+/* conf_load(path) refused within 1 s with every needle in the message. */
+static void refused(const char *what, const char *path, const char *n1,
+		    const char *n2)
+{
+	int64_t t0 = mono_us(), dt;
+	int rc = conf_load(&c, path, err, sizeof(err));
+
+	dt = mono_us() - t0;
+	CHECK(rc == -EINVAL && strstr(err, n1) && strstr(err, n2) &&
+	      clean(err) && dt < 1000000, "%s refused in %lld ms: %s", what,
+	      (long long)dt / 1000, err);
+}
+
+/* The file is input: kind, size, encoding; escaped in messages. */
+static void test_input(void)
+{
+	char dir[] = "/tmp/mocap-conf-XXXXXX", p[600];
+	FILE *f;
+	int rc;
+
+	if (!mkdtemp(dir))
+		return;
+	refused("a directory", dir, dir, "is a directory");
+	snprintf(p, sizeof(p), "%s/fifo", dir);
+	mkfifo(p, 0600);
+	refused("a FIFO (no writer: open must not block)", p, "fifo",
+		"is a FIFO");
+	unlink(p);
+	refused("/dev/zero", "/dev/zero", "/dev/zero", "character device");
+	refused("/dev/urandom", "/dev/urandom", "/dev/urandom",
+		"character device");
+	snprintf(p, sizeof(p), "%s/big.conf", dir);
+	f = fopen(p, "w");
+	for (int i = 0; f && i < CONF_MAX_BYTES / 16 + 1; i++)
+		fputs("# a comment ...\n", f);
+	if (f)
+		fclose(f);
+	refused("a file over CONF_MAX_BYTES", p, "big.conf", "at most 65536");
+	snprintf(p, sizeof(p), "%s/garbage.conf", dir);
+	f = fopen(p, "w");
+	if (f) {
+		fputs("[mocapd]\nsource = sim\n\x1b[31mred\x07\n", f);
+		fclose(f);
+	}
+	refused("an escape sequence and a bell", p, "garbage.conf:3:",
+		"0x1b, expected UTF-8 text");
+	snprintf(p, sizeof(p), "%s/latin1.conf", dir);
+	f = fopen(p, "w");
+	if (f) {
+		fputs("[mocapd]\n# caf\xe9\n", f);
+		fclose(f);
+	}
+	refused("Latin-1 (not UTF-8)", p, "latin1.conf:2:", "0xe9");
+	snprintf(p, sizeof(p), "%s/utf8.conf", dir);
+	f = fopen(p, "w");
+	if (f) {
+		fputs("# caf\xc3\xa9: UTF-8 comments are fine\n[mocapd]\n"
+		      "source = sim\n", f);
+		fclose(f);
+	}
+	rc = conf_load(&c, p, err, sizeof(err));
+	CHECK(rc == 0, "UTF-8 text is accepted (%s)", rc ? err : "ok");
+	unlink(p);
+	snprintf(p, sizeof(p), "%s/garbage.conf", dir);
+	unlink(p);
+	snprintf(p, sizeof(p), "%s/latin1.conf", dir);
+	unlink(p);
+	snprintf(p, sizeof(p), "%s/big.conf", dir);
+	unlink(p);
+	rmdir(dir);
+	/* A value echoed in a message is escaped (a DEL survives the check
+	 * as text; the name of a file can carry anything). */
+	rc = conf_parse_string(&c, "a\x1b]0;x\x07.conf",
+			       "[mocapd]\nrealtime = \x7fyes\n", err,
+			       sizeof(err));
+	CHECK(rc == -EINVAL && clean(err) && strstr(err, "\\x7fyes") &&
+	      strstr(err, "a\\x1b]0;x\\x07.conf:2:"),
+	      "control bytes in the file name and value are escaped: %s", err);
 }
 
 int main(void)
@@ -83,5 +178,6 @@ int main(void)
 	rc = conf_load(&c, "etc/mocapd.conf", err, sizeof(err));
 	CHECK(rc == 0, "the shipped etc/mocapd.conf is valid (%s)",
 	      rc ? err : "ok");
+	test_input();
 	return test_done();
 }
