@@ -186,13 +186,19 @@ fuzz: deps
 	$(MAKE) all-tests
 	for f in $(FUZZ); do FUZZ_RUNS=200000 $$f tests/fuzz/corpus || exit 1; done
 
+# Like a Debian package: the config is a conffile (tools/install-conf.sh
+# never overwrites one that was edited), every document is installed.
+DOCS := $(wildcard docs/*.md)
+DOCDIR = $(DESTDIR)$(PREFIX)/share/doc/mocapd
 install: all
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/mocapd \
-		$(DESTDIR)$(PREFIX)/share/mocapd/lcm_types $(DESTDIR)/etc/mocapd
+		$(DESTDIR)$(PREFIX)/share/mocapd/lcm_types $(DOCDIR)/docs
 	install -m 0755 $(BUILD)/bin/mocapd $(TOOLS) $(DESTDIR)$(PREFIX)/bin/
 	install -m 0644 $(FACE) $(DESTDIR)$(PREFIX)/share/mocapd/
 	install -m 0644 $(LCM_TYPES) $(DESTDIR)$(PREFIX)/share/mocapd/lcm_types/
-	install -m 0644 etc/mocapd.conf $(DESTDIR)/etc/mocapd/mocapd.conf
+	install -m 0644 README.md $(DOCDIR)/
+	install -m 0644 $(DOCS) $(DOCDIR)/docs/
+	sh tools/install-conf.sh "$(DESTDIR)" etc/mocapd.conf
 	[ ! -d systemd ] || sh tools/install-systemd.sh "$(DESTDIR)" "$(PREFIX)"
 
 clean:

@@ -5,7 +5,7 @@
  * pointers) and calls the generated _encode() into the caller's buffer.
  * Decoding walks the wire format of lcm_types/camera_frame_t.lcm by hand
  * with LCM's own primitive decoders, because the generated _decode() trusts
- * length fields and mallocs what they say (../shared/bad-inputs/README.md).
+ * length fields and mallocs what they say (tests/data/bad-inputs/README.md).
  */
 #include "camera_msg.h"
 

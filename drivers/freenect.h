@@ -23,7 +23,7 @@
  * 1 +- 1000 ppm: a crystal, not a jump); the offset is the least
  * host - slope * device over the last KINECT_TS_WINDOW frames
  * (drivers/clock_offset.h). Capture time is that minus nothing more: the sensor's
- * own exposure-to-USB latency (~90 ms end to end, FACTS.md) is not
+ * own exposure-to-USB latency (~90 ms end to end, docs/facts.md) is not
  * measurable here and is left to the rig's clock offsets.
  *
  * Skeletons: none. Kinect v1 has no skeleton tracker on Linux (the Kinect

@@ -2,7 +2,7 @@
  * lcmlog.h - a validating reader of LCM log files (LCM's own format).
  *
  * liblcm's lcm_eventlog_read_next_event() trusts the lengths in the file and
- * allocates per event (../shared/bad-inputs/ crashes it). This reader checks
+ * allocates per event (tests/data/bad-inputs/ crashes it). This reader checks
  * every record's lengths against the bytes left in the file and against a
  * message bound, reads into one buffer allocated at open, and reports the
  * file and byte offset of anything wrong.

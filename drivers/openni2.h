@@ -18,7 +18,7 @@
  * OpenNI2's is held across calls. Capture times: the device's µs timestamps
  * mapped to host time by the least (host - device) over the last 64 frames.
  *
- * Known OpenNI2 2.2 bugs worked around (FACTS.md): seeking a playback hangs
+ * Known OpenNI2 2.2 bugs worked around (docs/facts.md): seeking a playback hangs
  * or crashes, so this source never seeks (no rewind, no repeat: playback
  * repeat is switched off and the end of a recording ends the stream); a
  * recording made from the Dummy device plays zero frames (its stream has

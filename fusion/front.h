@@ -7,7 +7,7 @@
 // mirror (the profile model knows one direction only), searched in a region
 // around the head joint projected into the colour image and sized from the
 // head's depth, resampled to a fixed size so every call costs about the
-// same (full frames cost 200 ms, FACTS.md). The profile cascades run only
+// same (full frames cost 200 ms, docs/facts.md). The profile cascades run only
 // when the frontal one finds nothing.
 //
 // The Discussion's sanity checks live in FrontTrack:

@@ -20,18 +20,15 @@ need_python_lcm() {
 		skip "Python lcm module missing (make deps installs it)"
 }
 # Re-run the calling test script ($1) in a network namespace of its own,
-# lo up, a route for 224.0.0.0/4: private loopback multicast (FACTS.md),
+# lo up, a route for 224.0.0.0/4: private loopback multicast (docs/facts.md),
 # and tests that cannot hear each other. Returns at once inside it.
 in_private_netns() {
 	[ -n "${IN_NETNS:-}" ] && return 0
 	IN_NETNS=1 exec unshare -n bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec bash "$0"' "$1"
 }
 LCM_TEST_URL='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304'
-# ../shared/bad-inputs, wherever the checkout sits beside shared/
-for d in ../shared/bad-inputs ../../shared/bad-inputs /work/shared/bad-inputs; do
-	[ -d "$d" ] && { SHARED_BAD=$(cd "$d" && pwd); break; }
-done
-SHARED_BAD=${SHARED_BAD:-/nonexistent}
+# Inputs known to crash LCM's own readers (tests/data/bad-inputs/README.md).
+SHARED_BAD=$(cd "$(dirname "${BASH_SOURCE[0]}")/data/bad-inputs" && pwd)
 # LCM's own tools from Debian (liblcm-bin), the release we link against:
 # pip's lcm puts wrappers of the same names earlier on PATH, and those pass
 # no signal on to the program they start.

@@ -26,18 +26,14 @@ unitdir=$DESTDIR/lib/systemd/system
 rulesdir=$DESTDIR/lib/udev/rules.d
 sysusersdir=$DESTDIR/usr/lib/sysusers.d
 tmpfilesdir=$DESTDIR/usr/lib/tmpfiles.d
-docdir=$DESTDIR$PREFIX/share/doc/mocapd
 
-install -d "$unitdir" "$rulesdir" "$sysusersdir" "$tmpfilesdir" "$docdir"
+install -d "$unitdir" "$rulesdir" "$sysusersdir" "$tmpfilesdir"
 sed "s|@PREFIX@|$PREFIX|g" "$src/mocapd.service" >"$unitdir/mocapd.service.tmp"
 chmod 0644 "$unitdir/mocapd.service.tmp"
 mv "$unitdir/mocapd.service.tmp" "$unitdir/mocapd.service"
 install -m 0644 "$src/60-mocapd.rules" "$rulesdir/60-mocapd.rules"
 install -m 0644 "$src/mocapd.sysusers" "$sysusersdir/mocapd.conf"
 install -m 0644 "$src/mocapd.tmpfiles" "$tmpfilesdir/mocapd.conf"
-for d in operations.md gpio.md; do
-	[ ! -f "$here/docs/$d" ] || install -m 0644 "$here/docs/$d" "$docdir/$d"
-done
 
 # On the live system (no DESTDIR), make it take effect now.
 if [ -z "$DESTDIR" ]; then

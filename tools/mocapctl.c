@@ -12,7 +12,7 @@
  *
  * Everything received is untrusted: status_t carries strings, whose
  * generated decoder mallocs whatever length the message claims and does
- * not check it against the message (../shared/bad-inputs/README.md), so
+ * not check it against the message (tests/data/bad-inputs/README.md), so
  * each message is walked and every length checked against its bound and
  * the bytes left before the generated decoder sees it.
  */

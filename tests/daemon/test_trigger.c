@@ -2,7 +2,7 @@
  * test_trigger.c - the trigger's edge logic (debounce, active-low, edge
  * selection, edge->action) through the edge-source back end, which feeds
  * the same code the libgpiod back end feeds; and the libgpiod back end's
- * failure on a machine without the chip (this one: FACTS.md).
+ * failure on a machine without the chip (this one: docs/facts.md).
  */
 #include <errno.h>
 #include <fcntl.h>

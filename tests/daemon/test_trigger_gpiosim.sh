@@ -4,7 +4,7 @@
 # through configfs with two named lines, BUTTON (input) and TALLY (output),
 # then `test_trigger --gpiosim CHIP SYSFSDIR` drives the button's pull
 # through sysfs and reads the tally back (docs/gpio.md).
-# Skips (77) where gpio-sim cannot run, as on the build VM (FACTS.md).
+# Skips (77) where gpio-sim cannot run, as on the build VM (docs/facts.md).
 cd "$(dirname "$0")/../.." || exit 1
 . tests/lib.sh
 T=${BUILD:-build}/tests/daemon/test_trigger

@@ -261,13 +261,12 @@ static void test_validation(uint64_t seed)
 	free(out);
 }
 
-/* The bad inputs of ../shared/bad-inputs through the handler path. */
+/* The bad inputs of tests/data/bad-inputs through the handler path. */
 static void test_bad_inputs(void)
 {
 	static uint8_t buf[1 << 16];
 	const char *paths[] = {
-		"../shared/bad-inputs/lcmlog-datalen-int32max.lcmlog",
-		"/work/shared/bad-inputs/lcmlog-datalen-int32max.lcmlog",
+		"tests/data/bad-inputs/lcmlog-datalen-int32max.lcmlog",
 	};
 	struct lcm_source_options o;
 	struct lcm_source_stats st;
@@ -276,10 +275,10 @@ static void test_bad_inputs(void)
 	FILE *f = NULL;
 	size_t n;
 
-	for (size_t i = 0; i < 2 && !f; i++)
+	for (size_t i = 0; i < sizeof(paths) / sizeof(paths[0]) && !f; i++)
 		f = fopen(paths[i], "rb");
 	if (!f) {
-		CHECK(0, "../shared/bad-inputs not found");
+		CHECK(0, "tests/data/bad-inputs not found");
 		return;
 	}
 	n = fread(buf, 1, sizeof(buf), f);

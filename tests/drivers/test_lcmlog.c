@@ -1,6 +1,6 @@
 /*
  * test_lcmlog.c - the validating LCM log reader against liblcm's writer,
- * ../shared/bad-inputs/, and every truncation of a real log.
+ * tests/data/bad-inputs/, and every truncation of a real log.
  */
 #include <errno.h>
 #include <stdio.h>
@@ -36,12 +36,10 @@ static void write_log(int n)
 
 static const char *bad_inputs(void)
 {
-	static const char *dirs[] = { "../shared/bad-inputs",
-				      "../../shared/bad-inputs",
-				      "/work/shared/bad-inputs" };
+	static const char *dirs[] = { "tests/data/bad-inputs" };
 	static char p[512];
 
-	for (size_t i = 0; i < 3; i++) {
+	for (size_t i = 0; i < sizeof(dirs) / sizeof(dirs[0]); i++) {
 		snprintf(p, sizeof(p), "%s/lcmlog-datalen-int32max.lcmlog",
 			 dirs[i]);
 		if (access(p, R_OK) == 0)
@@ -108,7 +106,7 @@ int main(void)
 
 	/* The known-bad input that crashes liblcm 1.3.1. */
 	const char *bad = bad_inputs();
-	if (CHECK(bad != NULL, "found ../shared/bad-inputs")) {
+	if (CHECK(bad != NULL, "found tests/data/bad-inputs")) {
 		l = lcmlog_open(bad, 1 << 20, err, sizeof(err));
 		rc = lcmlog_next(l, &ev, err, sizeof(err));
 		CHECK(rc == -EBADMSG && strstr(err, "data length 2147483647"),

@@ -11,7 +11,7 @@
  *    opens it but plays zero frames, because the Dummy stream has no
  *    ONI_STREAM_PROPERTY_CROPPING, so the recorder writes no "xnCropping"
  *    record, and PlayerStream::OnNewDataCallback drops every frame when
- *    its source has no cropping property (FACTS.md). The source must end
+ *    its source has no cropping property (docs/facts.md). The source must end
  *    with a clear error within OPENNI2_FIRST_FRAME_MS, and never seek.
  * 4. A .oni written here (write_oni(), from the record format read in
  *    OpenNI2's OniDataRecords / PlayerNode / PlayerDevice sources): one

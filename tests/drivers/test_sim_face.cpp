@@ -2,7 +2,7 @@
 // cascades (opencv-data): frontal (default and alt2) and profile, both
 // profile directions through a flipped image, searched in a head ROI
 // around the projected true head joint (a full-frame search is too slow,
-// FACTS.md). The face must be found in >= 90 % of frames where the actor
+// docs/facts.md). The face must be found in >= 90 % of frames where the actor
 // faces a sensor within 30 deg, and in <= 2 % where it faces away (> 120).
 #include <cmath>
 #include <cstdio>

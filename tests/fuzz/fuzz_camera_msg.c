@@ -1,7 +1,7 @@
 /*
  * fuzz_camera_msg.c - the decode path of untrusted camera frames and
  * skeletons (drivers/camera_msg.c). Seeded with valid frames
- * (tests/fuzz/corpus/camera_msg) and ../shared/bad-inputs.
+ * (tests/fuzz/corpus/camera_msg) and tests/data/bad-inputs.
  */
 #include <stdlib.h>
 

@@ -4,7 +4,7 @@
  * handler calls, on a memq:// source with a small ring, then read() so
  * accepted frames are copied out too. Seeded with valid frames
  * (tests/fuzz/corpus/lcm_source: skeleton-only, with raw and LZ4 images,
- * with depth patches) and ../shared/bad-inputs. Arrival time is taken from
+ * with depth patches) and tests/data/bad-inputs. Arrival time is taken from
  * the input's own utime field half the time, so the window checks pass and
  * the deeper paths run; a quarter of the inputs arrive on a channel named
  * by their own last bytes, so the per-sender table sees hostile names.

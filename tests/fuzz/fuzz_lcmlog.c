@@ -1,6 +1,6 @@
 /*
  * fuzz_lcmlog.c - the LCM log reader (drivers/lcmlog.c) on arbitrary
- * files. Seeded with ../shared/bad-inputs and small valid logs.
+ * files. Seeded with tests/data/bad-inputs and small valid logs.
  */
 #include <stdio.h>
 #include <sys/mman.h>

@@ -1,6 +1,6 @@
 #!/bin/bash
 # test_fuzz.sh - every fuzz target for a short, fixed number of runs over
-# its corpus and ../shared/bad-inputs (make fuzz runs them longer).
+# its corpus and tests/data/bad-inputs (make fuzz runs them longer).
 cd "$(dirname "$0")/../.."
 . tests/lib.sh
 for f in "$BUILD"/fuzz/fuzz_*; do

@@ -1,6 +1,6 @@
 #!/bin/bash
 # test_replay.sh - a log written by lcm-logger replays through the same
-# loop; ../shared/bad-inputs/ and a truncated log give a clear error
+# loop; tests/data/bad-inputs/ and a truncated log give a clear error
 # naming the file and byte offset, and never a crash.
 cd "$(dirname "$0")/../.."
 . tests/lib.sh

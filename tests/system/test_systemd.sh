@@ -1,7 +1,7 @@
 #!/bin/bash
 # test_systemd.sh - the systemd files hold up: every unit passes
 # `systemd-analyze verify` with nothing at all on stderr (it only warns on
-# unknown keys, exit 0: FACTS.md), the service's offline security exposure
+# unknown keys, exit 0: docs/facts.md), the service's offline security exposure
 # is printed and must be <= 2.0, tools/install-systemd.sh stages every
 # file with PREFIX substituted, and the sysusers/tmpfiles entries apply
 # cleanly to an empty root.
