@@ -586,3 +586,139 @@ int conf_check(const struct conf *c, char *err, size_t errlen)
 	}
 	return 0;
 }
+
+/* Append "[sec] key" to one of the diff's lists. */
+static void diff_add(struct conf_diff *d, int restart, const char *sec,
+		     const char *key)
+{
+	char *list = restart ? d->restart : d->live;
+	int *n = restart ? &d->nrestart : &d->nlive;
+	size_t used = strlen(list);
+
+	if (used + 3 >= CONF_DIFF_LEN)
+		return;
+	if (used + strlen(sec) + strlen(key) + 6 >= CONF_DIFF_LEN - 4) {
+		if (!strstr(list, "..."))
+			snprintf(list + used, CONF_DIFF_LEN - used, ", ...");
+		(*n)++;
+		return;
+	}
+	snprintf(list + used, CONF_DIFF_LEN - used, "%s[%s] %s",
+		 used ? ", " : "", sec, key);
+	(*n)++;
+}
+
+#define DIFF_NUM(sec, key, field, restart)                                   \
+	do {                                                                 \
+		if (memcmp(&a->field, &b->field, sizeof(a->field)))          \
+			diff_add(d, restart, sec, key);                      \
+	} while (0)
+#define DIFF_STR(sec, key, field, restart)                                   \
+	do {                                                                 \
+		if (strcmp(a->field, b->field))                              \
+			diff_add(d, restart, sec, key);                      \
+	} while (0)
+
+/* [sim]: every key is the source's, applied by opening it: a restart. */
+static void diff_sim(const struct sim_options *a, const struct sim_options *b,
+		     struct conf_diff *d)
+{
+	int before = d->nrestart;
+
+	DIFF_STR("sim", "scenario", scenario, 1);
+	DIFF_NUM("sim", "seed", seed, 1);
+	DIFF_NUM("sim", "cameras", ncameras, 1);
+	DIFF_NUM("sim", "width", width, 1);
+	DIFF_NUM("sim", "height", height, 1);
+	DIFF_NUM("sim", "layout", layout, 1);
+	DIFF_NUM("sim", "fps", fps, 1);
+	DIFF_NUM("sim", "frames", frames, 1);
+	DIFF_NUM("sim", "speed", speed, 1);
+	DIFF_NUM("sim", "actor_height_m", actor_height_m, 1);
+	DIFF_NUM("sim", "arm_ratio", arm_ratio, 1);
+	DIFF_NUM("sim", "leg_ratio", leg_ratio, 1);
+	DIFF_NUM("sim", "rig_radius_m", rig_radius_m, 1);
+	DIFF_NUM("sim", "camera_height_m", camera_height_m, 1);
+	DIFF_NUM("sim", "camera_azimuths", camera_azimuth_deg, 1);
+	DIFF_NUM("sim", "handheld_camera", handheld_camera, 1);
+	DIFF_NUM("sim", "jitter_m", jitter_m, 1);
+	DIFF_NUM("sim", "drop_rate", drop_rate, 1);
+	DIFF_NUM("sim", "clock_offsets_us", clock_offset_us, 1);
+	DIFF_NUM("sim", "failure_rate", failure_rate, 1);
+	DIFF_NUM("sim", "depth_noise", depth_noise, 1);
+	DIFF_NUM("sim", "ir_holes", ir_holes, 1);
+	DIFF_NUM("sim", "render_depth", render_depth, 1);
+	DIFF_NUM("sim", "render_colour", render_colour, 1);
+	DIFF_NUM("sim", "start_utime", start_utime, 1);
+	DIFF_STR("sim", "face_image", face_image, 1);
+	DIFF_NUM("sim", "walk_radius_m", walk_radius_m, 1);
+	DIFF_NUM("sim", "facing_deg", facing_deg, 1);
+	DIFF_NUM("sim", "view_noise", view_noise, 1);
+	/* a key added to struct sim_options since: still a restart */
+	if (d->nrestart == before) {
+		struct sim_options x = *a, y = *b;
+
+		memset(x.scenario, 0, sizeof(x.scenario));
+		memset(y.scenario, 0, sizeof(y.scenario));
+		memset(x.face_image, 0, sizeof(x.face_image));
+		memset(y.face_image, 0, sizeof(y.face_image));
+		if (memcmp(&x, &y, sizeof(x)))
+			diff_add(d, 1, "sim", "(a key)");
+	}
+}
+
+void conf_diff(const struct conf *a, const struct conf *b,
+	       struct conf_diff *d)
+{
+	char live[CONF_DIFF_LEN], restart[CONF_DIFF_LEN], *save;
+	struct fusion_config fa, fb;
+
+	memset(d, 0, sizeof(*d));
+	DIFF_STR("mocapd", "source", source, 1);
+	DIFF_STR("mocapd", "lcm_url", lcm_url, 1);
+	DIFF_NUM("mocapd", "role", role, 1);
+	DIFF_NUM("mocapd", "capture_cameras", capture_mask, 0);
+	DIFF_STR("mocapd", "node", node, 0);
+	DIFF_NUM("mocapd", "layout", layout, 1);
+	DIFF_NUM("mocapd", "realtime", realtime, 1);
+	DIFF_NUM("mocapd", "replay_speed", replay_speed, 1);
+	DIFF_NUM("mocapd", "log_level", log_level, 0);
+	DIFF_NUM("mocapd", "duration", duration_s, 0);
+	DIFF_NUM("mocapd", "sync_deadline_ms", sync_deadline_ms, 0);
+	DIFF_NUM("mocapd", "publish_camera", publish_camera, 0);
+	DIFF_NUM("mocapd", "camera_images", camera_images, 1);
+	DIFF_NUM("mocapd", "publish_truth", publish_truth, 0);
+	DIFF_STR("mocapd", "calibration_file", calibration_file, 1);
+	DIFF_STR("mocapd", "record_dir", record_dir, 0);
+	DIFF_NUM("mocapd", "record_at_start", record_at_start, 1);
+	if (a->trigger_enabled != b->trigger_enabled)
+		diff_add(d, 0, "trigger", "(the section)");
+	DIFF_STR("trigger", "chip", trigger_chip, 0);
+	DIFF_STR("trigger", "line", trigger_line, 0);
+	DIFF_NUM("trigger", "line", trigger_offset, 0);
+	DIFF_NUM("trigger", "active_low", trigger_active_low, 0);
+	DIFF_NUM("trigger", "bias", trigger_bias, 0);
+	DIFF_NUM("trigger", "edge", trigger_edge, 0);
+	DIFF_NUM("trigger", "action", trigger_action, 0);
+	DIFF_NUM("trigger", "debounce_ms", trigger_debounce_ms, 0);
+	DIFF_STR("trigger", "tally_line", trigger_tally, 0);
+	DIFF_NUM("recorder", "queue_mb", recorder_queue_mb, 0);
+	DIFF_NUM("recorder", "fsync_ms", recorder_fsync_ms, 0);
+	DIFF_NUM("recorder", "compress", recorder_lz4, 1);
+	diff_sim(&a->sim, &b->sim, d);
+	/* fusion's ncameras and layout are derived ([sim], [mocapd] layout,
+	 * or the source's rig), named where they come from */
+	fa = a->fusion;
+	fb = b->fusion;
+	fb.ncameras = fa.ncameras;
+	fb.layout = fa.layout;
+	if (fusion_config_diff(&fa, &fb, live, sizeof(live), restart,
+			       sizeof(restart)) > 0) {
+		for (char *k = strtok_r(live, ", ", &save); k;
+		     k = strtok_r(NULL, ", ", &save))
+			diff_add(d, 0, "fusion", k);
+		for (char *k = strtok_r(restart, ", ", &save); k;
+		     k = strtok_r(NULL, ", ", &save))
+			diff_add(d, 1, "fusion", k);
+	}
+}

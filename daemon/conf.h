@@ -89,4 +89,31 @@ int conf_parse_string(struct conf *c, const char *name, const char *text,
 /* Validate the whole configuration (after flags were applied). */
 int conf_check(const struct conf *c, char *err, size_t errlen);
 
+/*
+ * What a reload would change: the keys whose values differ between the
+ * running configuration and the next, as "[section] key" lists, split by
+ * what applying them takes. Live on SIGHUP (daemon/loop.c applies them):
+ *   [mocapd] log_level duration sync_deadline_ms publish_camera
+ *            publish_truth capture_cameras node record_dir
+ *   [trigger] every key (the line is reopened)
+ *   [recorder] queue_mb fsync_ms (the recorder is reopened between takes)
+ *   [fusion] the selection and scoring parameters (fusion_config_diff())
+ * A restart (they size or open what was allocated at start):
+ *   [mocapd] source lcm_url role layout realtime replay_speed
+ *            camera_images calibration_file record_at_start
+ *   [recorder] compress; [sim] every key (the source's settings);
+ *   [fusion] face_detection cascade_dir face_lookahead smooth_lookahead
+ *            learn_frames ideal_bones calibration reference_camera
+ *            calib_min_score (and the derived ncameras, layout).
+ * Never fails; lists that do not fit end in "...".
+ */
+#define CONF_DIFF_LEN 768
+struct conf_diff {
+	int nlive, nrestart;
+	char live[CONF_DIFF_LEN];
+	char restart[CONF_DIFF_LEN];
+};
+void conf_diff(const struct conf *running, const struct conf *next,
+	       struct conf_diff *out);
+
 #endif /* MOCAP_CONF_H */

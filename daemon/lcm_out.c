@@ -82,6 +82,11 @@ void lcm_out_set_tap(struct lcm_out *o, lcm_out_tap_fn fn, void *ctx)
 	o->tap_ctx = ctx;
 }
 
+void lcm_out_set_publish_camera(struct lcm_out *o, int on)
+{
+	o->publish_camera = !!on;
+}
+
 /* Publish on pub (when asked) and tap on channel an encoded message. */
 static int emit_to(struct lcm_out *o, const char *channel, const char *pub,
 		   int64_t utime, const uint8_t *buf, int len, int publish)

@@ -59,6 +59,10 @@ lcm_t *lcm_out_lcm(struct lcm_out *o);
 
 void lcm_out_set_tap(struct lcm_out *o, lcm_out_tap_fn fn, void *ctx);
 
+/* Publish camera frames or not (LCM_OUT_PUBLISH_CAMERA; a reload). What
+ * they carry, set at open, does not change. Never fails. */
+void lcm_out_set_publish_camera(struct lcm_out *o, int on);
+
 /*
  * Publish camera frames on MOCAP_CAMERA/<node> (NULL or "": MOCAP_CAMERA),
  * so that a fusion node counts this sender's drops apart from the others

@@ -46,6 +46,8 @@ struct loop {
 	int ended;		/* the source has no more frames */
 	int ready_sent;
 	int started;
+	int64_t start_mono;	/* of the first loop_run(): --duration counts
+				   from it, across reloads */
 	struct frameset fs;
 	struct unified_skeleton unified;
 	struct skeleton truth;
@@ -349,19 +351,22 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 	sigemptyset(&unblocked);
 	if (!l->started) {
 		l->started = 1;
-		status_start(l->status, mono_us());
+		l->start_mono = mono_us();
+		status_start(l->status, l->start_mono);
 		if (l->conf.record_at_start)
 			takes_action(l->takes, TRIGGER_ACTION_START,
 				     MOCAP_TRIGGER_T_SOURCE_STARTUP, 0,
 				     last_frame(l));
 	}
-	if (l->conf.duration_s > 0)
-		end = mono_us() + (int64_t)(l->conf.duration_s * 1e6);
 	for (;;) {
 		struct status_input in;
 		int64_t due, timeout_us;
 		int nfd = 0, fd;
 
+		end = l->conf.duration_s > 0
+			      ? l->start_mono +
+					(int64_t)(l->conf.duration_s * 1e6)
+			      : 0;
 		if (*sig) {
 			int s = *sig;
 			*sig = 0;
@@ -441,29 +446,57 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 int loop_reload(struct loop *l, const struct conf *c, char *err,
 		size_t errlen)
 {
-	if (strcmp(c->source, l->conf.source) ||
-	    strcmp(c->lcm_url, l->conf.lcm_url) ||
-	    c->sim.ncameras != l->conf.sim.ncameras ||
-	    c->sim.width != l->conf.sim.width ||
-	    c->sim.height != l->conf.sim.height || c->layout != l->conf.layout ||
-	    strcmp(c->record_dir, l->conf.record_dir) ||
-	    c->trigger_enabled != l->conf.trigger_enabled ||
-	    strcmp(c->trigger_chip, l->conf.trigger_chip) ||
-	    strcmp(c->trigger_line, l->conf.trigger_line) ||
-	    c->trigger_offset != l->conf.trigger_offset) {
-		snprintf(err, errlen, "%s: source, lcm_url, cameras, image size, "
-			 "layout, record_dir and the trigger line need a "
-			 "restart; keeping the running configuration",
-			 c->path);
+	static struct conf next;	/* 40 kB: not on the stack */
+	struct conf_diff d;
+	char why[256];
+	int rc;
+
+	next = *c;
+	next.fusion.ncameras = l->ncameras;	/* derived as at create */
+	conf_diff(&l->conf, &next, &d);
+	if (d.nrestart) {
+		snprintf(err, errlen, "%s: %s: need a restart; keeping the "
+			 "running configuration (nothing applied)",
+			 l->conf.path[0] ? l->conf.path : "(defaults)",
+			 d.restart);
 		return -EPERM;
 	}
+	if (!d.nlive) {
+		log_info("reload: nothing changed");
+		notify_ready(l->notify, "streaming");
+		return 0;
+	}
 	notify_reloading(l->notify);
-	l->conf.duration_s = c->duration_s;
-	l->conf.publish_truth = c->publish_truth;
-	log_set_level(c->log_level);
-	l->conf.log_level = c->log_level;
+	/* What can fail goes first, and is undone if what follows fails. */
+	rc = fusion_reconfigure(l->fusion, &next.fusion, why, sizeof(why));
+	if (rc < 0) {
+		snprintf(err, errlen, "%s; keeping the running configuration",
+			 why);
+		notify_ready(l->notify, "streaming");
+		return rc;
+	}
+	rc = takes_reconfigure(l->takes, &l->conf, &next, why, sizeof(why));
+	if (rc < 0) {
+		fusion_reconfigure(l->fusion, &l->conf.fusion, NULL, 0);
+		snprintf(err, errlen, "%s; keeping the running configuration",
+			 why);
+		notify_ready(l->notify, "streaming");
+		return rc;
+	}
+	sync_set_deadline(l->sync, (int64_t)(next.sync_deadline_ms * 1000.0));
+	lcm_out_set_publish_camera(l->out, next.publish_camera ||
+						   next.role == ROLE_CAPTURE);
+	lcm_out_set_node(l->out, next.node);	/* conf checked its length */
+	log_set_level(next.log_level);
+	l->conf = next;	/* the one running configuration */
+	log_info("reload: applied %s", d.live);
 	notify_status(l->notify, "reloaded");
 	/* sd_notify wants READY=1 again after RELOADING=1 */
 	notify_ready(l->notify, "streaming");
 	return 0;
+}
+
+const struct conf *loop_conf(const struct loop *l)
+{
+	return &l->conf;
 }

@@ -8,7 +8,8 @@
  * frameset deadline, status tick, watchdog ping, end of --duration).
  *
  * Ownership: the caller owns the loop and frees it with loop_destroy(). The
- * configuration passed in is copied.
+ * configuration passed in is copied: the loop's copy is the running
+ * configuration (loop_conf()), changed only by loop_reload().
  */
 #ifndef MOCAP_LOOP_H
 #define MOCAP_LOOP_H
@@ -52,13 +53,24 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig);
 int64_t loop_run_framesets(struct loop *l, int64_t n);
 
 /*
- * Swap in a new configuration (after conf_load() validated it). Settings
- * that change what was allocated at start (source, cameras, image sizes,
- * LCM URL) are refused with -EPERM and a message; the old configuration
- * stays. 0 on success.
+ * SIGHUP: take the configuration c (after conf_load() validated it). The
+ * keys that differ from the running configuration (conf_diff()) are either
+ * all applied — the fusion parameters, [trigger], the recorder's keys
+ * between takes, log_level, sync_deadline_ms, duration (counted from the
+ * start), publish_camera, publish_truth, capture_cameras, node — and
+ * logged by name ("reload: applied ..."), or, when any of them needs a
+ * restart (source, role, lcm_url, cameras, image size, ...), none is:
+ * -EPERM with err naming those keys. Applying is all or nothing: a new
+ * trigger line or recorder that cannot be opened refuses the reload with
+ * why, the running configuration unchanged. After 0 the loop's
+ * configuration is c (loop_conf()): there is one, not copies. Not on the
+ * frame path: may allocate (a new recorder's queue).
  */
 int loop_reload(struct loop *l, const struct conf *c, char *err,
 		size_t errlen);
+
+/* The running configuration (borrowed; valid until the next reload). */
+const struct conf *loop_conf(const struct loop *l);
 
 void loop_get_stats(const struct loop *l, struct loop_stats *out);
 

@@ -166,7 +166,8 @@ int main(int argc, char **argv)
 		{ NULL, 0, NULL, 0 },
 	};
 	struct flags fl = { .config = CONF_DEFAULT_PATH };
-	static struct conf conf, next;
+	static struct conf conf;	/* a candidate: the loop keeps the one
+					   running configuration */
 	char err[512];
 	struct sigaction sa;
 	sigset_t block;
@@ -235,12 +236,11 @@ int main(int argc, char **argv)
 
 		log_info("SIGHUP: reloading %s",
 			 text_escape(fl.config, e, sizeof(e)));
-		if (load(&fl, &next, err, sizeof(err)) < 0 ||
-		    loop_reload(loop, &next, err, sizeof(err)) < 0) {
+		if (load(&fl, &conf, err, sizeof(err)) < 0 ||
+		    loop_reload(loop, &conf, err, sizeof(err)) < 0) {
 			log_err("reload refused: %s", err);
 			continue;
 		}
-		conf = next;
 		log_info("configuration reloaded");
 	}
 	{

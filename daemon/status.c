@@ -264,6 +264,11 @@ void status_tick(struct status *s, const struct status_input *in,
 		return;
 	publish_status(s, in, now_mono);
 	publish_calibration(s, real_us());
+	log_debug("status: %lld framesets, %lld published, %lld fusion "
+		  "errors, %s, fusion p50 %.2f ms p99 %.2f ms",
+		  (long long)in->framesets, (long long)in->published,
+		  (long long)in->fusion_errors, s->message,
+		  (double)s->msg.fusion_p50_ms, (double)s->msg.fusion_p99_ms);
 	s->next += STATUS_PERIOD_US;
 	if (s->next < now_mono)
 		s->next = now_mono + STATUS_PERIOD_US;

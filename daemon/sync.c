@@ -180,6 +180,14 @@ static int pending(const struct sync *s, int64_t *t, int64_t *arrival)
 	return 1;
 }
 
+int sync_set_deadline(struct sync *s, int64_t deadline_us)
+{
+	if (deadline_us <= 0)
+		return -EINVAL;
+	s->deadline = deadline_us;
+	return 0;
+}
+
 int64_t sync_deadline(const struct sync *s)
 {
 	int64_t t, arrival;

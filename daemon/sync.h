@@ -59,6 +59,9 @@ int sync_push(struct sync *s, int64_t now_mono);
 int sync_pop(struct sync *s, int64_t now_mono, int flush,
 	     struct frameset *out);
 
+/* Change the deadline (deadline_us > 0; a reload). 0 or -EINVAL. */
+int sync_set_deadline(struct sync *s, int64_t deadline_us);
+
 /* When the pending frameset's wall-time deadline falls, µs, -1 none. */
 int64_t sync_deadline(const struct sync *s);
 

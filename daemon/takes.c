@@ -61,9 +61,10 @@ static void on_request(const lcm_recv_buf_t *rbuf, const char *channel,
 	t->nreq++;
 }
 
-static int open_trigger(struct takes *t, const struct conf *c, char *err,
-			size_t errlen)
+static struct trigger *open_trigger(const struct conf *c, char *err,
+				     size_t errlen)
 {
+	struct trigger *trig;
 	struct trigger_config tc;
 
 	trigger_config_default(&tc);
@@ -82,11 +83,21 @@ static int open_trigger(struct takes *t, const struct conf *c, char *err,
 			tc.tally_line = c->trigger_tally;
 	}
 	trigger_config_set_edges(&tc, c->trigger_edge, c->trigger_action);
-	t->trig = trigger_open(&tc, err, errlen);
-	if (!t->trig)
-		return -EINVAL;
-	log_info("trigger: %s", trigger_describe(t->trig));
-	return 0;
+	trig = trigger_open(&tc, err, errlen);
+	if (trig)
+		log_info("trigger: %s", trigger_describe(trig));
+	return trig;
+}
+
+static struct recorder *open_recorder(const struct conf *c, char *err,
+				      size_t errlen)
+{
+	struct recorder_config rc = { 0 };
+
+	rc.dir = c->record_dir;
+	rc.queue_bytes = (size_t)c->recorder_queue_mb << 20;
+	rc.fsync_ms = (unsigned)c->recorder_fsync_ms;
+	return recorder_open(&rc, err, errlen);
 }
 
 struct takes *takes_open(const struct conf *c, struct lcm_out *out, char *err,
@@ -99,17 +110,9 @@ struct takes *takes_open(const struct conf *c, struct lcm_out *out, char *err,
 		return NULL;
 	}
 	t->out = out;
-	if (c->record_dir[0]) {
-		struct recorder_config rc = { 0 };
-
-		rc.dir = c->record_dir;
-		rc.queue_bytes = (size_t)c->recorder_queue_mb << 20;
-		rc.fsync_ms = (unsigned)c->recorder_fsync_ms;
-		t->rec = recorder_open(&rc, err, errlen);
-		if (!t->rec)
-			goto fail;
-	}
-	if (c->trigger_enabled && open_trigger(t, c, err, errlen) < 0)
+	if (c->record_dir[0] && !(t->rec = open_recorder(c, err, errlen)))
+		goto fail;
+	if (c->trigger_enabled && !(t->trig = open_trigger(c, err, errlen)))
 		goto fail;
 	t->sub = lcm_subscribe(lcm_out_lcm(out), CH_TRIGGER, on_request, t);
 	return t;
@@ -228,6 +231,64 @@ void takes_poll(struct takes *t, int64_t frame)
 				     frame);
 	}
 	check(t, frame);
+}
+
+static int trigger_changed(const struct conf *a, const struct conf *b)
+{
+	return a->trigger_enabled != b->trigger_enabled ||
+	       strcmp(a->trigger_chip, b->trigger_chip) ||
+	       strcmp(a->trigger_line, b->trigger_line) ||
+	       a->trigger_offset != b->trigger_offset ||
+	       a->trigger_active_low != b->trigger_active_low ||
+	       a->trigger_bias != b->trigger_bias ||
+	       a->trigger_edge != b->trigger_edge ||
+	       a->trigger_action != b->trigger_action ||
+	       a->trigger_debounce_ms != b->trigger_debounce_ms ||
+	       strcmp(a->trigger_tally, b->trigger_tally);
+}
+
+static int recorder_changed(const struct conf *a, const struct conf *b)
+{
+	return strcmp(a->record_dir, b->record_dir) ||
+	       a->recorder_queue_mb != b->recorder_queue_mb ||
+	       a->recorder_fsync_ms != b->recorder_fsync_ms;
+}
+
+int takes_reconfigure(struct takes *t, const struct conf *old,
+		      const struct conf *next, char *err, size_t errlen)
+{
+	struct trigger *trig = NULL;
+	struct recorder *rec = NULL;
+	int new_trig = trigger_changed(old, next);
+	int new_rec = recorder_changed(old, next);
+
+	if (new_rec && takes_recording(t)) {
+		snprintf(err, errlen, "record_dir / [recorder]: a take is "
+			 "recording; stop it (mocapctl take stop) and reload "
+			 "again");
+		return -EBUSY;
+	}
+	/* Open what is new first: on failure the old ones stay. */
+	if (new_trig && next->trigger_enabled &&
+	    !(trig = open_trigger(next, err, errlen)))
+		return -EINVAL;
+	if (new_rec && next->record_dir[0] &&
+	    !(rec = open_recorder(next, err, errlen))) {
+		trigger_close(trig);
+		return -EINVAL;
+	}
+	if (new_trig) {
+		trigger_close(t->trig);
+		t->trig = trig;
+		if (t->trig)
+			trigger_set_tally(t->trig, takes_recording(t));
+	}
+	if (new_rec) {
+		recorder_close(t->rec);	/* idle: nothing to drain */
+		t->rec = rec;
+		t->active = 0;
+	}
+	return 0;
 }
 
 int takes_fd(const struct takes *t)

@@ -60,6 +60,17 @@ void takes_action(struct takes *t, int action, int source, int64_t utime,
  */
 void takes_poll(struct takes *t, int64_t frame);
 
+/*
+ * A reload: [trigger] and the recorder's keys (record_dir, [recorder]
+ * queue_mb, fsync_ms) as in next, where they differ from old. The new
+ * trigger line and recorder are opened before the old ones close, so on
+ * failure (err says why) nothing changed. The recorder is replaced only
+ * between takes: -EBUSY while a take records. 0 when applied (or nothing
+ * to do). Allocates (a new recorder's queue): not for the frame path.
+ */
+int takes_reconfigure(struct takes *t, const struct conf *old,
+		      const struct conf *next, char *err, size_t errlen);
+
 /* The trigger line's fd for the loop's ppoll(), or -1. Never fails. */
 int takes_fd(const struct takes *t);
 

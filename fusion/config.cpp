@@ -3,6 +3,7 @@
 // keys are documented in docs/fusion.md and etc/mocapd.conf).
 #include <cerrno>
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <cstring>
 
@@ -51,10 +52,14 @@ void ConfigDefault(fusion_config *c, int ncameras, int layout) {
 }
 
 // Numbers: util/num.h, the one parser.
+// The range is checked on the float the value becomes: 0.95 is within
+// [0, 0.95f] although 0.95 > (double)0.95f.
 bool ParseFloat(const char *v, float lo, float hi, float *out) {
   double d;
-  if (num_double(v, lo, hi, &d) < 0) return false;
-  *out = static_cast<float>(d);
+  if (num_double(v, -HUGE_VAL, HUGE_VAL, &d) < 0) return false;
+  const float f = static_cast<float>(d);
+  if (!(f >= lo && f <= hi)) return false;
+  *out = f;
   return true;
 }
 
@@ -265,6 +270,92 @@ int ConfigCheck(const fusion_config *c, char *why, size_t whylen) {
   return 0;
 }
 
+// Every [fusion] key, and whether a running fusion object can take a new
+// value (fusion_reconfigure): the scoring and selection parameters are read
+// per frameset; the rest sized or loaded what fusion_create() allocated,
+// or set the calibration's course.
+struct DiffKey {
+  const char *name;
+  size_t off, size;
+  bool live;
+};
+#define KEY(name, field, live) \
+  { name, offsetof(fusion_config, field), sizeof(fusion_config::field), live }
+const DiffKey kDiffKeys[] = {
+    KEY("ncameras", ncameras, false),
+    KEY("layout", layout, false),
+    KEY("sigma", sigma, true),
+    KEY("rho", rho, true),
+    KEY("still_m", still_m, true),
+    KEY("occlusion_m", occlusion_m, true),
+    KEY("learn_frames", learn_frames, false),
+    KEY("face_detection", face_detection, false),
+    KEY("face_lookahead", face_lookahead, false),
+    KEY("face_gap_max", face_gap_max, true),
+    KEY("calibration", calibration, false),
+    KEY("reference_camera", reference_camera, false),
+    KEY("normals", normals, true),
+    KEY("hysteresis", hysteresis, true),
+    KEY("blend", blend, true),
+    KEY("smoothing", smoothing, true),
+    KEY("normal_radius_m", normal_radius_m, true),
+    KEY("face_rotate", face_rotate, true),
+    KEY("blend_margin", blend_margin, true),
+    KEY("calib_min_score", calib_min_score, false),
+    KEY("timing", timing, true),
+    KEY("face_keep_deg", face_keep_deg, true),
+    KEY("face_budget", face_budget, true),
+    KEY("inferred_bones", inferred_bones, true),
+    KEY("coherence", coherence, true),
+    KEY("relative_filter", relative_filter, true),
+    KEY("all_views", all_views, true),
+    KEY("smooth_lookahead", smooth_lookahead, false),
+};
+#undef KEY
+
+void Append(char *list, size_t len, const char *name) {
+  if (!list || !len) return;
+  const size_t used = std::strlen(list);
+  std::snprintf(list + used, len - used, "%s%s", used ? ", " : "", name);
+}
+
+int ConfigDiff(const fusion_config *a, const fusion_config *b, char *live,
+               size_t livelen, char *restart, size_t restartlen) {
+  int n = 0;
+  if (live && livelen) live[0] = '\0';
+  if (restart && restartlen) restart[0] = '\0';
+  const char *pa = reinterpret_cast<const char *>(a);
+  const char *pb = reinterpret_cast<const char *>(b);
+  for (const DiffKey &k : kDiffKeys) {
+    if (!std::memcmp(pa + k.off, pb + k.off, k.size)) continue;
+    Append(k.live ? live : restart, k.live ? livelen : restartlen, k.name);
+    n++;
+  }
+  if (std::strcmp(a->cascade_dir, b->cascade_dir)) {
+    Append(restart, restartlen, "cascade_dir");
+    n++;
+  }
+  if (a->have_ideal_bones != b->have_ideal_bones ||
+      (a->have_ideal_bones &&
+       std::memcmp(a->ideal_bones, b->ideal_bones, sizeof(a->ideal_bones)))) {
+    Append(restart, restartlen, "ideal_bones");
+    n++;
+  }
+  if (n == 0) {
+    // A field added to fusion_config since this table: a restart.
+    fusion_config x = *a, y = *b;
+    std::memset(x.cascade_dir, 0, sizeof(x.cascade_dir));
+    std::memset(y.cascade_dir, 0, sizeof(y.cascade_dir));
+    if (!x.have_ideal_bones) std::memset(x.ideal_bones, 0, sizeof(x.ideal_bones));
+    if (!y.have_ideal_bones) std::memset(y.ideal_bones, 0, sizeof(y.ideal_bones));
+    if (std::memcmp(&x, &y, sizeof(x))) {
+      Append(restart, restartlen, "(a key)");
+      n++;
+    }
+  }
+  return n;
+}
+
 }  // namespace
 
 // The entry points: nothing above throws, and Guard() makes sure of it.
@@ -287,4 +378,13 @@ extern "C" int fusion_config_check(const fusion_config *c, char *why,
                                    size_t whylen) {
   return Guard("fusion_config_check", why, whylen,
                [&] { return ConfigCheck(c, why, whylen); });
+}
+
+extern "C" int fusion_config_diff(const fusion_config *a, const fusion_config *b,
+                                  char *live, size_t livelen, char *restart,
+                                  size_t restartlen) {
+  char dummy[8];
+  return Guard("fusion_config_diff", dummy, sizeof(dummy), [&] {
+    return ConfigDiff(a, b, live, livelen, restart, restartlen);
+  });
 }

@@ -130,6 +130,24 @@ struct fusion {
 
 namespace {
 
+// The parameters read per frameset, from the configuration (at create and
+// on fusion_reconfigure).
+void SetParams(fusion *f, const fusion_config *c) {
+  f->sp.sigma = c->sigma;
+  f->sp.rho = c->rho;
+  f->sp.still_m = c->still_m;
+  f->sp.occlusion_m = c->occlusion_m;
+  f->fp.gap_max = c->face_gap_max;
+  f->fp.keep_cos = std::cos(c->face_keep_deg * static_cast<float>(M_PI) / 180.0f);
+  f->np.radius_m = c->normal_radius_m;
+  f->selp.hysteresis = c->hysteresis;
+  f->selp.blend = c->blend;
+  f->selp.blend_margin = c->blend_margin;
+  f->selp.smoothing = c->smoothing;
+  f->selp.coherence = c->coherence;
+  f->selp.relative = c->relative_filter;
+}
+
 // Everything fusion_create() allocates; 0, or a negative errno with err.
 int Init(fusion *f, const fusion_config *c, char *err, size_t errlen) {
   f->cfg = *c;
@@ -158,19 +176,7 @@ int Init(fusion *f, const fusion_config *c, char *err, size_t errlen) {
       if (!placed[j]) f->order[no++] = static_cast<int8_t>(j);
     f->smoother.Init(c->smooth_lookahead, c->layout);
   }
-  f->sp.sigma = c->sigma;
-  f->sp.rho = c->rho;
-  f->sp.still_m = c->still_m;
-  f->sp.occlusion_m = c->occlusion_m;
-  f->fp.gap_max = c->face_gap_max;
-  f->fp.keep_cos = std::cos(c->face_keep_deg * static_cast<float>(M_PI) / 180.0f);
-  f->np.radius_m = c->normal_radius_m;
-  f->selp.hysteresis = c->hysteresis;
-  f->selp.blend = c->blend;
-  f->selp.blend_margin = c->blend_margin;
-  f->selp.smoothing = c->smoothing;
-  f->selp.coherence = c->coherence;
-  f->selp.relative = c->relative_filter;
+  SetParams(f, c);
   f->cp.mode = c->calibration;
   f->cp.reference = c->reference_camera;
   f->cp.min_score = c->calib_min_score;
@@ -261,6 +267,24 @@ extern "C" fusion *fusion_create(const fusion_config *c, char *err,
     return nullptr;
   }
   return f;
+}
+
+extern "C" int fusion_reconfigure(fusion *f, const fusion_config *c, char *why,
+                                  size_t whylen) {
+  if (!f || !c) return -EINVAL;
+  return Guard("fusion_reconfigure", why, whylen, [&] {
+    int rc = fusion_config_check(c, why, whylen);
+    if (rc < 0) return rc;
+    char restart[512];
+    fusion_config_diff(&f->cfg, c, nullptr, 0, restart, sizeof(restart));
+    if (restart[0]) {
+      std::snprintf(why, whylen, "[fusion] %s: need a restart", restart);
+      return -EPERM;
+    }
+    f->cfg = *c;
+    SetParams(f, c);
+    return 0;
+  });
 }
 
 extern "C" void fusion_destroy(fusion *f) {

@@ -104,12 +104,37 @@ FUSION_API int fusion_config_check(const struct fusion_config *c, char *why,
 				   size_t whylen);
 
 /*
+ * The keys whose values differ between a and b, comma-separated: into live
+ * those a running fusion object takes (fusion_reconfigure: the scoring and
+ * selection parameters sigma, rho, still_m, occlusion_m, face_gap_max,
+ * face_keep_deg, face_rotate, face_budget, normals, normal_radius_m,
+ * hysteresis, blend, blend_margin, smoothing, coherence, relative_filter,
+ * all_views, inferred_bones, timing), into restart those that need a new
+ * one (fusion_create). Either buffer may be NULL. Returns how many differ.
+ */
+FUSION_API int fusion_config_diff(const struct fusion_config *a,
+				  const struct fusion_config *b, char *live,
+				  size_t livelen, char *restart,
+				  size_t restartlen);
+
+/*
  * Create a fusion object. Returns NULL with a message in err on failure
  * (bad configuration, cascade files missing, out of memory).
  */
 FUSION_API struct fusion *fusion_create(const struct fusion_config *c,
 					char *err, size_t errlen);
 FUSION_API void fusion_destroy(struct fusion *f); /* accepts NULL */
+
+/*
+ * Take a new configuration while running (SIGHUP): 0 when every key that
+ * differs is a live one (fusion_config_diff), which applies from the next
+ * fusion_step(); -EPERM with why naming the keys that need a new fusion
+ * object, -EINVAL for a configuration that fails the check; f is then
+ * unchanged. Allocates nothing.
+ */
+FUSION_API int fusion_reconfigure(struct fusion *f,
+				  const struct fusion_config *c, char *why,
+				  size_t whylen);
 
 /* Give the extrinsics of a camera (world from camera). 0 or -EINVAL. */
 FUSION_API int fusion_set_extrinsics(struct fusion *f, int camera,

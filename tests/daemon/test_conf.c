@@ -116,6 +116,47 @@ static void test_input(void)
 	      "control bytes in the file name and value are escaped: %s", err);
 }
 
+/* What a reload would change, by key class. */
+static void test_diff(void)
+{
+	static struct conf a, b;
+	struct conf_diff d;
+
+	conf_parse_string(&a, "a.conf", "[mocapd]\nsync_deadline_ms = 50\n",
+			  err, sizeof(err));
+	conf_parse_string(&b, "b.conf", "[mocapd]\nsync_deadline_ms = 50\n",
+			  err, sizeof(err));
+	conf_diff(&a, &b, &d);
+	CHECK(d.nlive == 0 && d.nrestart == 0, "the same file: nothing differs");
+	conf_parse_string(&b, "b.conf",
+			  "[mocapd]\nsync_deadline_ms = 80\nlog_level = debug\n"
+			  "[fusion]\nhysteresis = 0.5\n[trigger]\n"
+			  "chip = fifo:/tmp/x\n[recorder]\nfsync_ms = 500\n",
+			  err, sizeof(err));
+	conf_diff(&a, &b, &d);
+	CHECK(d.nrestart == 0 && d.nlive == 6 &&
+	      strstr(d.live, "[mocapd] log_level") &&
+	      strstr(d.live, "[mocapd] sync_deadline_ms") &&
+	      strstr(d.live, "[fusion] hysteresis") &&
+	      strstr(d.live, "[trigger] chip") &&
+	      strstr(d.live, "[recorder] fsync_ms"),
+	      "live keys, each named: %s (%d)", d.live, d.nlive);
+	conf_parse_string(&b, "b.conf",
+			  "[mocapd]\nsource = sim:box\nlcm_url = memq://\n"
+			  "role = capture\n[sim]\ncameras = 3\nwidth = 320\n"
+			  "[fusion]\nface_lookahead = 2\nsmoothing = 0.5\n",
+			  err, sizeof(err));
+	conf_diff(&a, &b, &d);
+	CHECK(d.nrestart == 6 && strstr(d.restart, "[mocapd] source") &&
+	      strstr(d.restart, "[mocapd] lcm_url") &&
+	      strstr(d.restart, "[mocapd] role") &&
+	      strstr(d.restart, "[sim] cameras") &&
+	      strstr(d.restart, "[sim] width") &&
+	      strstr(d.restart, "[fusion] face_lookahead") &&
+	      strstr(d.live, "[fusion] smoothing"),
+	      "restart keys, each named: %s | live: %s", d.restart, d.live);
+}
+
 int main(void)
 {
 	int rc;
@@ -163,6 +204,12 @@ int main(void)
 	    "[fusion] sigmaa = '1.2'", "unknown key");
 	bad("fusion look-ahead out of range", "[fusion]\nsmooth_lookahead = 9\n",
 	    "test.conf:2:", "[fusion] smooth_lookahead = '9'", "0 (live: off) to 8");
+	rc = conf_parse_string(&c, "test.conf",
+			       "[fusion]\nsmoothing = 0.95\nhysteresis = 5\n",
+			       err, sizeof(err));
+	CHECK(rc == 0 && c.fusion.smoothing == 0.95f,
+	      "a float key takes its documented maximum (smoothing = 0.95: "
+	      "%s)", rc ? err : "ok");
 	bad("side and back views without the blend", "[fusion]\nall_views = 1\n",
 	    "test.conf", "all_views = 1 with blend = 0", "expected blend = 1");
 	bad("bad [sim] value", "[sim]\ncameras = nine\n", "test.conf:2:",
@@ -179,5 +226,6 @@ int main(void)
 	CHECK(rc == 0, "the shipped etc/mocapd.conf is valid (%s)",
 	      rc ? err : "ok");
 	test_input();
+	test_diff();
 	return test_done();
 }
