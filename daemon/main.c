@@ -6,7 +6,9 @@
  *   2. with --check-config: print "configuration OK" and exit 0;
  *   3. logging, signals (blocked; delivered only inside the loop's ppoll);
  *   4. the loop: source, fusion, sync buffers, LCM, notify - every
- *      allocation the frame loop will need;
+ *      allocation the frame loop will need; then mlockall(), so that
+ *      none of it is paged out (a warning, not an error, where the
+ *      memlock limit forbids it: the unit sets LimitMEMLOCK=infinity);
  *   5. run; SIGHUP reloads (parse, validate, then swap), SIGTERM/SIGINT
  *      stop cleanly with exit 0.
  * The one global is the signal flag.
@@ -17,6 +19,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include "../util/num.h"
@@ -231,6 +234,13 @@ int main(int argc, char **argv)
 		log_err("%s", err);
 		return 1;
 	}
+	/* Everything is allocated: keep it (and what comes) in RAM. */
+	if (mlockall(MCL_CURRENT | MCL_FUTURE) < 0)
+		log_warnx("mlockall: %s: memory may be paged out under pressure "
+			  "(raise LimitMEMLOCK=, as the unit does)",
+			  strerror(errno));
+	else
+		log_debug("mlockall: memory locked");
 	while ((rc = loop_run(loop, &g_signal)) == LOOP_RELOAD) {
 		char e[CONF_PATH_LEN + 64];
 

@@ -651,6 +651,10 @@ struct recorder *recorder_open(const struct recorder_config *cfg, char *err,
 	sigset_t all, old;
 	size_t i;
 
+	/* recorder_start() names files with gmtime_r(), whose first call in
+	 * glibc loads the time zone (fopen, fread, strdup of /etc/localtime):
+	 * done here, at open, so that starting a take allocates nothing. */
+	tzset();
 	if (!err) {
 		err = dummy;
 		errlen = sizeof(dummy);

@@ -33,6 +33,7 @@ struct status {
 	struct source_camera_status cst;
 	struct source_sender_status sst;
 	int64_t sender_logged[SOURCE_MAX_SENDERS];	/* drops already logged */
+	long arena_logged;	/* face arena overflows already logged */
 };
 
 struct status *status_create(const struct status_deps *d)
@@ -257,6 +258,21 @@ void status_watch(struct status *s, const struct status_input *in,
 		publish_status(s, in, now_mono);
 }
 
+/* The face test's OpenCV allocations belong in its arena: say when some
+ * did not fit and went to the heap (fusion.h, fusion_face_arena()). */
+static void check_arena(struct status *s)
+{
+	struct fusion_arena_stats a;
+
+	if (fusion_face_arena(s->d.fusion, &a) < 0 ||
+	    a.overflows <= s->arena_logged)
+		return;
+	log_warnx("face test: %ld allocations did not fit its %zu KiB arena "
+		  "and went to the heap; raise [fusion] face_arena_kb",
+		  a.overflows - s->arena_logged, a.bytes >> 10);
+	s->arena_logged = a.overflows;
+}
+
 void status_tick(struct status *s, const struct status_input *in,
 		 int64_t now_mono)
 {
@@ -264,6 +280,7 @@ void status_tick(struct status *s, const struct status_input *in,
 		return;
 	publish_status(s, in, now_mono);
 	publish_calibration(s, real_us());
+	check_arena(s);
 	log_debug("status: %lld framesets, %lld published, %lld fusion "
 		  "errors, %s, fusion p50 %.2f ms p99 %.2f ms",
 		  (long long)in->framesets, (long long)in->published,

@@ -49,6 +49,7 @@ void ConfigDefault(fusion_config *c, int ncameras, int layout) {
   c->calib_min_score = 2.0f;
   c->timing = 0;
   c->face_keep_deg = 70.0f;
+  c->face_arena_kb = 512;
 }
 
 // Numbers: util/num.h, the one parser.
@@ -132,6 +133,8 @@ int ConfigSet(fusion_config *c, const char *key, const char *value, char *why,
       {"face_budget", &c->face_budget, 3, 60,
        "cascade runs per frameset, 3 to 60"},
       {"timing", &c->timing, 0, 1, "0 or 1"},
+      {"face_arena_kb", &c->face_arena_kb, 0, 65536,
+       "KiB for the face test's OpenCV allocations, 0 (the heap) to 65536"},
   };
   for (const IntKey &k : ikeys) {
     if (std::strcmp(key, k.name)) continue;
@@ -204,7 +207,7 @@ int ConfigSet(fusion_config *c, const char *key, const char *value, char *why,
                 "face_keep_deg, calibration, reference_camera, "
                 "calib_min_score, normals, normal_radius_m, hysteresis, "
                 "blend, blend_margin, smoothing, coherence, relative_filter, all_views, "
-                "smooth_lookahead, timing)",
+                "smooth_lookahead, timing, face_arena_kb)",
                 key);
   return -ENOENT;
 }
@@ -310,6 +313,7 @@ const DiffKey kDiffKeys[] = {
     KEY("relative_filter", relative_filter, true),
     KEY("all_views", all_views, true),
     KEY("smooth_lookahead", smooth_lookahead, false),
+    KEY("face_arena_kb", face_arena_kb, false),
 };
 #undef KEY
 

@@ -2,6 +2,8 @@
 // sanity checks (see front.h).
 #include "front.h"
 
+#include "arena.h"
+
 #include <cmath>
 #include <cstdio>
 #include <Eigen/Geometry>
@@ -18,6 +20,8 @@
 namespace mocap {
 
 struct FaceDetector::Impl {
+  // First, so destroyed last: the cascades may hold blocks of it.
+  Arena arena;      // what detectMultiScale & co. allocate (arena.h)
   cv::CascadeClassifier frontal, profile;
   FaceParams p;
   int side = 0;     // canvas side, pixels (FaceParams::roi_px)
@@ -56,6 +60,26 @@ bool FaceDetector::Load(const char *dir, const FaceParams &p, char *err,
   // The region is square and clipped to the image: at most H x H.
   impl_->grey.create(MOCAP_MAX_HEIGHT, MOCAP_MAX_HEIGHT, CV_8UC1);
   impl_->boxes.reserve(64);
+  if (p.arena_bytes && !impl_->arena.Init(p.arena_bytes)) {
+    std::snprintf(err, errlen, "face test: cannot allocate its %zu-byte "
+                  "arena", p.arena_bytes);
+    return false;
+  }
+  // Warm-up, on the heap: the first run of a cascade allocates what
+  // OpenCV then keeps (the classifier's scale buffers, per-thread data);
+  // on the fixed-size canvas and its widest range of sizes, so that the
+  // runs of DetectRoi only allocate what they give back (arena.h).
+  impl_->canvas.setTo(cv::Scalar(128));
+  std::vector<cv::Rect> none;
+  for (cv::CascadeClassifier *c : {&impl_->frontal, &impl_->profile})
+    c->detectMultiScale(impl_->canvas, none, 1.1, p.min_neighbors, 0,
+                        cv::Size(20, 20), cv::Size(impl_->side, impl_->side));
+  return true;
+}
+
+bool FaceDetector::GetArenaStats(ArenaStatsOut *out) const {
+  const Arena::Stats s = impl_->arena.GetStats();
+  *out = ArenaStatsOut{s.bytes, s.high, s.allocs, s.overflows, s.live};
   return true;
 }
 
@@ -87,6 +111,10 @@ int FaceDetector::DetectRoi(const camera_frame &f, const float head[3],
                             FaceHit *hit) {
   Impl &m = *impl_;
   const FaceParams &p = m.p;
+  // OpenCV's allocations below come from the arena, not the heap; the
+  // boxes too (OpenCV replaces a vector's buffer).
+  ArenaScope scope(&m.arena);
+  std::vector<cv::Rect> boxes;
   *hit = FaceHit{FACE_NONE, 0, 0, 0, 0, 0, 0};
   float u, v;
   if (!f.colour || camera_project(&f.k, head, &u, &v) < 0) return FACE_NONE;
@@ -128,20 +156,20 @@ int FaceDetector::DetectRoi(const camera_frame &f, const float head[3],
   int kind = FACE_NONE;
   bool mirrored = false;
   hit->cascades = 1;
-  if (RunCascade(m.frontal, m.canvas, m.boxes, p, lo, hi, &best,
+  if (RunCascade(m.frontal, m.canvas, boxes, p, lo, hi, &best,
                  &hit->rejected)) {
     kind = FACE_FRONTAL;
   } else {
     // Frontal first; the profile model only when it fails.
     hit->cascades++;
-    if (RunCascade(m.profile, m.canvas, m.boxes, p, lo, hi, &best,
+    if (RunCascade(m.profile, m.canvas, boxes, p, lo, hi, &best,
                    &hit->rejected)) {
       kind = FACE_PROFILE;
     } else {
       // The profile model looks one way: mirror for the other direction.
       hit->cascades++;
       cv::flip(m.canvas, m.mirror, 1);
-      if (RunCascade(m.profile, m.mirror, m.boxes, p, lo, hi, &best,
+      if (RunCascade(m.profile, m.mirror, boxes, p, lo, hi, &best,
                      &hit->rejected)) {
         kind = FACE_PROFILE;
         mirrored = true;

@@ -25,8 +25,11 @@
 // turns OpenCV's own thread pool off (cv::setNumThreads(0)): on 2 shared
 // cores its workers cost 3x the wall time of the work for regions this
 // small. Detect* call OpenCV's detectMultiScale, which allocates on every
-// call (measured in tests/fusion/test_noalloc.cpp and docs/fusion.md).
-// Nothing else here allocates. Internal C++ header.
+// call (through operator new); DetectRoi runs inside an ArenaScope, so
+// those allocations come from a bounded arena allocated at Load, never
+// from the heap (arena.h; tests/fusion/test_noalloc.cpp counts both).
+// DetectFull (the benchmark's baseline) allocates on the heap. Internal
+// C++ header.
 #ifndef MOCAP_FUSION_FRONT_H
 #define MOCAP_FUSION_FRONT_H
 
@@ -59,6 +62,7 @@ struct FaceParams {
   float roi_m = 0.22f;     // side of the search region around the head
   int face_px = 40;        // an expected face becomes face_px wide
   int min_neighbors = 3;
+  size_t arena_bytes = 512 << 10;  // 0: OpenCV allocates on the heap
   // The frontal model: haarcascade_frontalface_alt2 finds the simulator's
   // (and messi5's) face at 40 px in 98 % of frontal views where
   // haarcascade_frontalface_default finds 2 % (measured, docs/fusion.md).
@@ -83,6 +87,13 @@ class FaceDetector {
   // The paper's way: the whole colour image, every cascade (the benchmark's
   // baseline). The size check uses the head depth when head is not null.
   int DetectFull(const camera_frame &f, const float *head, FaceHit *hit);
+  // What DetectRoi's arena (arena.h) served: bytes, high-water, blocks,
+  // requests that went to the heap, blocks in use now.
+  struct ArenaStatsOut {
+    size_t bytes, high;
+    long allocs, overflows, live;
+  };
+  bool GetArenaStats(ArenaStatsOut *out) const;
 
  private:
   struct Impl;

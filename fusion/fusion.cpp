@@ -206,6 +206,7 @@ int Init(fusion *f, const fusion_config *c, char *err, size_t errlen) {
   if (c->face_detection) {
     f->det.reset(new FaceDetector());
     FaceParams fparams;
+    fparams.arena_bytes = static_cast<size_t>(c->face_arena_kb) << 10;
     if (!f->det->Load(c->cascade_dir, fparams, err, errlen)) return -ENOENT;
   }
   if (c->face_lookahead > 0) {
@@ -814,6 +815,19 @@ extern "C" int fusion_step(fusion *f, const frameset *fs,
 
 extern "C" const char *fusion_last_error(const fusion *f) {
   return f ? f->error : "";
+}
+
+extern "C" int fusion_face_arena(const fusion *f, fusion_arena_stats *out) {
+  if (!f || !out) return -EINVAL;
+  if (!f->det) return -ENOENT;
+  try {
+    FaceDetector::ArenaStatsOut s;
+    f->det->GetArenaStats(&s);
+    *out = fusion_arena_stats{s.bytes, s.high, s.allocs, s.overflows, s.live};
+    return 0;
+  } catch (...) {
+    return GuardError("fusion_face_arena", f);
+  }
 }
 
 extern "C" int fusion_camera_report(const fusion *f, int camera,

@@ -86,6 +86,9 @@ struct fusion_config {
 				   blend as side or back views (needs blend) */
 	int smooth_lookahead;	/* framesets of look-ahead for the fixed-lag
 				   smoother, 0 (live: off) to 8 */
+	int face_arena_kb;	/* memory for the face test's OpenCV
+				   allocations (fusion/arena.h), KiB; 0 =
+				   none: they go to the heap */
 };
 
 /* Fill *c with the paper's defaults for `ncameras` and `layout`. */
@@ -221,6 +224,20 @@ struct fusion_timing {
 };
 FUSION_API int fusion_last_timing(const struct fusion *f,
 				  struct fusion_timing *out);
+
+/*
+ * The face test's arena (fusion/arena.h): OpenCV's allocations inside the
+ * face test come from it, not the heap. -ENOENT without face detection.
+ */
+struct fusion_arena_stats {
+	size_t bytes;		/* its capacity */
+	size_t high;		/* bytes of it used so far (high water) */
+	long allocs;		/* blocks it served */
+	long overflows;		/* requests that did not fit: the heap's */
+	long live;		/* blocks in use now */
+};
+FUSION_API int fusion_face_arena(const struct fusion *f,
+				 struct fusion_arena_stats *out);
 
 /*
  * Ideal bone lengths in use (metres, layout's bone order, nbones floats).

@@ -1,21 +1,37 @@
 /*
- * test_no_alloc.c - after start-up, the frame loop allocates nothing.
+ * test_no_alloc.c - after start-up, the daemon allocates nothing.
  *
  * Runs the real loop (simulated rig -> sync -> fusion -> encode -> LCM
  * publish over real udpm multicast) under the malloc-counting LD_PRELOAD
  * shim, which sees every allocation in the process, libraries and threads
  * included. Warm-up first (LCM learns its channels), then the shim is
- * armed for 10,000 framesets and must count zero. A positive control
- * proves the shim counts. Face detection (OpenCV allocates inside
- * detectMultiScale) is measured separately and reported, not asserted.
+ * armed and must count zero:
+ *  - 10,000 framesets through loop_run_framesets() without face detection,
+ *    live and with the fixed-lag smoother, and 600 with it;
+ *  - the whole loop_run() on the shipped etc/mocapd.conf as it is (face
+ *    detection on, real time, status and calibration at 1 Hz, LCM publish)
+ *    for 8 s, with mocapctl asking for a take over LCM (receive) that the
+ *    shipped config refuses (no record_dir);
+ *  - the same with record_dir set: the take starts and stops by mocapctl
+ *    inside the window (LCM receive, the recorder's queue and writer);
+ *  - a fusion node: loop_run() with source = lcm, role = fuse, fed by a
+ *    mocapd capture node in another process (LCM receive of camera frames).
+ * Face detection's OpenCV allocations come from its arena (fusion/arena.h),
+ * whose overflows must be zero too. A positive control proves the shim
+ * counts.
  *
  * The program re-executes itself in a private network namespace with the
  * shim preloaded.
  */
 #include <dlfcn.h>
+#include <pthread.h>
+#include <signal.h>
+#include <spawn.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "daemon/conf.h"
@@ -80,6 +96,165 @@ static struct loop *make_loop(int face_detection, int lookahead)
 	if (!l)
 		printf("# loop_create: %s\n", err);
 	return l;
+}
+
+extern char **environ;
+
+/* The arming thread: arm after warm_s, disarm after window_s more. */
+struct window {
+	double warm_s, window_s;
+	long counted;
+};
+
+static void sleep_s(double s)
+{
+	struct timespec ts = { (time_t)s, (long)((s - (double)(time_t)s) * 1e9) };
+
+	while (nanosleep(&ts, &ts) < 0)
+		;
+}
+
+static void *arming(void *arg)
+{
+	struct window *w = arg;
+	get_fn get = (get_fn)(uintptr_t)dlsym(RTLD_DEFAULT, "malloc_count_get");
+	arm_fn arm = (arm_fn)(uintptr_t)dlsym(RTLD_DEFAULT, "malloc_count_arm");
+	long before;
+
+	sleep_s(w->warm_s);
+	before = get();
+	arm(1);
+	sleep_s(w->window_s);
+	arm(0);
+	w->counted = get() - before;
+	return NULL;
+}
+
+/* Spawn a shell command (before arming: posix_spawn is the parent's). */
+static pid_t spawn(char *cmd)
+{
+	char sh[] = "sh", dash_c[] = "-c";
+	char *argv[] = { sh, dash_c, cmd, NULL };
+	pid_t pid;
+
+	if (posix_spawn(&pid, "/bin/sh", NULL, NULL, argv, environ) != 0)
+		return -1;
+	return pid;
+}
+
+/*
+ * The whole loop_run() of config c for warm_s + window_s + 1 s, the shim
+ * armed for the window. Returns the allocations counted, -1 on a failure.
+ */
+static long run_window(struct conf *c, double warm_s, double window_s,
+		       struct loop_stats *st)
+{
+	static volatile sig_atomic_t sig;
+	struct window w = { warm_s, window_s, -1 };
+	char err[512];
+	struct loop *l;
+	pthread_t th;
+
+	c->duration_s = warm_s + window_s + 1.0;
+	l = loop_create(c, err, sizeof(err));
+	if (!l) {
+		printf("# loop_create: %s\n", err);
+		return -1;
+	}
+	pthread_create(&th, NULL, arming, &w);
+	loop_run(l, &sig);
+	pthread_join(th, NULL);
+	loop_get_stats(l, st);
+	loop_destroy(l);
+	return w.counted;
+}
+
+/* etc/mocapd.conf as shipped, then with takes, then a fusion node. */
+static void test_shipped(void)
+{
+	static struct conf c;
+	struct loop_stats st;
+	char err[512], cmd[1024], dir[] = "/tmp/mocap-noalloc-XXXXXX";
+	const char *bin = getenv("BIN") ? getenv("BIN") : "build/bin";
+	long counted;
+	pid_t pid;
+	int status;
+
+	if (!CHECK(conf_load(&c, "etc/mocapd.conf", err, sizeof(err)) == 0,
+		   "the shipped etc/mocapd.conf loads (%s)", err))
+		return;
+	CHECK(c.fusion.face_detection && c.realtime && c.publish_truth,
+	      "... as shipped: face detection on, real time, truth published");
+	/* A take asked for over LCM inside the window: refused, no
+	 * record_dir (LCM receive of MOCAP_TRIGGER, and the log line). One
+	 * request in the warm-up too: liblcm 1.3.1 allocates, on its receive
+	 * thread, once for every channel name it hears for the first time
+	 * (its handler table, docs/facts.md); after that, nothing. */
+	snprintf(cmd, sizeof(cmd), "sleep 1.5; %s/mocapctl --timeout 1 take "
+		 "stop >/dev/null 2>&1; sleep 2.5; %s/mocapctl --timeout 1 take "
+		 "start >/dev/null 2>&1; sleep 2; %s/mocapctl status "
+		 ">/dev/null 2>&1", bin, bin, bin);
+	pid = spawn(cmd);
+	counted = run_window(&c, 3.0, 8.0, &st);
+	waitpid(pid, &status, 0);
+	CHECK(counted == 0 && st.published > 200, "the whole loop_run() on "
+	      "etc/mocapd.conf, 8 s armed (face detection, status and "
+	      "calibration at 1 Hz, LCM receive and publish): %ld heap "
+	      "allocations, %lld skeletons published", counted,
+	      (long long)st.published);
+
+	/* With takes: started and stopped over LCM inside the window. */
+	if (!mkdtemp(dir))
+		return;
+	snprintf(c.record_dir, sizeof(c.record_dir), "%s", dir);
+	snprintf(cmd, sizeof(cmd), "sleep 1.5; %s/mocapctl --timeout 1 take "
+		 "stop >/dev/null 2>&1; sleep 2.5; %s/mocapctl take start "
+		 ">%s/start.txt 2>&1; sleep 3; %s/mocapctl take stop "
+		 ">%s/stop.txt 2>&1", bin, bin, dir, bin, dir);
+	pid = spawn(cmd);
+	counted = run_window(&c, 3.0, 8.0, &st);
+	waitpid(pid, &status, 0);
+	snprintf(cmd, sizeof(cmd), "grep -q 'take 1 started' %s/start.txt && "
+		 "grep -q 'take 1 stopped' %s/stop.txt && "
+		 "[ -s %s/mocap-*-take0001.lcmlog ]", dir, dir, dir);
+	CHECK(system(cmd) == 0, "a take started and stopped by mocapctl "
+	      "inside the window, its file written");
+	CHECK(counted == 0, "... and the loop_run() around it: %ld heap "
+	      "allocations (LCM receive, takes, recorder)", counted);
+	snprintf(cmd, sizeof(cmd), "rm -rf %s", dir);
+	if (system(cmd) != 0)
+		printf("# could not remove %s\n", dir);
+
+	/* A fusion node fed by a capture node in another process. */
+	conf_load(&c, "etc/mocapd.conf", err, sizeof(err));
+	snprintf(c.source, sizeof(c.source), "lcm");
+	c.role = ROLE_FUSE;
+	c.publish_truth = 0;
+	c.fusion.face_detection = 0;	/* capture nodes decide the face */
+	{
+		char conf_path[] = "/tmp/mocap-capture-XXXXXX";
+		int fd = mkstemp(conf_path);
+		FILE *f = fd >= 0 ? fdopen(fd, "w") : NULL;
+
+		if (f) {
+			fprintf(f, "[mocapd]\nrole = capture\nsource = sim\n"
+				   "lcm_url = %s\n[sim]\nwidth = 320\n"
+				   "height = 240\n", c.lcm_url);
+			fclose(f);
+		}
+		snprintf(cmd, sizeof(cmd), "exec %s/mocapd --foreground "
+			 "--duration 14 -f %s 2>/dev/null", bin, conf_path);
+		pid = spawn(cmd);
+		sleep_s(1.0);
+		counted = run_window(&c, 4.0, 8.0, &st);
+		kill(pid, SIGTERM);
+		waitpid(pid, &status, 0);
+		unlink(conf_path);
+	}
+	CHECK(counted == 0 && st.published > 150, "a fusion node (source "
+	      "lcm) fed by a capture node over multicast, 8 s armed: %ld heap "
+	      "allocations, %lld skeletons published", counted,
+	      (long long)st.published);
 }
 
 int main(int argc, char **argv)
@@ -150,20 +325,20 @@ int main(int argc, char **argv)
 		loop_destroy(l);
 	}
 
-	/* Face detection, measured separately. */
+	/* Face detection: its OpenCV allocations come from the arena. */
 	l = make_loop(1, 0);
-	if (l) {
+	if (CHECK(l != NULL, "loop with face detection created")) {
 		loop_run_framesets(l, 30);
 		before = get();
 		arm(1);
-		n = loop_run_framesets(l, 300);
+		n = loop_run_framesets(l, 600);
 		arm(0);
 		after = get();
-		printf("# with face detection: %ld allocations over %lld "
-		       "framesets (%.1f per frameset, all inside OpenCV's "
-		       "detectMultiScale)\n", after - before, (long long)n,
-		       n ? (double)(after - before) / (double)n : 0.0);
+		CHECK(after - before == 0, "face detection on: zero heap "
+		      "allocations over %lld framesets (counted %ld)",
+		      (long long)n, after - before);
 		loop_destroy(l);
 	}
+	test_shipped();
 	return test_done();
 }

@@ -9,8 +9,9 @@
  *    detection on: a throwing new in our code, cv::Exception "Failed to
  *    allocate" and std::bad_alloc in OpenCV's cascade loading);
  *  - an allocation failure at every allocation of a fusion_step() that runs
- *    the face test (the allocations inside detectMultiScale): -ENOMEM or
- *    -EIO with fusion_last_error(), and the object still works;
+ *    the face test without its arena (face_arena_kb = 0: the allocations
+ *    inside detectMultiScale are the heap's): -ENOMEM or -EIO with
+ *    fusion_last_error(), and the object still works;
  *  - every other entry point with every allocation failing;
  *  - a frame too large for the face test is refused before OpenCV sees it.
  * The failures come from the LD_PRELOAD shim (tests/shim/malloc_count.c,
@@ -237,6 +238,10 @@ static void test_step_failing(void)
 		return;
 	config(&c, 1, NULL);
 	c.face_rotate = 0;	/* the cascades on every camera, every step */
+	/* Without its arena (fusion/arena.h) the face test's OpenCV
+	 * allocations are the heap's, which is where failures are injected;
+	 * with it there are none (tests/fusion/test_noalloc.cpp). */
+	c.face_arena_kb = 0;
 	f = fusion_create(&c, err, sizeof(err));
 	CHECK(f != NULL, "fusion with face detection (%s)", f ? "" : err);
 	if (!f) {

@@ -1,9 +1,11 @@
-// test_noalloc.cpp - scoring, calibration, normals and selection make zero
-// heap allocations per frameset. malloc/calloc/realloc/free are interposed
-// in this program (which catches calls from shared libraries too), armed
-// after a warm-up; fusion runs on the simulator's framesets with face
-// detection off (static and moving calibration). Face detection's OpenCV
-// allocations are then counted and printed separately, not asserted zero.
+// test_noalloc.cpp - fusion_step makes zero heap allocations per frameset:
+// scoring, calibration, normals and selection, and the face test, whose
+// OpenCV allocations come from its arena (fusion/arena.h). malloc, calloc,
+// realloc and posix_memalign are interposed in this program (which catches
+// calls from shared libraries too), armed after a warm-up; fusion runs on
+// the simulator's framesets with face detection off (static and moving
+// calibration, the smoother) and on (640x480, the real cascades: the arena
+// must never overflow to the heap either).
 #include <dlfcn.h>
 #include <malloc.h>
 
@@ -49,6 +51,7 @@ extern "C" int posix_memalign(void **p, size_t a, size_t n) {
 // Camera-framesets used as side or back views while counting: the paths
 // all_views adds must run for the count to mean anything.
 static long g_other_views = 0;
+static fusion_arena_stats g_arena;  // of the last run with face detection
 
 static long Run(const char *fopts_calib, int face, int frames, int colour,
                 int width = 320, int lookahead = 0) {
@@ -114,6 +117,7 @@ static long Run(const char *fopts_calib, int face, int frames, int colour,
     }
   }
   delete fs;
+  if (face) fusion_face_arena(fu, &g_arena);
   fusion_destroy(fu);
   sim_destroy(sm);
   return total;
@@ -141,10 +145,12 @@ int main() {
   CHECK(d == 0, "the fixed-lag smoother (smooth_lookahead = 4): 0 allocations "
         "in 1000 framesets (%ld)", d);
   // 640x480, where the face test finds faces (the budgeted ROI search).
-  long c = Run("static", 1, 60, 1, 640);
-  printf("# face detection (OpenCV detectMultiScale, ROI test, budget of 4 "
-         "cascade runs, 640x480): %ld allocations in 60 framesets, %.1f per "
-         "frameset\n", c, c / 60.0);
-  CHECK(c >= 0, "face detection run completed (its allocations are reported above)");
+  long c = Run("static", 1, 600, 1, 640);
+  CHECK(c == 0 && g_arena.allocs > 0 && g_arena.overflows == 0,
+        "face detection (OpenCV detectMultiScale, ROI test, budget of 4 "
+        "cascade runs, 640x480): 0 heap allocations in 600 framesets (%ld); "
+        "its arena served %ld blocks, high water %zu of %zu bytes, %ld "
+        "overflows", c, g_arena.allocs, g_arena.high, g_arena.bytes,
+        g_arena.overflows);
   return test_done();
 }
