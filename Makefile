@@ -5,6 +5,7 @@
 #   make test    deps, build, run every test: one "N passed, N failed" line
 #   make demo    deps, build, run the daemon on the simulated rig for ~10 s
 #   make bench   deps, build, run the benchmarks
+#   make sweep   the scenario tests over twelve seeds: figures for docs
 #   make asan    ASan+UBSan build under build/asan and its test run
 #   make fuzz    run each fuzz target longer than make test does
 #   make install PREFIX=/usr DESTDIR=/tmp/stage
@@ -51,7 +52,7 @@ LDLIBS = $(PKG_LIBS) -lm -ldl
 LCM_TYPES := $(wildcard lcm_types/*.lcm)
 GEN_C := $(patsubst lcm_types/%.lcm,$(GEN)/mocap_%.c,$(LCM_TYPES))
 LIB_C := $(filter-out daemon/main.c,$(wildcard daemon/*.c)) \
-	$(wildcard model/*.c drivers/*.c drivers/*/*.c)
+	$(wildcard model/*.c util/*.c drivers/*.c drivers/*/*.c)
 LIB_CXX := $(wildcard fusion/*.cpp tracker/*.cpp)
 TOOL_SRC := $(wildcard tools/*.c tools/*.cpp)
 TEST_SRC := $(wildcard tests/*/test_*.c tests/*/test_*.cpp)
@@ -68,7 +69,7 @@ BENCH := $(foreach t,$(BENCH_SRC),$(BUILD)/bench/$(basename $(notdir $(t))))
 SHIM := $(BUILD)/lib/malloc_count.so
 FACE := $(BUILD)/share/face.ppm
 
-.PHONY: all deps test demo bench asan fuzz install clean check
+.PHONY: all deps test demo bench asan fuzz install clean check sweep
 all: $(BUILD)/bin/mocapd $(TOOLS) $(SHIM) $(FACE) $(BUILD)/py/.stamp
 
 deps:
@@ -154,9 +155,10 @@ $(FACE): $(BUILD)/bin/mocap-mkface
 	@mkdir -p $(dir $@)
 	$(BUILD)/bin/mocap-mkface /usr/share/doc/opencv-doc/examples/data/messi5.jpg $@
 
+# One fixed seed (tests/harness.h), whatever the caller's environment.
 test: deps
 	$(MAKE) all-tests
-	BUILD=$(BUILD) bash tests/run.sh
+	env -u TEST_SEED BUILD=$(BUILD) bash tests/run.sh
 check: test
 
 .PHONY: all-tests
@@ -170,6 +172,12 @@ bench: deps
 	$(MAKE) all $(BENCH)
 	BUILD=$(BUILD) bash tools/bench.sh
 
+# The scenario tests on twelve seeds (tools/sweep.py); not part of make
+# test: its figures go into docs/fusion.md.
+sweep: deps
+	$(MAKE) all-tests
+	BUILD=$(BUILD) python3 tools/sweep.py
+
 asan: deps
 	$(MAKE) BUILD=build/asan SAN=1 all-tests
 	SAN=1 BUILD=build/asan ASAN_OPTIONS=detect_leaks=1 bash tests/run.sh
@@ -178,13 +186,19 @@ fuzz: deps
 	$(MAKE) all-tests
 	for f in $(FUZZ); do FUZZ_RUNS=200000 $$f tests/fuzz/corpus || exit 1; done
 
+# Like a Debian package: the config is a conffile (tools/install-conf.sh
+# never overwrites one that was edited), every document is installed.
+DOCS := $(wildcard docs/*.md)
+DOCDIR = $(DESTDIR)$(PREFIX)/share/doc/mocapd
 install: all
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/mocapd \
-		$(DESTDIR)$(PREFIX)/share/mocapd/lcm_types $(DESTDIR)/etc/mocapd
+		$(DESTDIR)$(PREFIX)/share/mocapd/lcm_types $(DOCDIR)/docs
 	install -m 0755 $(BUILD)/bin/mocapd $(TOOLS) $(DESTDIR)$(PREFIX)/bin/
 	install -m 0644 $(FACE) $(DESTDIR)$(PREFIX)/share/mocapd/
 	install -m 0644 $(LCM_TYPES) $(DESTDIR)$(PREFIX)/share/mocapd/lcm_types/
-	install -m 0644 etc/mocapd.conf $(DESTDIR)/etc/mocapd/mocapd.conf
+	install -m 0644 README.md $(DOCDIR)/
+	install -m 0644 $(DOCS) $(DOCDIR)/docs/
+	sh tools/install-conf.sh "$(DESTDIR)" etc/mocapd.conf
 	[ ! -d systemd ] || sh tools/install-systemd.sh "$(DESTDIR)" "$(PREFIX)"
 
 clean:

@@ -4,19 +4,30 @@
  * inih gives no line numbers unless built with INI_HANDLER_LINENO, which
  * Debian's is not: we feed it through ini_parse_stream() with a reader that
  * counts lines, so every error can name its line.
+ *
+ * The file is input like any other: it must be a regular file (open with
+ * O_NONBLOCK, so a FIFO cannot hang us, then fstat before reading a byte:
+ * a directory, FIFO or device is refused), at most CONF_MAX_BYTES, and
+ * UTF-8 text (util/text.h); it is read whole, checked, then parsed. What
+ * an error message echoes from it is escaped.
  */
 #include "conf.h"
 
 #include <ctype.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <ini.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "../drivers/source.h"
+#include "../util/num.h"
+#include "../util/text.h"
 #include "log.h"
 #include "trigger.h"
 
@@ -29,7 +40,6 @@ struct parse {
 	char *err;
 	size_t errlen;
 	/* reader state */
-	FILE *f;
 	const char *text;
 };
 
@@ -40,7 +50,8 @@ static void set_err(struct parse *p, const char *section, const char *key,
 static void set_err(struct parse *p, const char *section, const char *key,
 		    const char *value, const char *fmt, ...)
 {
-	char what[256];
+	char what[256], ewhat[320], name[CONF_PATH_LEN + 64], sec[96], k[96],
+		v[256];
 	va_list ap;
 
 	if (p->failed)
@@ -49,47 +60,32 @@ static void set_err(struct parse *p, const char *section, const char *key,
 	va_start(ap, fmt);
 	vsnprintf(what, sizeof(what), fmt, ap);
 	va_end(ap);
-	snprintf(p->err, p->errlen, "%s:%d: [%s] %s = '%s': %s", p->name,
-		 p->line, section, key, value, what);
+	snprintf(p->err, p->errlen, "%s:%d: [%s] %s = '%s': %s",
+		 text_escape(p->name, name, sizeof(name)), p->line,
+		 text_escape(section, sec, sizeof(sec)),
+		 text_escape(key, k, sizeof(k)), text_escape(value, v, sizeof(v)),
+		 text_escape(what, ewhat, sizeof(ewhat)));
 }
 
+/* Numbers and booleans: util/num.h, the one parser. */
 static int parse_int(const char *v, long lo, long hi, long *out)
 {
-	char *end;
-	long n;
+	int64_t n;
 
-	errno = 0;
-	n = strtol(v, &end, 10);
-	if (errno || end == v || *end || n < lo || n > hi)
+	if (num_int(v, lo, hi, &n) < 0)
 		return -EINVAL;
-	*out = n;
+	*out = (long)n;
 	return 0;
 }
 
 static int parse_double(const char *v, double lo, double hi, double *out)
 {
-	char *end;
-	double d;
-
-	errno = 0;
-	d = strtod(v, &end);
-	if (errno || end == v || *end || !isfinite(d) || d < lo || d > hi)
-		return -EINVAL;
-	*out = d;
-	return 0;
+	return num_double(v, lo, hi, out) < 0 ? -EINVAL : 0;
 }
 
 static int parse_bool(const char *v, int *out)
 {
-	if (!strcmp(v, "1") || !strcmp(v, "yes") || !strcmp(v, "true") ||
-	    !strcmp(v, "on"))
-		*out = 1;
-	else if (!strcmp(v, "0") || !strcmp(v, "no") || !strcmp(v, "false") ||
-		 !strcmp(v, "off"))
-		*out = 0;
-	else
-		return -EINVAL;
-	return 0;
+	return num_bool(v, out) < 0 ? -EINVAL : 0;
 }
 
 static int copy_str(char *dst, size_t cap, const char *v)
@@ -340,15 +336,13 @@ static int handler(void *user, const char *section, const char *key,
 	return p->failed ? 0 : 1;
 }
 
-/* ini_reader over a FILE or a string, counting lines. */
+/* ini_reader over the text, counting lines. */
 static char *reader(char *str, int num, void *stream)
 {
 	struct parse *p = stream;
 	char *r = NULL;
 
-	if (p->f) {
-		r = fgets(str, num, p->f);
-	} else if (p->text && *p->text) {
+	if (p->text && *p->text) {
 		const char *nl = strchr(p->text, '\n');
 		size_t n = nl ? (size_t)(nl - p->text) + 1 : strlen(p->text);
 
@@ -388,19 +382,47 @@ void conf_default(struct conf *c)
 	fusion_config_default(&c->fusion, c->sim.ncameras, c->layout);
 }
 
-static int run(struct parse *p, struct conf *c)
+/* The text is UTF-8 without control bytes (but tab and line ends). */
+static int check_text(struct parse *p, size_t len)
 {
+	char name[CONF_PATH_LEN + 64];
+	size_t bad, col = 0;
+	int line = 1;
+
+	if (text_utf8_check(p->text, len, &bad) == 0)
+		return 0;
+	for (size_t i = 0; i < bad; i++) {
+		col++;
+		if (p->text[i] == '\n') {
+			line++;
+			col = 0;
+		}
+	}
+	snprintf(p->err, p->errlen, "%s:%d: byte %zu of the line is 0x%02x, "
+		 "expected UTF-8 text without control bytes (is this a "
+		 "configuration file?)", text_escape(p->name, name,
+						     sizeof(name)),
+		 line, col + 1, (unsigned char)p->text[bad]);
+	return -EINVAL;
+}
+
+static int run(struct parse *p, struct conf *c, size_t len)
+{
+	char name[CONF_PATH_LEN + 64];
 	int rc;
 
 	conf_default(c);
 	snprintf(c->path, sizeof(c->path), "%s", p->name);
+	if (check_text(p, len) < 0)
+		return -EINVAL;
+	text_escape(p->name, name, sizeof(name));
 	rc = ini_parse_stream(reader, p, handler, p);
 	if (p->failed)
 		return -EINVAL;
 	if (rc != 0) {
 		/* inih reports the first line it could not parse. */
 		snprintf(p->err, p->errlen, "%s:%d: not an INI line, expected "
-			 "[section] or key = value", p->name, rc > 0 ? rc :
+			 "[section] or key = value", name, rc > 0 ? rc :
 			 p->line);
 		return -EINVAL;
 	}
@@ -410,7 +432,7 @@ static int run(struct parse *p, struct conf *c)
 	if (c->sim.layout != c->layout) {
 		snprintf(p->err, p->errlen, "%s: [sim] layout = %d but [mocapd] "
 			 "layout = %d: expected the same joint layout",
-			 p->name, c->sim.layout, c->layout);
+			 name, c->sim.layout, c->layout);
 		return -EINVAL;
 	}
 	c->fusion.layout = c->layout;
@@ -418,20 +440,114 @@ static int run(struct parse *p, struct conf *c)
 	return conf_check(c, p->err, p->errlen);
 }
 
+/* What a file that is not a regular file is, for the message. */
+static const char *file_kind(mode_t m)
+{
+	if (S_ISDIR(m))
+		return "a directory";
+	if (S_ISFIFO(m))
+		return "a FIFO";
+	if (S_ISCHR(m))
+		return "a character device";
+	if (S_ISBLK(m))
+		return "a block device";
+	if (S_ISSOCK(m))
+		return "a socket";
+	return "not a regular file";
+}
+
+/*
+ * Read a regular file of at most CONF_MAX_BYTES into a new NUL-terminated
+ * buffer (*out, freed by the caller) without ever blocking on it.
+ */
+static int read_file(const char *path, char **out, size_t *len, char *err,
+		     size_t errlen)
+{
+	char name[CONF_PATH_LEN + 64];
+	struct stat st;
+	char *buf = NULL;
+	size_t n = 0;
+	int fd, e;
+
+	text_escape(path, name, sizeof(name));
+	fd = open(path, O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+	if (fd < 0) {
+		e = errno;
+		snprintf(err, errlen, "%s: cannot open: %s", name, strerror(e));
+		return e == ENOENT ? -ENOENT : -EINVAL;
+	}
+	if (fstat(fd, &st) < 0) {
+		e = errno;
+		snprintf(err, errlen, "%s: cannot stat: %s", name, strerror(e));
+		close(fd);
+		return -EINVAL;
+	}
+	if (!S_ISREG(st.st_mode)) {
+		snprintf(err, errlen, "%s: is %s, expected a configuration file "
+			 "(a regular file)", name, file_kind(st.st_mode));
+		close(fd);
+		return -EINVAL;
+	}
+	if (st.st_size > CONF_MAX_BYTES) {
+		snprintf(err, errlen, "%s: %lld bytes, expected a configuration "
+			 "file of at most %d bytes", name,
+			 (long long)st.st_size, CONF_MAX_BYTES);
+		close(fd);
+		return -EINVAL;
+	}
+	buf = malloc(CONF_MAX_BYTES + 1);
+	if (!buf) {
+		snprintf(err, errlen, "%s: out of memory", name);
+		close(fd);
+		return -ENOMEM;
+	}
+	/* st_size can lie (procfs) or grow: read at most one byte more */
+	for (;;) {
+		ssize_t r = read(fd, buf + n, CONF_MAX_BYTES + 1 - n);
+
+		if (r < 0 && errno == EINTR)
+			continue;
+		if (r < 0) {
+			e = errno;
+			snprintf(err, errlen, "%s: cannot read: %s", name,
+				 strerror(e));
+			free(buf);
+			close(fd);
+			return -EINVAL;
+		}
+		if (r == 0)
+			break;
+		n += (size_t)r;
+		if (n > CONF_MAX_BYTES) {
+			snprintf(err, errlen, "%s: more than %d bytes, expected "
+				 "a configuration file of at most %d bytes",
+				 name, CONF_MAX_BYTES, CONF_MAX_BYTES);
+			free(buf);
+			close(fd);
+			return -EINVAL;
+		}
+	}
+	close(fd);
+	buf[n] = '\0';
+	*out = buf;
+	*len = n;
+	return 0;
+}
+
 int conf_load(struct conf *c, const char *path, char *err, size_t errlen)
 {
 	struct parse p = { .c = c, .name = path, .err = err,
 			   .errlen = errlen };
+	char *buf;
+	size_t len;
 	int rc;
 
-	p.f = fopen(path, "r");
-	if (!p.f) {
-		snprintf(err, errlen, "%s: cannot open: %s", path,
-			 strerror(errno));
-		return -ENOENT;
-	}
-	rc = run(&p, c);
-	fclose(p.f);
+	rc = read_file(path, &buf, &len, err, errlen);
+	if (rc < 0)
+		return rc;
+	p.text = buf;
+	rc = run(&p, c, len);
+	free(buf);
 	return rc;
 }
 
@@ -441,17 +557,18 @@ int conf_parse_string(struct conf *c, const char *name, const char *text,
 	struct parse p = { .c = c, .name = name, .err = err,
 			   .errlen = errlen, .text = text };
 
-	return run(&p, c);
+	return run(&p, c, strlen(text));
 }
 
 int conf_check(const struct conf *c, char *err, size_t errlen)
 {
-	char why[192] = "";
-	const char *file = c->path[0] ? c->path : "(defaults)";
+	char why[192] = "", file[CONF_PATH_LEN + 64], v[CONF_PATH_LEN + 64];
 
+	text_escape(c->path[0] ? c->path : "(defaults)", file, sizeof(file));
 	if (!source_known(c->source)) {
 		snprintf(err, errlen, "%s: [mocapd] source = '%s': expected "
-			 "%s", file, c->source, SOURCE_SCHEMES);
+			 "%s", file, text_escape(c->source, v, sizeof(v)),
+			 SOURCE_SCHEMES);
 		return -EINVAL;
 	}
 	if (sim_options_check(&c->sim, why, sizeof(why)) < 0) {
@@ -468,4 +585,140 @@ int conf_check(const struct conf *c, char *err, size_t errlen)
 		return -EINVAL;
 	}
 	return 0;
+}
+
+/* Append "[sec] key" to one of the diff's lists. */
+static void diff_add(struct conf_diff *d, int restart, const char *sec,
+		     const char *key)
+{
+	char *list = restart ? d->restart : d->live;
+	int *n = restart ? &d->nrestart : &d->nlive;
+	size_t used = strlen(list);
+
+	if (used + 3 >= CONF_DIFF_LEN)
+		return;
+	if (used + strlen(sec) + strlen(key) + 6 >= CONF_DIFF_LEN - 4) {
+		if (!strstr(list, "..."))
+			snprintf(list + used, CONF_DIFF_LEN - used, ", ...");
+		(*n)++;
+		return;
+	}
+	snprintf(list + used, CONF_DIFF_LEN - used, "%s[%s] %s",
+		 used ? ", " : "", sec, key);
+	(*n)++;
+}
+
+#define DIFF_NUM(sec, key, field, restart)                                   \
+	do {                                                                 \
+		if (memcmp(&a->field, &b->field, sizeof(a->field)))          \
+			diff_add(d, restart, sec, key);                      \
+	} while (0)
+#define DIFF_STR(sec, key, field, restart)                                   \
+	do {                                                                 \
+		if (strcmp(a->field, b->field))                              \
+			diff_add(d, restart, sec, key);                      \
+	} while (0)
+
+/* [sim]: every key is the source's, applied by opening it: a restart. */
+static void diff_sim(const struct sim_options *a, const struct sim_options *b,
+		     struct conf_diff *d)
+{
+	int before = d->nrestart;
+
+	DIFF_STR("sim", "scenario", scenario, 1);
+	DIFF_NUM("sim", "seed", seed, 1);
+	DIFF_NUM("sim", "cameras", ncameras, 1);
+	DIFF_NUM("sim", "width", width, 1);
+	DIFF_NUM("sim", "height", height, 1);
+	DIFF_NUM("sim", "layout", layout, 1);
+	DIFF_NUM("sim", "fps", fps, 1);
+	DIFF_NUM("sim", "frames", frames, 1);
+	DIFF_NUM("sim", "speed", speed, 1);
+	DIFF_NUM("sim", "actor_height_m", actor_height_m, 1);
+	DIFF_NUM("sim", "arm_ratio", arm_ratio, 1);
+	DIFF_NUM("sim", "leg_ratio", leg_ratio, 1);
+	DIFF_NUM("sim", "rig_radius_m", rig_radius_m, 1);
+	DIFF_NUM("sim", "camera_height_m", camera_height_m, 1);
+	DIFF_NUM("sim", "camera_azimuths", camera_azimuth_deg, 1);
+	DIFF_NUM("sim", "handheld_camera", handheld_camera, 1);
+	DIFF_NUM("sim", "jitter_m", jitter_m, 1);
+	DIFF_NUM("sim", "drop_rate", drop_rate, 1);
+	DIFF_NUM("sim", "clock_offsets_us", clock_offset_us, 1);
+	DIFF_NUM("sim", "failure_rate", failure_rate, 1);
+	DIFF_NUM("sim", "depth_noise", depth_noise, 1);
+	DIFF_NUM("sim", "ir_holes", ir_holes, 1);
+	DIFF_NUM("sim", "render_depth", render_depth, 1);
+	DIFF_NUM("sim", "render_colour", render_colour, 1);
+	DIFF_NUM("sim", "start_utime", start_utime, 1);
+	DIFF_STR("sim", "face_image", face_image, 1);
+	DIFF_NUM("sim", "walk_radius_m", walk_radius_m, 1);
+	DIFF_NUM("sim", "facing_deg", facing_deg, 1);
+	DIFF_NUM("sim", "view_noise", view_noise, 1);
+	/* a key added to struct sim_options since: still a restart */
+	if (d->nrestart == before) {
+		struct sim_options x = *a, y = *b;
+
+		memset(x.scenario, 0, sizeof(x.scenario));
+		memset(y.scenario, 0, sizeof(y.scenario));
+		memset(x.face_image, 0, sizeof(x.face_image));
+		memset(y.face_image, 0, sizeof(y.face_image));
+		if (memcmp(&x, &y, sizeof(x)))
+			diff_add(d, 1, "sim", "(a key)");
+	}
+}
+
+void conf_diff(const struct conf *a, const struct conf *b,
+	       struct conf_diff *d)
+{
+	char live[CONF_DIFF_LEN], restart[CONF_DIFF_LEN], *save;
+	struct fusion_config fa, fb;
+
+	memset(d, 0, sizeof(*d));
+	DIFF_STR("mocapd", "source", source, 1);
+	DIFF_STR("mocapd", "lcm_url", lcm_url, 1);
+	DIFF_NUM("mocapd", "role", role, 1);
+	DIFF_NUM("mocapd", "capture_cameras", capture_mask, 0);
+	DIFF_STR("mocapd", "node", node, 0);
+	DIFF_NUM("mocapd", "layout", layout, 1);
+	DIFF_NUM("mocapd", "realtime", realtime, 1);
+	DIFF_NUM("mocapd", "replay_speed", replay_speed, 1);
+	DIFF_NUM("mocapd", "log_level", log_level, 0);
+	DIFF_NUM("mocapd", "duration", duration_s, 0);
+	DIFF_NUM("mocapd", "sync_deadline_ms", sync_deadline_ms, 0);
+	DIFF_NUM("mocapd", "publish_camera", publish_camera, 0);
+	DIFF_NUM("mocapd", "camera_images", camera_images, 1);
+	DIFF_NUM("mocapd", "publish_truth", publish_truth, 0);
+	DIFF_STR("mocapd", "calibration_file", calibration_file, 1);
+	DIFF_STR("mocapd", "record_dir", record_dir, 0);
+	DIFF_NUM("mocapd", "record_at_start", record_at_start, 1);
+	if (a->trigger_enabled != b->trigger_enabled)
+		diff_add(d, 0, "trigger", "(the section)");
+	DIFF_STR("trigger", "chip", trigger_chip, 0);
+	DIFF_STR("trigger", "line", trigger_line, 0);
+	DIFF_NUM("trigger", "line", trigger_offset, 0);
+	DIFF_NUM("trigger", "active_low", trigger_active_low, 0);
+	DIFF_NUM("trigger", "bias", trigger_bias, 0);
+	DIFF_NUM("trigger", "edge", trigger_edge, 0);
+	DIFF_NUM("trigger", "action", trigger_action, 0);
+	DIFF_NUM("trigger", "debounce_ms", trigger_debounce_ms, 0);
+	DIFF_STR("trigger", "tally_line", trigger_tally, 0);
+	DIFF_NUM("recorder", "queue_mb", recorder_queue_mb, 0);
+	DIFF_NUM("recorder", "fsync_ms", recorder_fsync_ms, 0);
+	DIFF_NUM("recorder", "compress", recorder_lz4, 1);
+	diff_sim(&a->sim, &b->sim, d);
+	/* fusion's ncameras and layout are derived ([sim], [mocapd] layout,
+	 * or the source's rig), named where they come from */
+	fa = a->fusion;
+	fb = b->fusion;
+	fb.ncameras = fa.ncameras;
+	fb.layout = fa.layout;
+	if (fusion_config_diff(&fa, &fb, live, sizeof(live), restart,
+			       sizeof(restart)) > 0) {
+		for (char *k = strtok_r(live, ", ", &save); k;
+		     k = strtok_r(NULL, ", ", &save))
+			diff_add(d, 0, "fusion", k);
+		for (char *k = strtok_r(restart, ", ", &save); k;
+		     k = strtok_r(NULL, ", ", &save))
+			diff_add(d, 1, "fusion", k);
+	}
 }

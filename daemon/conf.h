@@ -20,6 +20,7 @@
 #include "../fusion/fusion.h"
 
 #define CONF_PATH_LEN 512
+#define CONF_MAX_BYTES 65536	/* largest configuration file read */
 #define CONF_DEFAULT_PATH "/etc/mocapd/mocapd.conf"
 #define CONF_DEFAULT_URL "udpm://239.255.76.67:7667?ttl=0"
 
@@ -69,18 +70,50 @@ void conf_default(struct conf *c);
 
 /*
  * Load path into *c (which conf_load fills from the defaults first).
- * Returns 0, or -EINVAL / -ENOENT with the message in err.
+ * The file must be a regular file (a directory, FIFO or device is refused
+ * before a byte is read; nothing here blocks), of at most CONF_MAX_BYTES,
+ * and UTF-8 text without control bytes other than tab and line ends.
+ * Whatever a message echoes from the file or its name is escaped
+ * (util/text.h). Returns 0, or -EINVAL / -ENOENT / -ENOMEM with the
+ * message in err.
  */
 int conf_load(struct conf *c, const char *path, char *err, size_t errlen);
 
 /*
  * Parse INI text as if it came from a file called `name` (tests, fuzzing).
- * Same contract as conf_load.
+ * Same contract as conf_load (the text is checked as UTF-8 the same way).
  */
 int conf_parse_string(struct conf *c, const char *name, const char *text,
 		      char *err, size_t errlen);
 
 /* Validate the whole configuration (after flags were applied). */
 int conf_check(const struct conf *c, char *err, size_t errlen);
+
+/*
+ * What a reload would change: the keys whose values differ between the
+ * running configuration and the next, as "[section] key" lists, split by
+ * what applying them takes. Live on SIGHUP (daemon/loop.c applies them):
+ *   [mocapd] log_level duration sync_deadline_ms publish_camera
+ *            publish_truth capture_cameras node record_dir
+ *   [trigger] every key (the line is reopened)
+ *   [recorder] queue_mb fsync_ms (the recorder is reopened between takes)
+ *   [fusion] the selection and scoring parameters (fusion_config_diff())
+ * A restart (they size or open what was allocated at start):
+ *   [mocapd] source lcm_url role layout realtime replay_speed
+ *            camera_images calibration_file record_at_start
+ *   [recorder] compress; [sim] every key (the source's settings);
+ *   [fusion] face_detection cascade_dir face_lookahead smooth_lookahead
+ *            learn_frames ideal_bones calibration reference_camera
+ *            calib_min_score (and the derived ncameras, layout).
+ * Never fails; lists that do not fit end in "...".
+ */
+#define CONF_DIFF_LEN 768
+struct conf_diff {
+	int nlive, nrestart;
+	char live[CONF_DIFF_LEN];
+	char restart[CONF_DIFF_LEN];
+};
+void conf_diff(const struct conf *running, const struct conf *next,
+	       struct conf_diff *out);
 
 #endif /* MOCAP_CONF_H */

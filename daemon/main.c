@@ -6,7 +6,9 @@
  *   2. with --check-config: print "configuration OK" and exit 0;
  *   3. logging, signals (blocked; delivered only inside the loop's ppoll);
  *   4. the loop: source, fusion, sync buffers, LCM, notify - every
- *      allocation the frame loop will need;
+ *      allocation the frame loop will need; then mlockall(), so that
+ *      none of it is paged out (a warning, not an error, where the
+ *      memlock limit forbids it: the unit sets LimitMEMLOCK=infinity);
  *   5. run; SIGHUP reloads (parse, validate, then swap), SIGTERM/SIGINT
  *      stop cleanly with exit 0.
  * The one global is the signal flag.
@@ -17,8 +19,11 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
+#include "../util/num.h"
+#include "../util/text.h"
 #include "conf.h"
 #include "log.h"
 #include "loop.h"
@@ -56,10 +61,28 @@ struct flags {
 	int fast, foreground, verbose;
 };
 
+/* A flag's value is text: UTF-8 without control bytes. */
+static int text_flag(const char *flag, const char *v, char *err,
+		     size_t errlen)
+{
+	char e[256];
+
+	if (!v || text_utf8_check(v, strlen(v), NULL) == 0)
+		return 0;
+	snprintf(err, errlen, "%s '%s': expected UTF-8 text without control "
+		 "bytes", flag, text_escape(v, e, sizeof(e)));
+	return -EINVAL;
+}
+
 /* Apply command-line overrides to a loaded configuration. */
 static int apply_flags(const struct flags *fl, struct conf *c, char *err,
 		       size_t errlen)
 {
+	if (text_flag("--source", fl->source, err, errlen) < 0 ||
+	    text_flag("--lcm-url", fl->lcm_url, err, errlen) < 0 ||
+	    text_flag("--duration", fl->duration, err, errlen) < 0 ||
+	    text_flag("--record", fl->record, err, errlen) < 0)
+		return -EINVAL;
 	if (fl->source) {
 		if (strlen(fl->source) >= sizeof(c->source)) {
 			snprintf(err, errlen, "--source: URL too long");
@@ -88,9 +111,9 @@ static int apply_flags(const struct flags *fl, struct conf *c, char *err,
 		snprintf(c->lcm_url, sizeof(c->lcm_url), "%s", fl->lcm_url);
 	}
 	if (fl->duration) {
-		char *end;
-		double d = strtod(fl->duration, &end);
-		if (end == fl->duration || *end || !(d >= 0.0 && d < 1e9)) {
+		double d;
+
+		if (num_double(fl->duration, 0.0, 1e9, &d) < 0) {
 			snprintf(err, errlen, "--duration '%s': expected "
 				 "seconds >= 0", fl->duration);
 			return -EINVAL;
@@ -146,7 +169,8 @@ int main(int argc, char **argv)
 		{ NULL, 0, NULL, 0 },
 	};
 	struct flags fl = { .config = CONF_DEFAULT_PATH };
-	static struct conf conf, next;
+	static struct conf conf;	/* a candidate: the loop keeps the one
+					   running configuration */
 	char err[512];
 	struct sigaction sa;
 	sigset_t block;
@@ -169,8 +193,10 @@ int main(int argc, char **argv)
 		}
 	}
 	if (optind < argc) {
+		char e[256];
+
 		fprintf(stderr, "mocapd: unexpected argument '%s'\n",
-			argv[optind]);
+			text_escape(argv[optind], e, sizeof(e)));
 		usage(stderr);
 		return 2;
 	}
@@ -208,14 +234,23 @@ int main(int argc, char **argv)
 		log_err("%s", err);
 		return 1;
 	}
+	/* Everything is allocated: keep it (and what comes) in RAM. */
+	if (mlockall(MCL_CURRENT | MCL_FUTURE) < 0)
+		log_warnx("mlockall: %s: memory may be paged out under pressure "
+			  "(raise LimitMEMLOCK=, as the unit does)",
+			  strerror(errno));
+	else
+		log_debug("mlockall: memory locked");
 	while ((rc = loop_run(loop, &g_signal)) == LOOP_RELOAD) {
-		log_info("SIGHUP: reloading %s", fl.config);
-		if (load(&fl, &next, err, sizeof(err)) < 0 ||
-		    loop_reload(loop, &next, err, sizeof(err)) < 0) {
+		char e[CONF_PATH_LEN + 64];
+
+		log_info("SIGHUP: reloading %s",
+			 text_escape(fl.config, e, sizeof(e)));
+		if (load(&fl, &conf, err, sizeof(err)) < 0 ||
+		    loop_reload(loop, &conf, err, sizeof(err)) < 0) {
 			log_err("reload refused: %s", err);
 			continue;
 		}
-		conf = next;
 		log_info("configuration reloaded");
 	}
 	{

@@ -23,15 +23,17 @@
  * counted against the sender of the frame it pushed out.
  *
  * URL form:  lcm[:LCM_URL][#KEY=VALUE,...]
- *   "lcm" uses LCM's default URL ($LCM_DEFAULT_URL or udpm default).
+ *   "lcm" listens on the URL the caller's source_options.lcm_url names
+ *   (mocapd: its own [mocapd] lcm_url), else on LCM's default URL
+ *   ($LCM_DEFAULT_URL or udpm default).
  *   Keys: cameras (1..8, default 4), fps (default 30), stale_ms (default
  *   500), future_ms (default 100), layout (0 = any, 20 or 25; default 0),
  *   ring (frames buffered, 2..64, default 16), channel (an LCM
  *   channel regex, default MOCAP_CAMERA(/.+)?: the plain channel and every
  *   node's).
  *
- * Clock offsets: for every camera the source keeps the last
- * LCM_SOURCE_OFFSET_WINDOW samples of (arrival time - sender utime) and
+ * Clock offsets (drivers/clock_offset.h): for every camera the source keeps
+ * the last LCM_SOURCE_OFFSET_WINDOW samples of (arrival time - sender utime) and
  * reports a low order statistic of them, the (n/16)-th smallest: the sample
  * with the least network and scheduling delay is the best estimate of the
  * sender's clock error (the min filter of NTP's clock filter), and skipping
@@ -52,6 +54,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "clock_offset.h"
 #include "source.h"
 
 #ifdef __cplusplus
@@ -61,7 +64,7 @@ extern "C" {
 #define LCM_SOURCE_URL_LEN 256
 #define LCM_SOURCE_CHANNEL_LEN 64
 #define LCM_SOURCE_MAX_RING 64
-#define LCM_SOURCE_OFFSET_WINDOW 64
+#define LCM_SOURCE_OFFSET_WINDOW CLOCK_OFFSET_WINDOW
 #define LCM_SOURCE_OFFSET_REJECT 16	/* skip the lowest n/16 samples */
 #define LCM_SOURCE_MAX_SENDERS 16	/* channels with their own counters */
 

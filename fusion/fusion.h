@@ -7,7 +7,12 @@
  * per-joint selection. The modules behind it are listed in docs/fusion.md.
  *
  * Conventions: functions return 0 or a negative errno value; no exception
- * crosses this header; fusion_create() allocates everything the frame loop
+ * crosses this header: every entry point catches whatever the C++ core or
+ * OpenCV throws and returns -ENOMEM (std::bad_alloc, OpenCV out of memory)
+ * or -EIO (cv::Exception: a cascade file that does not parse, ...; any
+ * other exception), with one line saying what in the caller's err / why
+ * buffer or, for calls without one, in fusion_last_error(). Nothing here
+ * logs. fusion_create() allocates everything the frame loop
  * will need, and fusion_step() allocates nothing (see docs/fusion.md for the
  * one stage, face detection, whose OpenCV calls do).
  *
@@ -33,6 +38,7 @@ extern "C" {
 #endif
 
 #define FUSION_PATH_LEN 256
+#define FUSION_ERROR_LEN 256	/* fusion_last_error()'s text, with NUL */
 
 /* How extrinsics are obtained (the paper's dynamic extrinsic calibration). */
 enum fusion_calibration {
@@ -80,6 +86,9 @@ struct fusion_config {
 				   blend as side or back views (needs blend) */
 	int smooth_lookahead;	/* framesets of look-ahead for the fixed-lag
 				   smoother, 0 (live: off) to 8 */
+	int face_arena_kb;	/* memory for the face test's OpenCV
+				   allocations (fusion/arena.h), KiB; 0 =
+				   none: they go to the heap */
 };
 
 /* Fill *c with the paper's defaults for `ncameras` and `layout`. */
@@ -98,12 +107,37 @@ FUSION_API int fusion_config_check(const struct fusion_config *c, char *why,
 				   size_t whylen);
 
 /*
+ * The keys whose values differ between a and b, comma-separated: into live
+ * those a running fusion object takes (fusion_reconfigure: the scoring and
+ * selection parameters sigma, rho, still_m, occlusion_m, face_gap_max,
+ * face_keep_deg, face_rotate, face_budget, normals, normal_radius_m,
+ * hysteresis, blend, blend_margin, smoothing, coherence, relative_filter,
+ * all_views, inferred_bones, timing), into restart those that need a new
+ * one (fusion_create). Either buffer may be NULL. Returns how many differ.
+ */
+FUSION_API int fusion_config_diff(const struct fusion_config *a,
+				  const struct fusion_config *b, char *live,
+				  size_t livelen, char *restart,
+				  size_t restartlen);
+
+/*
  * Create a fusion object. Returns NULL with a message in err on failure
  * (bad configuration, cascade files missing, out of memory).
  */
 FUSION_API struct fusion *fusion_create(const struct fusion_config *c,
 					char *err, size_t errlen);
 FUSION_API void fusion_destroy(struct fusion *f); /* accepts NULL */
+
+/*
+ * Take a new configuration while running (SIGHUP): 0 when every key that
+ * differs is a live one (fusion_config_diff), which applies from the next
+ * fusion_step(); -EPERM with why naming the keys that need a new fusion
+ * object, -EINVAL for a configuration that fails the check; f is then
+ * unchanged. Allocates nothing.
+ */
+FUSION_API int fusion_reconfigure(struct fusion *f,
+				  const struct fusion_config *c, char *why,
+				  size_t whylen);
 
 /* Give the extrinsics of a camera (world from camera). 0 or -EINVAL. */
 FUSION_API int fusion_set_extrinsics(struct fusion *f, int camera,
@@ -118,7 +152,8 @@ FUSION_API int fusion_get_extrinsics(const struct fusion *f, int camera,
 				     int *joints_used);
 
 /*
- * Fuse one frameset into *out. 0, -EINVAL on a malformed frameset. With
+ * Fuse one frameset into *out. 0, -EINVAL on a malformed frameset, -ENOMEM
+ * or -EIO when something threw (fusion_last_error() says what). With
  * L = face_lookahead + smooth_lookahead > 0 the output is the frameset L
  * steps back (its own frame number and utime), and the first L calls
  * return -EAGAIN (*out is then no result). fusion_camera_report describes
@@ -127,6 +162,14 @@ FUSION_API int fusion_get_extrinsics(const struct fusion *f, int camera,
  */
 FUSION_API int fusion_step(struct fusion *f, const struct frameset *fs,
 			   struct unified_skeleton *out);
+
+/*
+ * What the last failed fusion_step() (or other call without an err buffer)
+ * caught, "fusion_step: OpenCV(...) ... error: ...", one printable line;
+ * "" after a fusion_step() that threw nothing. Valid until the next call on
+ * f; never NULL.
+ */
+FUSION_API const char *fusion_last_error(const struct fusion *f);
 
 /* How a camera's skeleton was used for the frameset processed last. */
 enum fusion_view {
@@ -181,6 +224,20 @@ struct fusion_timing {
 };
 FUSION_API int fusion_last_timing(const struct fusion *f,
 				  struct fusion_timing *out);
+
+/*
+ * The face test's arena (fusion/arena.h): OpenCV's allocations inside the
+ * face test come from it, not the heap. -ENOENT without face detection.
+ */
+struct fusion_arena_stats {
+	size_t bytes;		/* its capacity */
+	size_t high;		/* bytes of it used so far (high water) */
+	long allocs;		/* blocks it served */
+	long overflows;		/* requests that did not fit: the heap's */
+	long live;		/* blocks in use now */
+};
+FUSION_API int fusion_face_arena(const struct fusion *f,
+				 struct fusion_arena_stats *out);
 
 /*
  * Ideal bone lengths in use (metres, layout's bone order, nbones floats).
