@@ -97,13 +97,13 @@ void Extremities::Relax(const Scene &sc, int src) {
 }
 
 int Extremities::Find(const Scene &sc, const Vec3 &centre, Extremity *out) {
-  const int n = sc.w() * sc.h();
+  const int na = sc.nactor();
   int src = -1;
   float best = kInf;
-  for (int i = 0; i < n; i++) {
+  for (int k = 0; k < na; k++) {
+    const int i = sc.actor_pixel(k);
     dist_[i] = kInf;
     pos_[i] = -1;
-    if (!sc.actor(i)) continue;
     const float d = (sc.xyz(i) - centre).squaredNorm();
     if (d < best) {
       best = d;
@@ -117,11 +117,13 @@ int Extremities::Find(const Scene &sc, const Vec3 &centre, Extremity *out) {
   for (; ne < kMaxExtremities; ne++) {
     int far = -1;
     float fd = kMinGeo;
-    for (int i = 0; i < n; i++)
-      if (sc.actor(i) && dist_[i] < kInf && dist_[i] > fd) {
+    for (int k = 0; k < na; k++) {
+      const int i = sc.actor_pixel(k);
+      if (dist_[i] < kInf && dist_[i] > fd) {
         fd = dist_[i];
         far = i;
       }
+    }
     if (far < 0) break;
     out[ne].p = sc.xyz(far);
     out[ne].geo_m = fd;

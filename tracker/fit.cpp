@@ -126,7 +126,7 @@ float Fitter::Pass(const Scene &sc, const Vec3 *pts, int npts,
     if (bk >= 0 && std::fabs(best) <= gate) {
       const Prim &pr = prims_[bk];
       w = 1.0f / (1.0f + best * best / s2);
-      e_data += s2 * std::log1p(best * best / s2);
+      if (!build) e_data += s2 * std::log1p(best * best / s2);
       inl++;
       rsum += std::fabs(best);
       // For the radius: points near the surface (a window symmetric about
@@ -421,6 +421,27 @@ float Fitter::Pass(const Scene &sc, const Vec3 *pts, int npts,
   return e;
 }
 
+// The damped normal equations of the first M parameters (fixed size: no
+// allocation; the pose alone is 40, with the lengths 56, and LDLT costs the
+// cube). False if the step is not finite.
+template <int M>
+bool Fitter::Solve(float damping, float *dx) {
+  Eigen::Matrix<double, M, M> A;
+  Eigen::Matrix<double, M, 1> b;
+  for (int i = 0; i < M; i++) {
+    for (int j = i; j < M; j++) A(i, j) = A(j, i) = H_[i][j];
+    b(i) = -g_[i];
+  }
+  for (int i = 0; i < M; i++) A(i, i) += damping * (1.0 + A(i, i)) + 1e-6;
+  Eigen::LDLT<Eigen::Matrix<double, M, M>> ldlt(A);
+  const Eigen::Matrix<double, M, 1> x = ldlt.solve(b);
+  for (int i = 0; i < M; i++) {
+    dx[i] = static_cast<float>(x(i));
+    if (!std::isfinite(dx[i])) return false;
+  }
+  return true;
+}
+
 void Fitter::Fit(const Scene &sc, const Vec3 *pts, int npts, const Pose &pred,
                  const FitParams &p, Pose *pose, Shape *shape, FitStats *st) {
   const int N = kNumParams;
@@ -432,23 +453,9 @@ void Fitter::Fit(const Scene &sc, const Vec3 *pts, int npts, const Pose &pred,
     const float gate = p.gate0 + a * (p.gate1 - p.gate0);
     const float scale = p.scale0 + a * (p.scale1 - p.scale0);
     Pass(sc, pts, npts, pred, p, *pose, *shape, gate, scale, true, nullptr);
-    // Symmetric fill, damping, solve (fixed size: no allocation).
-    Eigen::Matrix<double, kNumParams, kNumParams> A;
-    Eigen::Matrix<double, kNumParams, 1> b;
-    for (int i = 0; i < N; i++) {
-      for (int j = i; j < N; j++) A(i, j) = A(j, i) = H_[i][j];
-      b(i) = -g_[i];
-    }
-    for (int i = 0; i < N; i++)
-      A(i, i) += p.damping * (1.0 + A(i, i)) + 1e-6;
-    Eigen::LDLT<Eigen::Matrix<double, kNumParams, kNumParams>> ldlt(A);
-    const Eigen::Matrix<double, kNumParams, 1> x = ldlt.solve(b);
-    float dx[kNumParams];
-    bool ok = true;
-    for (int i = 0; i < N; i++) {
-      dx[i] = static_cast<float>(x(i));
-      if (!std::isfinite(dx[i])) ok = false;
-    }
+    float dx[kNumParams] = {};
+    const bool ok = p.learn_lengths ? Solve<kNumParams>(p.damping, dx)
+                                    : Solve<kNumDof>(p.damping, dx);
     if (!ok) break;
     // Bound the step: at most 15 cm and 0.5 rad per iteration.
     float tmax = 0, amax = 0;

@@ -81,6 +81,9 @@ class Fitter {
              const FitParams &p, const Pose &pose, const Shape &shape,
              float gate, float scale, bool build, FitStats *st);
 
+  template <int M>
+  bool Solve(float damping, float *dx);
+
   const Body *body_ = nullptr;
   Kinematics kin_;
   Prim prims_[kMaxPrims];

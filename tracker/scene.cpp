@@ -19,6 +19,7 @@ inline float PlaneTol(float z) { return 0.02f + 0.002f * z * z; }
 constexpr float kCeiling = 2.4f;      // above this nobody's body is
 constexpr float kCell = 0.08f;        // plan-view cell, m
 constexpr int kAbsorbFrames = 150;    // still foreground becomes room (5 s)
+constexpr int kDtMargin = 40;         // working pixels around the silhouette
 
 uint32_t Lcg(uint32_t *s) {
   *s = *s * 1664525u + 1013904223u;
@@ -63,6 +64,7 @@ bool Scene::Init(int max_w, int max_h, int work_w, float max_range_m,
   pix_region_.assign(n, -1);
   actor_.assign(n, 0);
   dt_.assign(n, 0.0f);
+  actor_list_.assign(n, 0);
   // Plan view: +-0.8 range sideways, 0..range forward.
   cell_ = kCell;
   pw_ = static_cast<int>(std::ceil(1.6f * max_range_ / cell_));
@@ -393,29 +395,43 @@ void Scene::LearnBackground() {
   }
 }
 
-// Two-pass 3-4 chamfer distance to the actor's silhouette, in pixels.
+// Two-pass chamfer distance to the actor's silhouette, in pixels, computed
+// inside the silhouette's bounding box grown by kDtMargin; beyond it the
+// distance is at least the margin (the fit only looks near the body).
 void Scene::DistanceTransform() {
-  const float kBig = 1e6f;
   const int W = ww_, H = wh_;
-  for (int i = 0; i < W * H; i++) dt_[i] = actor_[i] ? 0.0f : kBig;
-  for (int y = 0; y < H; y++)
+  const float far = static_cast<float>(kDtMargin);
+  if (box_[0] > box_[2]) {  // no silhouette
+    std::fill(dt_.begin(), dt_.begin() + W * H, 1e6f);
+    return;
+  }
+  const int x0 = std::max(0, box_[0] - kDtMargin), y0 = std::max(0, box_[1] - kDtMargin);
+  const int x1 = std::min(W - 1, box_[2] + kDtMargin), y1 = std::min(H - 1, box_[3] + kDtMargin);
+  for (int y = 0; y < H; y++) {
+    const bool rowin = y >= y0 && y <= y1;
     for (int x = 0; x < W; x++) {
+      const int i = y * W + x;
+      dt_[i] = rowin && x >= x0 && x <= x1 ? (actor_[i] ? 0.0f : far) : far;
+    }
+  }
+  for (int y = y0; y <= y1; y++)
+    for (int x = x0; x <= x1; x++) {
       float &d = dt_[y * W + x];
-      if (x > 0) d = std::min(d, dt_[y * W + x - 1] + 1.0f);
-      if (y > 0) {
+      if (x > x0) d = std::min(d, dt_[y * W + x - 1] + 1.0f);
+      if (y > y0) {
         d = std::min(d, dt_[(y - 1) * W + x] + 1.0f);
-        if (x > 0) d = std::min(d, dt_[(y - 1) * W + x - 1] + 1.4f);
-        if (x + 1 < W) d = std::min(d, dt_[(y - 1) * W + x + 1] + 1.4f);
+        if (x > x0) d = std::min(d, dt_[(y - 1) * W + x - 1] + 1.4f);
+        if (x < x1) d = std::min(d, dt_[(y - 1) * W + x + 1] + 1.4f);
       }
     }
-  for (int y = H - 1; y >= 0; y--)
-    for (int x = W - 1; x >= 0; x--) {
+  for (int y = y1; y >= y0; y--)
+    for (int x = x1; x >= x0; x--) {
       float &d = dt_[y * W + x];
-      if (x + 1 < W) d = std::min(d, dt_[y * W + x + 1] + 1.0f);
-      if (y + 1 < H) {
+      if (x < x1) d = std::min(d, dt_[y * W + x + 1] + 1.0f);
+      if (y < y1) {
         d = std::min(d, dt_[(y + 1) * W + x] + 1.0f);
-        if (x + 1 < W) d = std::min(d, dt_[(y + 1) * W + x + 1] + 1.4f);
-        if (x > 0) d = std::min(d, dt_[(y + 1) * W + x - 1] + 1.4f);
+        if (x < x1) d = std::min(d, dt_[(y + 1) * W + x + 1] + 1.4f);
+        if (x > x0) d = std::min(d, dt_[(y + 1) * W + x - 1] + 1.4f);
       }
     }
 }
@@ -425,9 +441,20 @@ void Scene::Commit(int actor_region, const Vec3 *actor_points,
   (void)actor_points;
   (void)nactor_points;
   const int n = ww_ * wh_;
-  for (int i = 0; i < n; i++)
+  box_[0] = box_[1] = 1 << 20;
+  box_[2] = box_[3] = -1;
+  nactor_ = 0;
+  for (int i = 0; i < n; i++) {
     actor_[i] = actor_region >= 0 && pix_region_[i] == actor_region &&
                 label_[i] == kPxForeground;
+    if (!actor_[i]) continue;
+    const int x = i % ww_, y = i / ww_;
+    box_[0] = std::min(box_[0], x);
+    box_[1] = std::min(box_[1], y);
+    box_[2] = std::max(box_[2], x);
+    box_[3] = std::max(box_[3], y);
+    actor_list_[nactor_++] = i;
+  }
   LearnBackground();
   DistanceTransform();
 }

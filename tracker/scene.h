@@ -85,6 +85,9 @@ class Scene {
   // (working pixels to the nearest actor pixel; 0 inside).
   bool actor(int i) const { return actor_[i] != 0; }
   float dt(int i) const { return dt_[i]; }
+  // The actor's pixels, as a list (after Commit).
+  int nactor() const { return nactor_; }
+  int actor_pixel(int k) const { return actor_list_[k]; }
   // Depth seen at a working pixel, 0 if none.
   float seen(int x, int y) const { return z_[y * ww_ + x]; }
 
@@ -114,6 +117,9 @@ class Scene {
   std::vector<int8_t> pix_region_;  // region, -1 none
   std::vector<uint8_t> actor_;
   std::vector<float> dt_;
+  std::vector<int> actor_list_;
+  int nactor_ = 0;
+  int box_[4] = {1 << 20, 1 << 20, -1, -1};  // actor x0, y0, x1, y1
   // floor
   bool floor_known_ = false;
   Vec3 up_ = Vec3(0, 1, 0);

@@ -515,7 +515,7 @@ void LearnGirth(tracker *t, float rate) {
 void Challengers(tracker *t, int n, const FitParams &base) {
   const Scene &sc = t->scene;
   FitParams p = base;
-  p.iterations = 5;
+  p.iterations = 4;
   p.w_temporal = 0;
   const float em = t->fitter.Energy(sc, t->pts, t->npts, t->pose, t->shape,
                                     p, nullptr) + CueEnergy(t, t->pose);
@@ -622,8 +622,8 @@ TRACKER_API void tracker_config_default(struct tracker_config *c, int layout) {
   c->layout = layout == SKELETON_LAYOUT_V2 ? SKELETON_LAYOUT_V2
                                            : SKELETON_LAYOUT_V1;
   c->work_width = 160;
-  c->max_points = 700;
-  c->iterations = 8;
+  c->max_points = 500;
+  c->iterations = 7;
   c->max_range_m = 5.5f;
   c->learn_s = 2.0f;
   c->use_colour = 1;

@@ -56,8 +56,8 @@ extern "C" {
 struct tracker_config {
 	int layout;		/* 20 or 25: the skeleton layout to report */
 	int work_width;		/* working image width, pixels (default 160) */
-	int max_points;		/* depth points in the fit (default 700) */
-	int iterations;		/* fit iterations per frame (default 8) */
+	int max_points;		/* depth points in the fit (default 500) */
+	int iterations;		/* fit iterations per frame (default 7) */
 	float max_range_m;	/* farthest depth considered (default 5.5) */
 	float learn_s;		/* seconds of shape estimation (default 2) */
 	int use_colour;		/* 1: face/hair cue from colour (default 1) */
