@@ -268,61 +268,6 @@ float Fitter::Pass(const Scene &sc, const Vec3 *pts, int npts,
       }
     }
   }
-  // No limb inside the body: arms against the torso and the head, each leg
-  // against the other. Contact is allowed (a fraction of the limb's own
-  // radius); a limb hidden inside the torso would explain the torso's
-  // points as well as the torso does, and leave its own points unexplained.
-  double e_coll = 0;
-  for (int k = 0; k < nprims_; k++) {
-    const Prim &lp = prims_[k];
-    if (lp.part != kPartArm && lp.part != kPartHand && lp.part != kPartLeg)
-      continue;
-    for (int o = 0; o < nprims_; o++) {
-      const Prim &bp = prims_[o];
-      const bool arm = lp.part == kPartArm || lp.part == kPartHand;
-      if (arm && bp.part != kPartTorso && bp.part != kPartHead) continue;
-      if (arm && bp.bone != 255 && bp.part == kPartTorso) continue;  // shoulders
-      if (!arm) {
-        // legs: only against the other leg's capsules
-        if (bp.part != kPartLeg) continue;
-        const bool lleft = body_->layout()->bones[lp.bone].name[0] == 'l';
-        const bool bleft = body_->layout()->bones[bp.bone].name[0] == 'l';
-        if (lleft == bleft || k > o) continue;
-      }
-      for (int s = 0; s < 3; s++) {
-        const float f = 0.25f + 0.375f * s;  // 0.25, 0.625, 1.0
-        const Vec3 X = (1 - f) * kin_.p[lp.a] + f * kin_.p[lp.b];
-        const Vec3 &a = kin_.p[bp.a], &b = kin_.p[bp.b];
-        const float t = SegParam(a, b, X);
-        const Vec3 c = a + t * (b - a);
-        Vec3 n = X - c;
-        const float d = n.norm();
-        const float dmin = bp.r + 0.5f * lp.r;
-        if (d >= dmin || d < 1e-6f) continue;
-        n /= d;
-        const float r = dmin - d;
-        const float w = p.w_collide;
-        e_coll += w * r * r;
-        if (!build) continue;
-        const uint64_t m = kin_.mask[lp.a] | kin_.mask[lp.b] |
-                           kin_.mask[bp.a] | kin_.mask[bp.b];
-        int nz = 0;
-        for (uint64_t bits = m & live; bits; bits &= bits - 1) {
-          const int dd = __builtin_ctzll(bits);
-          const Vec3 dX = (1 - f) * kin_.d[lp.a][dd] + f * kin_.d[lp.b][dd];
-          const Vec3 dc = (1 - t) * kin_.d[bp.a][dd] + t * kin_.d[bp.b][dd];
-          idx[nz] = dd;
-          jr[nz] = -n.dot(dX - dc);
-          nz++;
-        }
-        for (int a2 = 0; a2 < nz; a2++) {
-          g_[idx[a2]] += w * jr[a2] * r;
-          for (int b2 = a2; b2 < nz; b2++)
-            H_[idx[a2]][idx[b2]] += w * jr[a2] * jr[b2];
-        }
-      }
-    }
-  }
   // Body ends toward the depth's geodesic ends (robust: a wrong match costs
   // a bounded amount).
   double e_tip = 0;
@@ -415,7 +360,7 @@ float Fitter::Pass(const Scene &sc, const Vec3 *pts, int npts,
   const double e_out = static_cast<double>(npts - inl) * s2 *
                        std::log1p(gate * gate / s2);
   const float e = static_cast<float>((e_data + e_out + e_sil + e_rest +
-                                      e_coll + e_tip) /
+                                      e_tip) /
                                      std::max(1, npts));
   if (st) st->energy = e;
   return e;

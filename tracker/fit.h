@@ -40,7 +40,6 @@ struct FitParams {
   float scale0 = 0.06f, scale1 = 0.02f;   // Cauchy scale, first/last
   float w_sil = 0.3f;                     // silhouette weight per sample
   float w_depth = 0.3f;                   // seen-past-the-surface weight
-  float w_collide = 2.0f;                 // limb inside the body, per sample
   float w_tip = 20.0f;                    // a body end toward its depth end
   float w_far = 0.3f;                     // unexplained points draw limbs
   float far_gate = 0.40f, far_scale = 0.15f;

@@ -38,6 +38,7 @@ namespace {
 constexpr int kMaxPts = 4096;
 constexpr int kLostFrames = 4;        // frames without the region: lost
 constexpr float kMinInlierFrac = 0.6f;  // of the region's points explained
+constexpr float kEdgeLoss = 0.965f;     // seen over true width of a limb
 constexpr float kSuspectEnergy = 2.0e-4f;  // a fit this poor gets more challengers
 
 int64_t ThreadCpuUs() {
@@ -412,42 +413,43 @@ void Acquire(tracker *t, const tk::Region &g, bool new_person) {
   t->frames_tracked = 0;
 }
 
-// Half the width of the person's silhouette at working pixel (u, v) along
-// image direction (du, dv): marched both ways while the depth stays on the
-// same surface. Only a clean measurement counts: on both sides the march
-// must end on the room (not on another part of the body, nor a depth jump to
-// one), so a limb touching the torso or the other leg gives none. The
-// smaller side, in pixels, or -1.
-float HalfWidthPx(const Scene &sc, float u, float v, float du, float dv,
-                  float zsurf) {
+// Half the width of a limb in the full-resolution depth at pixel (u, v)
+// along image direction (du, dv): marched both ways while the depth stays on
+// the same surface. Only a clean measurement counts: on both sides the march
+// must end on the room (far behind, or where the working image says room),
+// not on another part of the body, so a limb touching the torso or the other
+// leg gives none. The smaller side in pixels, or -1.
+float HalfWidthFull(const Scene &sc, const camera_frame &f, float u, float v,
+                    float du, float dv, float zsurf) {
+  const int W = f.k.width, H = f.k.height;
   const int x0 = static_cast<int>(u + 0.5f), y0 = static_cast<int>(v + 0.5f);
-  if (x0 < 0 || y0 < 0 || x0 >= sc.w() || y0 >= sc.h()) return -1;
-  const int i0 = y0 * sc.w() + x0;
-  if (!sc.actor(i0) || std::fabs(sc.z(i0) - zsurf) > 0.08f) return -1;
+  if (x0 < 0 || y0 < 0 || x0 >= W || y0 >= H) return -1;
+  const float z0 = f.depth[static_cast<size_t>(y0) * W + x0] * 0.001f;
+  if (z0 <= 0 || std::fabs(z0 - zsurf) > 0.08f) return -1;
   float side[2];
   for (int s = 0; s < 2; s++) {
     const float sg = s ? -1.0f : 1.0f;
-    float zl = sc.z(i0);
-    int k = 1, last = 0, holes = 0;
+    float zl = z0;
+    int last = 0, holes = 0;
     bool clean = false;
-    for (; k < 40; k++) {
+    for (int k = 1; k < 200; k++) {
       const int x = static_cast<int>(u + sg * du * k + 0.5f);
       const int y = static_cast<int>(v + sg * dv * k + 0.5f);
-      if (x < 0 || y < 0 || x >= sc.w() || y >= sc.h()) return -1;
-      const int i = y * sc.w() + x;
-      const float z = sc.z(i);
-      if (z <= 0) {  // no reading (a speckle hole): look past it
-        if (++holes > 2) break;
+      if (x < 0 || y < 0 || x >= W || y >= H) return -1;
+      const float z = f.depth[static_cast<size_t>(y) * W + x] * 0.001f;
+      if (z <= 0) {  // no reading: a speckle hole, or a grazing edge
+        if (++holes > 3) break;
         continue;
       }
       holes = 0;
-      if (!sc.actor(i)) {
-        clean = sc.label(i) != tk::kPxForeground;  // the room, not a person
+      if (std::fabs(z - zl) > 0.04f + 0.01f * (k - last)) {
+        // the surface ends: on the room, or on another part of the body?
+        const int wx = x / sc.stride(), wy = y / sc.stride();
+        const int wi = std::min(wy, sc.h() - 1) * sc.w() + std::min(wx, sc.w() - 1);
+        clean = z > zl + 0.3f || sc.label(wi) == tk::kPxBackground ||
+                sc.label(wi) == tk::kPxFloor;
         break;
       }
-      // a depth jump: another part of the body (depth changes fast toward
-      // a curved edge, so the allowance grows with the gap)
-      if (std::fabs(z - zl) > 0.05f + 0.03f * (k - last)) break;
       zl = z;
       last = k;
     }
@@ -463,7 +465,7 @@ float HalfWidthPx(const Scene &sc, float u, float v, float du, float dv,
 // the difference. Limbs seen clear against the room give their width across
 // the projected axis; their ratio to the generic radii is one girth factor
 // (a running mean) that scales every radius and the torso's width.
-void LearnGirth(tracker *t, float rate) {
+void LearnGirth(tracker *t, const camera_frame &f, float rate) {
   const Scene &sc = t->scene;
   Prim prims[tk::kMaxPrims];
   const int np = t->body.Prims(t->shape, prims);
@@ -477,19 +479,26 @@ void LearnGirth(tracker *t, float rate) {
     if (pr.part != tk::kPartArm && pr.part != tk::kPartLeg) continue;
     if (pr.bone == 255 || ref.rad[pr.bone] <= 0) continue;
     const Vec3 &A = t->kin.p[pr.a], &B = t->kin.p[pr.b];
+    float pa[3] = {A.x(), A.y(), A.z()}, pb[3] = {B.x(), B.y(), B.z()};
     float ua, va, ub, vb;
-    if (!sc.Project(A, &ua, &va) || !sc.Project(B, &ub, &vb)) continue;
+    if (camera_project(&f.k, pa, &ua, &va) < 0 ||
+        camera_project(&f.k, pb, &ub, &vb) < 0)
+      continue;
     float du = ub - ua, dv = vb - va;
     const float len = std::sqrt(du * du + dv * dv);
-    if (len < 6.0f) continue;  // seen end-on: no width to measure
+    if (len < 24.0f) continue;  // seen end-on: no width to measure
     du /= len;
     dv /= len;
-    for (float f = 0.35f; f < 0.7f; f += 0.15f) {
-      const Vec3 X = A + f * (B - A);
-      const float hw = HalfWidthPx(sc, ua + f * (ub - ua), va + f * (vb - va),
-                                   -dv, du, X.z() - pr.r);
+    for (float fr = 0.35f; fr < 0.7f; fr += 0.15f) {
+      const Vec3 X = A + fr * (B - A);
+      const float hw = HalfWidthFull(sc, f, ua + fr * (ub - ua),
+                                     va + fr * (vb - va), -dv, du,
+                                     X.z() - pr.r);
       if (hw <= 0) continue;
-      sum += (hw * X.z() / sc.fy()) / ref.rad[pr.bone];
+      // A structured-light sensor loses the limb's grazing edges (no
+      // reading where the surface turns away by more than about 75 deg:
+      // the outer 3-4 % of the radius): the seen width is that much short.
+      sum += (hw * X.z() / f.k.fy) / (kEdgeLoss * ref.rad[pr.bone]);
       cnt++;
     }
   }
@@ -760,7 +769,7 @@ TRACKER_API struct tracker *tracker_create(const struct tracker_config *c,
   {
     struct { const char *n; float *v; } kv[] = {
         {"TRK_SIL", &t->base.w_sil}, {"TRK_DEPTH", &t->base.w_depth},
-        {"TRK_COLL", &t->base.w_collide}, {"TRK_TEMP", &t->base.w_temporal},
+{"TRK_TEMP", &t->base.w_temporal},
         {"TRK_REST", &t->base.w_rest}, {"TRK_GATE1", &t->base.gate1},
         {"TRK_GATE0", &t->base.gate0}, {"TRK_SCALE1", &t->base.scale1},
         {"TRK_SCALE0", &t->base.scale0}, {"TRK_DAMP", &t->base.damping},
@@ -818,7 +827,7 @@ TRACKER_API int tracker_debug_energy(struct tracker *t,
   q.w_tip = 1e4f;
   q.iterations = 60;
   q.w_temporal = 0;
-  q.w_sil = q.w_depth = q.w_collide = q.w_far = 0;
+  q.w_sil = q.w_depth = q.w_far = 0;
   Pose p2;
   p2.t = tt[t->lay->root].target;
   {
@@ -914,7 +923,7 @@ TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
         t->pose = cur;
         t->frames_tracked++;
         if (p.learn_lengths && !std::getenv("TRK_NORAD"))
-          LearnGirth(t, learning ? 0.05f : 0.01f);
+          LearnGirth(t, *in, learning ? 0.05f : 0.01f);
         if (learning && t->st.inliers > kMinInlierFrac * t->npts)
           t->frames_learned++;
         // the colour cue at the head

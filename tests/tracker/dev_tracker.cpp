@@ -27,6 +27,9 @@ int main(int argc, char **argv) {
   for (int j = 0; j < 20; j++)
     std::printf("  %-16s %.3f\n", l->joint_names[j],
                 r.joint_n[j] ? r.joint_sum[j] / r.joint_n[j] : -1.0);
+  std::printf("entries %d acquired after frames:", r.entries);
+  for (int a : r.acquire_frames) std::printf(" %d", a);
+  std::printf("\n");
   std::printf("acq %d losses %d ghosts %d cost p50 %.0f p99 %.0f max %.0f us\n",
               r.acquisitions, r.losses, r.ghost_frames, r.Percentile(0.5),
               r.Percentile(0.99), r.Percentile(1.0));

@@ -32,6 +32,10 @@ struct TrackerRun {
   int present_frames[MOCAP_MAX_CAMERAS] = {};
   int present_tracked[MOCAP_MAX_CAMERAS] = {};
   int ghost_frames = 0;                       // skeleton while nobody there
+  // Acquisition: frames from the actor coming into a camera's view (after
+  // being out of it) until that camera's tracker reports a skeleton.
+  std::vector<int> acquire_frames;
+  int entries = 0;
   std::vector<double> cost_us;                // per camera frame
   std::vector<double> frame_err;              // per faced camera frame, m
   int acquisitions = 0, losses = 0;
@@ -131,6 +135,9 @@ static inline bool RunTracker(const char *scenario, int ncams, int frames,
   res->ncams = ncams;
   frameset *fs = new frameset();
   skeleton truth;
+  int since_entry[MOCAP_MAX_CAMERAS];
+  bool was_inview[MOCAP_MAX_CAMERAS] = {};
+  for (int c = 0; c < MOCAP_MAX_CAMERAS; c++) since_entry[c] = -1;
   for (int i = 0; i < frames; i++) {
     if (sim_next(sm, fs, &truth) < 0) break;
     bool actor_there = sim_actor_present(sm) &&
@@ -159,6 +166,21 @@ static inline bool RunTracker(const char *scenario, int ncams, int frames,
       for (int j = 0; j < out.layout; j++)
         has |= out.joint[j].state != JOINT_NOT_TRACKED;
       if (!actor_there && has) res->ghost_frames++;
+      if (inview && !was_inview[c]) {
+        since_entry[c] = 0;
+        res->entries++;
+      }
+      was_inview[c] = inview;
+      if (since_entry[c] >= 0) {
+        if (has) {
+          res->acquire_frames.push_back(since_entry[c]);
+          since_entry[c] = -1;
+        } else if (!inview) {
+          since_entry[c] = -1;  // left again before it was acquired
+        } else {
+          since_entry[c]++;
+        }
+      }
       if (inview) {
         res->present_frames[c]++;
         res->present_tracked[c] += has;
@@ -175,7 +197,8 @@ static inline bool RunTracker(const char *scenario, int ncams, int frames,
         res->err_sum[c] += e;
         res->err_n[c] += n;
         res->swapped[c] += sw;
-        for (int j = 0; j < out.layout; j++) {
+        const bool far_ok = !std::getenv("TR_MIND") || tc_cam.joint[0].pos[2] > std::atof(std::getenv("TR_MIND"));
+        for (int j = 0; j < out.layout && far_ok; j++) {
           if (out.joint[j].state == JOINT_NOT_TRACKED) continue;
           const float *p = out.joint[j].pos, *q = tc_cam.joint[j].pos;
           res->joint_sum[j] += std::sqrt((p[0] - q[0]) * (p[0] - q[0]) +
@@ -193,8 +216,8 @@ static inline bool RunTracker(const char *scenario, int ncams, int frames,
       if (verbose > 1) {
         float em = 0, et = 0;
         if (verbose > 2) tracker_debug_energy(tr[c], &tc_cam, &em, &et);
-        std::printf("  f%d c%d facing %.0f err %.3f st %d res %.3f pts %d "
-                    "face %.0f h %.2f in %d sil %d E %.5f Etruth %.5f cue %.2f\n", i, c, facing, n ? e / n : -1.0,
+        std::printf("  dist %.2f f%d c%d facing %.0f err %.3f st %d res %.3f pts %d "
+                    "face %.0f h %.2f in %d sil %d E %.5f Etruth %.5f cue %.2f\n", tc_cam.joint[0].pos[2], i, c, facing, n ? e / n : -1.0,
                     rep.state, rep.residual_m, rep.points, rep.facing_deg,
                     rep.height_m, rep.inliers, rep.silhouette_misses, em, et, rep.colour_cue);
       }
