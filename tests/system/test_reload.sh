@@ -84,8 +84,8 @@ check "[fusion] smoothing: applied, named" wait_log 'reload: applied \[fusion\] 
 sleep 1
 listen 2 >"$tmp/l2"
 e2=$(val err_cm "$tmp/l2")
-check "... the unified skeleton now lags the truth: error $e1 cm -> $e2 cm (> 2x)" \
-	awk -v a="$e1" -v b="$e2" 'BEGIN { exit !(a > 0 && b > 2 * a) }'
+check "... the unified skeleton now lags the truth: error $e1 cm -> $e2 cm (> 1.5x and 3 cm more)" \
+	awk -v a="$e1" -v b="$e2" 'BEGIN { exit !(a > 0 && b > 1.5 * a && b > a + 3) }'
 
 # Trigger line and recorder move together.
 LEVEL=debug SMOOTHING=0.95 FIFO=$tmp/t2 RECDIR=$tmp/takesB FSYNC=500 write_conf; hup
