@@ -67,10 +67,11 @@ TESTS := $(foreach t,$(TEST_SRC),$(BUILD)/tests/$(basename $(t:tests/%=%)))
 FUZZ := $(foreach t,$(FUZZ_SRC),$(BUILD)/fuzz/$(basename $(notdir $(t))))
 BENCH := $(foreach t,$(BENCH_SRC),$(BUILD)/bench/$(basename $(notdir $(t))))
 SHIM := $(BUILD)/lib/malloc_count.so
+FAKE_FREENECT := $(BUILD)/lib/fake_freenect.so
 FACE := $(BUILD)/share/face.ppm
 
 .PHONY: all deps test demo bench asan fuzz install clean check sweep
-all: $(BUILD)/bin/mocapd $(TOOLS) $(SHIM) $(FACE) $(BUILD)/py/.stamp
+all: $(BUILD)/bin/mocapd $(TOOLS) $(SHIM) $(FAKE_FREENECT) $(FACE) $(BUILD)/py/.stamp
 
 deps:
 	@sh tools/deps.sh
@@ -148,6 +149,14 @@ $(foreach t,$(FUZZ_SRC),$(eval $(call fuzz_rule,$(t))))
 $(SHIM): tests/shim/malloc_count.c
 	@mkdir -p $(dir $@)
 	$(CC) -std=c11 -O2 -g -fPIC -shared -D_GNU_SOURCE $(WARN) $< -o $@ -ldl
+
+# A stand-in libfreenect with several Kinects (LD_PRELOAD), for the
+# supervisor test on a machine without USB.
+$(FAKE_FREENECT): tests/shim/fake_freenect.c
+	@mkdir -p $(dir $@)
+	$(CC) -std=c11 -O2 -g -fPIC -shared -D_GNU_SOURCE $(WARN) \
+		$(patsubst -I%,-isystem %,$(shell $(PKG_CONFIG) --cflags libfreenect)) \
+		$< -o $@ -lpthread
 
 # The simulator's face: a real photograph (opencv-doc), cut around the face
 # that the real frontal cascade finds in it.

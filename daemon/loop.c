@@ -3,9 +3,11 @@
  *
  * Order of work in one turn of the loop: read what the source has ready
  * into the sync's staging buffer, complete framesets, fuse and publish
- * each, then the triggers and takes (takes.h), USB hotplug when the source
- * asks for it, status and calibration at 1 Hz (status.h), the watchdog,
- * then sleep in ppoll() until the nearest deadline.
+ * each, then the triggers and takes (takes.h), the source's news for the
+ * log, status and calibration at 1 Hz (status.h), the watchdog, then sleep
+ * in ppoll() until the nearest deadline. Nothing here blocks on a device:
+ * a source that must (opening a USB sensor) does it on a thread of its
+ * own (drivers/freenect.c).
  */
 #include "loop.h"
 
@@ -19,7 +21,6 @@
 
 #include "../drivers/clock.h"
 #include "../drivers/source.h"
-#include "../drivers/usb_hotplug.h"
 #include "../fusion/fusion.h"
 #include "lcm_out.h"
 #include "log.h"
@@ -40,7 +41,6 @@ struct loop {
 	struct notify *notify;
 	struct takes *takes;
 	struct status *status;
-	struct usb_hotplug *usb;	/* SOURCE_CAP_USB_HOTPLUG */
 	int ncameras;
 	int64_t period_us;
 	int ended;		/* the source has no more frames */
@@ -85,22 +85,14 @@ static void status_input(const struct loop *l, struct status_input *in)
 	in->ended = l->ended;
 }
 
-/* Log Kinects that arrived or left; an arrival sends the source looking
- * for its missing sensors at once. */
-static void usb_events(struct loop *l)
+/* The source's news (a Kinect plugged in or out...), for the log. */
+static void source_events(struct loop *l)
 {
-	struct usb_hotplug_event e;
+	char line[256];
 
-	if (!l->usb)
-		return;
-	usb_hotplug_handle(l->usb);
-	while (usb_hotplug_next(l->usb, &e) == 1) {
-		log_info("usb: Kinect %04x:%04x %s on bus %d address %d%s%s",
-			 e.vid, e.pid, e.arrived ? "arrived" : "left", e.bus,
-			 e.address, e.serial[0] ? ", serial " : "", e.serial);
-		if (e.arrived)
-			source_device_arrived(l->src);
-	}
+	for (int i = 0; i < 16 && source_next_event(l->src, line,
+						    sizeof(line)) == 1; i++)
+		log_info("%s", line);
 }
 
 struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
@@ -127,15 +119,6 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 	/* e.g. depth sensors on Linux come without a skeleton tracker */
 	if (source_notice(l->src)[0])
 		log_warnx("%s", source_notice(l->src));
-	/* Devices plugged in or out are news for the installer's journal;
-	 * the source itself reopens a lost sensor. */
-	if (source_caps(l->src) & SOURCE_CAP_USB_HOTPLUG) {
-		char why[256];
-
-		l->usb = usb_hotplug_open(NULL, why, sizeof(why));
-		if (!l->usb)
-			log_warnx("usb hotplug: %s", why);
-	}
 	l->period_us = source_period_us(l->src);
 	fc = c->fusion;
 	fc.ncameras = l->ncameras;
@@ -213,7 +196,6 @@ void loop_destroy(struct loop *l)
 		log_warnx("calibration not saved: %s", err);
 	status_destroy(l->status);
 	notify_close(l->notify);
-	usb_hotplug_close(l->usb);
 	takes_close(l->takes);	/* drains, syncs and closes a running take */
 	lcm_out_close(l->out);
 	sync_destroy(l->sync);
@@ -382,7 +364,7 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 			return -EIO;
 		}
 		takes_poll(l->takes, last_frame(l));
-		usb_events(l);
+		source_events(l);
 		now = mono_us();
 		status_input(l, &in);
 		status_watch(l->status, &in, now);
@@ -421,10 +403,6 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 		pfd[nfd++].events = POLLIN;
 		if (takes_fd(l->takes) >= 0) {
 			pfd[nfd].fd = takes_fd(l->takes);
-			pfd[nfd++].events = POLLIN;
-		}
-		if (l->usb) {
-			pfd[nfd].fd = usb_hotplug_fd(l->usb);
 			pfd[nfd++].events = POLLIN;
 		}
 		struct timespec ts = { timeout_us / 1000000,

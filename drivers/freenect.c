@@ -1,11 +1,30 @@
 /*
  * freenect.c - Kinect v1 sensors through libfreenect (freenect.h).
  *
- * Callbacks run inside freenect_process_events_timeout(), in the thread
- * that calls read(). A depth or colour callback marks the buffer libfreenect
- * just filled as complete and registers the other buffer of the pair for
- * the next frame; read() pairs a complete depth frame with the colour frame
+ * Two threads. The frame thread (the caller of read()) only handles USB
+ * events without blocking (freenect_process_events_timeout() with a zero
+ * timeout on each open sensor's own context), pairs frames and hands them
+ * out. Everything that can block on USB runs on the supervisor thread
+ * this source starts: opening a sensor by serial (its own libusb and
+ * libfreenect contexts, modes, buffers, callbacks, streams started),
+ * closing a lost one, the retries once a second, and libusb hotplug
+ * (reading a new device's serial). A sensor moves between them through
+ * its state, an atomic: IDLE (the supervisor's: closed, retrying) -> READY
+ * (opened, handed over) -> OPEN (the frame thread's) -> LOST (handed back
+ * to be closed) -> IDLE. Each has a context of its own, so the frame
+ * thread's event handling never runs a callback of a device the supervisor
+ * is still setting up, and the supervisor never touches a context the
+ * frame thread handles. The supervisor's news (a Kinect plugged in or out)
+ * waits in a fixed ring for next_event(); its error text under a mutex.
+ *
+ * Callbacks run inside freenect_process_events_timeout(), in the frame
+ * thread. A depth or colour callback marks the buffer libfreenect just
+ * filled as complete and registers the other buffer of the pair for the
+ * next frame; read() pairs a complete depth frame with the colour frame
  * nearest in time (within half a period) and copies both out.
+ *
+ * fakenect (one recorded device, no USB) runs on the frame thread alone,
+ * as it always did: opened at open(), never reopened.
  */
 #include "freenect.h"
 
@@ -13,15 +32,20 @@
 #include <errno.h>
 #include <math.h>
 #include <poll.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/epoll.h>
+#include <sys/eventfd.h>
 #include <time.h>
 #include <unistd.h>
 
 #include "clock.h"
 #include "usb_epoll.h"
+#include "usb_hotplug.h"
 
 #include <libfreenect.h>
 #include <libusb.h>
@@ -31,6 +55,11 @@
 #define LOST_PERIODS 3
 #define RETRY_US 1000000
 #define DRIFT_MAX 1e-3
+#define EVENTS 16		/* supervisor news kept for next_event() */
+#define EVENT_LEN 192
+
+/* A sensor's state: who owns its device (see the top of this file). */
+enum { S_IDLE = 0, S_READY, S_OPEN, S_LOST };
 
 struct kinect_src;
 
@@ -38,6 +67,11 @@ struct sensor {
 	struct kinect_src *src;
 	int camera;
 	char serial[KINECT_SERIAL_LEN];
+	_Atomic int state;
+	/* the device: the supervisor's in IDLE and LOST, the frame thread's
+	 * in OPEN; handed over in READY */
+	libusb_context *usb;		/* its own (real hardware) */
+	freenect_context *ctx;		/* its own, or the source's (fakenect) */
 	freenect_device *dev;
 	uint16_t *depth[2];
 	uint8_t *video[2];
@@ -46,15 +80,17 @@ struct sensor {
 	uint32_t d_raw;
 	int64_t d_utime, v_utime, d_arrival;
 	struct kinect_tsmap dmap, vmap;
-	int64_t seq, last_mono, next_retry;
-	struct kinect_info info;
+	int64_t seq, last_mono;
+	int64_t next_retry;		/* the supervisor's */
+	atomic_llong attempts;		/* opens by serial that found none */
+	int adopted;			/* the frame thread has had it open */
+	struct kinect_info info;	/* the frame thread's */
 };
 
 struct kinect_src {
-	freenect_context *ctx;
-	libusb_context *usb;
+	freenect_context *ctx;	/* fakenect's one context */
 	int fake;		/* fakenect: one device, 11-bit only, no fds */
-	int epfd;
+	int epfd;		/* the frame thread's: every open sensor's fds */
 	int nsensors, next;
 	int want_images;
 	int registered;
@@ -64,14 +100,27 @@ struct kinect_src {
 	int64_t period_us;
 	int ended;
 	int errors;		/* consecutive process_events failures */
-	char err[256];
+	/* the supervisor thread */
+	pthread_t sup;
+	int sup_running;
+	atomic_int stop, arrived;
+	int wake;		/* eventfd: wake the supervisor */
+	struct usb_hotplug *hotplug;
+	/* shared, under lock: the error text and the supervisor's news */
+	pthread_mutex_t lock;
+	char err[256], err_out[256];
+	char ev[EVENTS][EVENT_LEN];
+	int ev_head, ev_n;
 };
 
-/* libfreenect's log callback carries no user pointer: map ctx -> source. */
+/* libfreenect's log callback carries no user pointer: map ctx -> source.
+ * Contexts are made and shut down on the supervisor thread. */
+#define CTX_SLOTS (4 * KINECT_MAX_SENSORS)
 static struct {
-	freenect_context *ctx[KINECT_MAX_SENSORS];
-	struct kinect_src *src[KINECT_MAX_SENSORS];
-} g_kinect;
+	pthread_mutex_t lock;
+	freenect_context *ctx[CTX_SLOTS];
+	struct kinect_src *src[CTX_SLOTS];
+} g_kinect = { .lock = PTHREAD_MUTEX_INITIALIZER };
 
 const char *kinect_no_skeleton_reason(void)
 {
@@ -161,26 +210,90 @@ int64_t kinect_tsmap_add(struct kinect_tsmap *m, uint32_t raw,
 	return t;
 }
 
-static struct kinect_src *src_of_ctx(freenect_context *ctx)
+
+static void ctx_register(freenect_context *ctx, struct kinect_src *k)
 {
-	for (int i = 0; i < KINECT_MAX_SENSORS; i++)
-		if (g_kinect.ctx[i] == ctx)
-			return g_kinect.src[i];
-	return NULL;
+	pthread_mutex_lock(&g_kinect.lock);
+	for (int i = 0; i < CTX_SLOTS; i++) {
+		if (!g_kinect.ctx[i]) {
+			g_kinect.ctx[i] = ctx;
+			g_kinect.src[i] = k;
+			break;
+		}
+	}
+	pthread_mutex_unlock(&g_kinect.lock);
+}
+
+static void ctx_unregister(freenect_context *ctx)
+{
+	pthread_mutex_lock(&g_kinect.lock);
+	for (int i = 0; i < CTX_SLOTS; i++) {
+		if (g_kinect.ctx[i] == ctx) {
+			g_kinect.ctx[i] = NULL;
+			g_kinect.src[i] = NULL;
+		}
+	}
+	pthread_mutex_unlock(&g_kinect.lock);
+}
+
+/* The error text, from either thread. */
+static void set_err(struct kinect_src *k, const char *fmt, ...)
+	__attribute__((format(printf, 2, 3)));
+
+static void set_err(struct kinect_src *k, const char *fmt, ...)
+{
+	va_list ap;
+
+	pthread_mutex_lock(&k->lock);
+	va_start(ap, fmt);
+	vsnprintf(k->err, sizeof(k->err), fmt, ap);
+	va_end(ap);
+	pthread_mutex_unlock(&k->lock);
+}
+
+/* News for next_event(): the oldest goes when the ring is full. */
+static void post_event(struct kinect_src *k, const char *fmt, ...)
+	__attribute__((format(printf, 2, 3)));
+
+static void post_event(struct kinect_src *k, const char *fmt, ...)
+{
+	va_list ap;
+	int slot;
+
+	pthread_mutex_lock(&k->lock);
+	if (k->ev_n == EVENTS) {
+		k->ev_head = (k->ev_head + 1) % EVENTS;
+		k->ev_n--;
+	}
+	slot = (k->ev_head + k->ev_n) % EVENTS;
+	va_start(ap, fmt);
+	vsnprintf(k->ev[slot], EVENT_LEN, fmt, ap);
+	va_end(ap);
+	k->ev_n++;
+	pthread_mutex_unlock(&k->lock);
 }
 
 static void log_cb(freenect_context *ctx, freenect_loglevel level,
 		   const char *msg)
 {
-	struct kinect_src *k = src_of_ctx(ctx);
+	struct kinect_src *k = NULL;
 	size_t n;
 
-	if (!k || level > FREENECT_LOG_WARNING)
+	if (level > FREENECT_LOG_WARNING)
 		return;
+	pthread_mutex_lock(&g_kinect.lock);
+	for (int i = 0; i < CTX_SLOTS; i++)
+		if (g_kinect.ctx[i] == ctx)
+			k = g_kinect.src[i];
+	pthread_mutex_unlock(&g_kinect.lock);
+	if (!k)
+		return;
+	pthread_mutex_lock(&k->lock);
 	snprintf(k->err, sizeof(k->err), "libfreenect: %s", msg);
 	n = strlen(k->err);
 	while (n && (k->err[n - 1] == '\n' || k->err[n - 1] == '\r'))
 		k->err[--n] = '\0';
+	pthread_mutex_unlock(&k->lock);
 }
 
 static struct sensor *sensor_of(freenect_device *dev)
@@ -216,31 +329,41 @@ static void video_cb(freenect_device *dev, void *data, uint32_t ts)
 	freenect_set_video_buffer(dev, s->video[s->vcur]);
 }
 
-static void sensor_stop(struct sensor *s)
+static void epoll_add(int fd, short events, void *user)
 {
-	if (!s->dev)
-		return;
-	freenect_stop_depth(s->dev);
-	freenect_stop_video(s->dev);
-	freenect_close_device(s->dev);
-	s->dev = NULL;
-	s->info.open = 0;
+	usb_epoll_add(((struct kinect_src *)user)->epfd, fd, events);
 }
 
-/* Open (or reopen) a sensor by serial and start both streams. */
-static int sensor_start(struct kinect_src *k, struct sensor *s, char *err,
+static void epoll_del(int fd, void *user)
+{
+	usb_epoll_del(((struct kinect_src *)user)->epfd, fd);
+}
+
+/* Stop the streams, close the device and its contexts (may block). */
+static void sensor_close(struct sensor *s)
+{
+	if (s->dev) {
+		freenect_stop_depth(s->dev);
+		freenect_stop_video(s->dev);
+		freenect_close_device(s->dev);
+		s->dev = NULL;
+	}
+	if (s->ctx && !s->src->fake) {
+		ctx_unregister(s->ctx);
+		freenect_shutdown(s->ctx);
+		s->ctx = NULL;
+	}
+	if (s->usb) {
+		libusb_set_pollfd_notifiers(s->usb, NULL, NULL, NULL);
+		libusb_exit(s->usb);
+		s->usb = NULL;
+	}
+}
+
+/* Modes, buffers, callbacks and streams of a device just opened. */
+static int sensor_setup(struct kinect_src *k, struct sensor *s, char *err,
 			size_t errlen)
 {
-	int rc;
-
-	rc = freenect_open_device_by_camera_serial(k->ctx, &s->dev, s->serial);
-	if (rc < 0 || !s->dev) {
-		s->dev = NULL;
-		snprintf(err, errlen, "kinect: camera %d: no Kinect with serial "
-			 "'%s' (freenect_open_device_by_camera_serial: %d)",
-			 s->camera, s->serial, rc);
-		return -ENODEV;
-	}
 	freenect_set_user(s->dev, s);
 	s->dcur = s->vcur = 0;
 	s->d_ready = s->v_ready = -1;
@@ -250,7 +373,6 @@ static int sensor_start(struct kinect_src *k, struct sensor *s, char *err,
 	    freenect_set_video_mode(s->dev, k->vmode) < 0) {
 		snprintf(err, errlen, "kinect: camera %d (%s): depth or video "
 			 "mode refused", s->camera, s->serial);
-		sensor_stop(s);
 		return -EIO;
 	}
 	freenect_set_depth_buffer(s->dev, s->depth[0]);
@@ -261,13 +383,156 @@ static int sensor_start(struct kinect_src *k, struct sensor *s, char *err,
 	    (k->want_images && freenect_start_video(s->dev) < 0)) {
 		snprintf(err, errlen, "kinect: camera %d (%s): cannot start "
 			 "streams", s->camera, s->serial);
-		sensor_stop(s);
 		return -EIO;
 	}
-	s->info.open = 1;
-	s->info.lost = 0;
 	s->last_mono = mono_us();
 	return 0;
+}
+
+/*
+ * The supervisor's open of a sensor by serial, on contexts of its own:
+ * everything up to streams started. 0, or a negative errno with err (and
+ * nothing left open).
+ */
+static int sensor_open(struct kinect_src *k, struct sensor *s, char *err,
+		       size_t errlen)
+{
+	int rc;
+
+	if (libusb_init(&s->usb) < 0) {
+		s->usb = NULL;
+		snprintf(err, errlen, "kinect: camera %d: libusb_init failed",
+			 s->camera);
+		return -EIO;
+	}
+	if (freenect_init(&s->ctx, s->usb) < 0 || !s->ctx) {
+		s->ctx = NULL;
+		snprintf(err, errlen, "kinect: camera %d: freenect_init failed",
+			 s->camera);
+		sensor_close(s);
+		return -EIO;
+	}
+	ctx_register(s->ctx, k);
+	freenect_set_log_callback(s->ctx, log_cb);
+	freenect_set_log_level(s->ctx, FREENECT_LOG_WARNING);
+	freenect_select_subdevices(s->ctx, FREENECT_DEVICE_CAMERA);
+	rc = freenect_open_device_by_camera_serial(s->ctx, &s->dev, s->serial);
+	if (rc < 0 || !s->dev) {
+		s->dev = NULL;
+		snprintf(err, errlen, "kinect: camera %d: no Kinect with serial "
+			 "'%s' (freenect_open_device_by_camera_serial: %d)",
+			 s->camera, s->serial, rc);
+		sensor_close(s);
+		return -ENODEV;
+	}
+	if ((rc = sensor_setup(k, s, err, errlen)) < 0) {
+		sensor_close(s);
+		return rc;
+	}
+	/* its fds join the frame thread's epoll set (epoll_ctl is safe
+	 * across threads); libusb tells us of later changes */
+	{
+		const struct libusb_pollfd **fds = libusb_get_pollfds(s->usb);
+
+		for (int i = 0; fds && fds[i]; i++)
+			epoll_add(fds[i]->fd, fds[i]->events, k);
+		libusb_free_pollfds(fds);
+		libusb_set_pollfd_notifiers(s->usb, epoll_add, epoll_del, k);
+	}
+	return 0;
+}
+
+static void wake(struct kinect_src *k)
+{
+	uint64_t one = 1;
+
+	if (k->wake >= 0 && write(k->wake, &one, sizeof(one)) < 0) {
+		/* the counter is saturated: it is awake anyway */
+	}
+}
+
+/* A Kinect came or went: news, and the missing sensors are tried now. */
+static void hotplug_events(struct kinect_src *k)
+{
+	struct usb_hotplug_event e;
+
+	usb_hotplug_handle(k->hotplug);
+	while (usb_hotplug_next(k->hotplug, &e) == 1) {
+		post_event(k, "usb: Kinect %04x:%04x %s on bus %d address %d%s%s",
+			   e.vid, e.pid, e.arrived ? "arrived" : "left", e.bus,
+			   e.address, e.serial[0] ? ", serial " : "", e.serial);
+		if (e.arrived)
+			atomic_store(&k->arrived, 1);
+	}
+}
+
+/*
+ * The supervisor thread: closes what the frame thread gave back, opens
+ * what is missing (at once, then once a second, and at once when a
+ * Kinect arrives), watches hotplug. Sleeps in poll() on its wake fd and
+ * the hotplug fd until the next retry.
+ */
+static void *supervise(void *arg)
+{
+	struct kinect_src *k = arg;
+	char e[256];
+
+	while (!atomic_load(&k->stop)) {
+		int64_t now = mono_us(), due = now + RETRY_US, timeout;
+		struct pollfd pfd[2];
+		int nfd = 0;
+		uint64_t drain;
+
+		if (atomic_exchange(&k->arrived, 0))
+			for (int i = 0; i < k->nsensors; i++)
+				k->s[i].next_retry = 0;
+		for (int i = 0; i < k->nsensors && !atomic_load(&k->stop);
+		     i++) {
+			struct sensor *s = &k->s[i];
+			int st = atomic_load(&s->state);
+
+			if (st == S_LOST) {
+				sensor_close(s);
+				s->next_retry = mono_us() + RETRY_US;
+				atomic_store(&s->state, S_IDLE);
+				st = S_IDLE;
+			}
+			if (st != S_IDLE)
+				continue;
+			if (mono_us() >= s->next_retry) {
+				if (sensor_open(k, s, e, sizeof(e)) == 0) {
+					atomic_store(&s->state, S_READY);
+					continue;
+				}
+				if (!atomic_fetch_add(&s->attempts, 1) &&
+				    !s->adopted)
+					set_err(k, "kinect: camera %d (%s) not "
+						"found, retrying every %d s (%s)",
+						i, s->serial,
+						RETRY_US / 1000000, e);
+				s->next_retry = mono_us() + RETRY_US;
+			}
+			if (s->next_retry < due)
+				due = s->next_retry;
+		}
+		if (k->hotplug)
+			hotplug_events(k);
+		pfd[nfd].fd = k->wake;
+		pfd[nfd++].events = POLLIN;
+		if (k->hotplug) {
+			pfd[nfd].fd = usb_hotplug_fd(k->hotplug);
+			pfd[nfd++].events = POLLIN;
+		}
+		timeout = (due - mono_us()) / 1000;
+		if (atomic_load(&k->arrived))
+			timeout = 0;
+		if (poll(pfd, (nfds_t)nfd, timeout < 0 ? 0 : (int)timeout) > 0 &&
+		    (pfd[0].revents & POLLIN) &&
+		    read(k->wake, &drain, sizeof(drain)) < 0) {
+			/* nothing to drain */
+		}
+	}
+	return NULL;
 }
 
 /* Pick the 640x480 modes; no REGISTERED mode (fakenect): 11-bit + table. */
@@ -313,15 +578,6 @@ static int pick_modes(struct kinect_src *k, char *err, size_t errlen)
 	return -ENOTSUP;
 }
 
-static void epoll_add(int fd, short events, void *user)
-{
-	usb_epoll_add(((struct kinect_src *)user)->epfd, fd, events);
-}
-
-static void epoll_del(int fd, void *user)
-{
-	usb_epoll_del(((struct kinect_src *)user)->epfd, fd);
-}
 
 static void kinect_close(void *impl)
 {
@@ -329,26 +585,29 @@ static void kinect_close(void *impl)
 
 	if (!k)
 		return;
+	if (k->sup_running) {
+		atomic_store(&k->stop, 1);
+		wake(k);
+		pthread_join(k->sup, NULL);
+	}
 	for (int i = 0; i < k->nsensors; i++)
-		sensor_stop(&k->s[i]);
-	if (k->ctx)
+		sensor_close(&k->s[i]);
+	usb_hotplug_close(k->hotplug);
+	if (k->ctx) {
+		ctx_unregister(k->ctx);
 		freenect_shutdown(k->ctx);
+	}
 	for (int i = 0; i < KINECT_MAX_SENSORS; i++) {
-		if (g_kinect.src[i] == k) {
-			g_kinect.src[i] = NULL;
-			g_kinect.ctx[i] = NULL;
-		}
 		free(k->s[i].depth[0]);
 		free(k->s[i].depth[1]);
 		free(k->s[i].video[0]);
 		free(k->s[i].video[1]);
 	}
-	if (k->usb) {
-		libusb_set_pollfd_notifiers(k->usb, NULL, NULL, NULL);
-		libusb_exit(k->usb);
-	}
 	if (k->epfd >= 0)
 		close(k->epfd);
+	if (k->wake >= 0)
+		close(k->wake);
+	pthread_mutex_destroy(&k->lock);
 	free(k);
 }
 
@@ -416,6 +675,7 @@ static int parse_serials(struct kinect_src *k, const char *arg, char *err,
 	return 0;
 }
 
+
 static int kinect_open(void **impl, const char *arg,
 		       const struct source_options *opt, char *err,
 		       size_t errlen)
@@ -431,7 +691,9 @@ static int kinect_open(void **impl, const char *arg,
 	k = calloc(1, sizeof(*k));
 	if (!k)
 		return -ENOMEM;
+	pthread_mutex_init(&k->lock, NULL);
 	k->epfd = -1;
+	k->wake = -1;
 	k->want_images = !opt || opt->want_images;
 	k->period_us = 33333;
 	if (strcmp(arg, "*") && (rc = parse_serials(k, arg, err, errlen)) < 0)
@@ -443,34 +705,27 @@ static int kinect_open(void **impl, const char *arg,
 		rc = -EINVAL;
 		goto fail;
 	}
-	if (!k->fake) {
-		rc = libusb_init(&k->usb);
-		if (rc < 0) {
-			snprintf(err, errlen, "kinect: libusb_init: %s",
-				 libusb_strerror(rc));
-			k->usb = NULL;
+	/* The source's own context: fakenect's one, else only to list
+	 * "*" at open (each sensor gets contexts of its own). */
+	if (k->fake || !strcmp(arg, "*")) {
+		if (freenect_init(&k->ctx, NULL) < 0 || !k->ctx) {
+			snprintf(err, errlen, "kinect: freenect_init failed");
+			k->ctx = NULL;
 			rc = -EIO;
 			goto fail;
 		}
+		ctx_register(k->ctx, k);
+		freenect_set_log_callback(k->ctx, log_cb);
+		freenect_set_log_level(k->ctx, FREENECT_LOG_WARNING);
+		freenect_select_subdevices(k->ctx, FREENECT_DEVICE_CAMERA);
 	}
-	if (freenect_init(&k->ctx, k->usb) < 0 || !k->ctx) {
-		snprintf(err, errlen, "kinect: freenect_init failed");
-		k->ctx = NULL;
-		rc = -EIO;
-		goto fail;
-	}
-	for (int i = 0; i < KINECT_MAX_SENSORS; i++) {
-		if (!g_kinect.src[i]) {
-			g_kinect.src[i] = k;
-			g_kinect.ctx[i] = k->ctx;
-			break;
-		}
-	}
-	freenect_set_log_callback(k->ctx, log_cb);
-	freenect_set_log_level(k->ctx, FREENECT_LOG_WARNING);
-	freenect_select_subdevices(k->ctx, FREENECT_DEVICE_CAMERA);
 	if (!strcmp(arg, "*") && (rc = list_all(k, err, errlen)) < 0)
 		goto fail;
+	if (k->ctx && !k->fake) {
+		ctx_unregister(k->ctx);
+		freenect_shutdown(k->ctx);
+		k->ctx = NULL;
+	}
 	if (k->fake && k->nsensors > 1) {
 		snprintf(err, errlen, "kinect:%s: fakenect plays one device, "
 			 "expected one serial", arg);
@@ -481,14 +736,20 @@ static int kinect_open(void **impl, const char *arg,
 		goto fail;
 	for (int i = 0; i < 2048; i++)
 		k->raw2mm[i] = kinect_raw_to_mm((uint16_t)i);
+	k->epfd = epoll_create1(EPOLL_CLOEXEC);
+	if (k->epfd < 0) {
+		snprintf(err, errlen, "kinect: epoll_create1: %s",
+			 strerror(errno));
+		rc = -errno;
+		goto fail;
+	}
 	for (int i = 0; i < k->nsensors; i++) {
 		struct sensor *s = &k->s[i];
+		size_t n = strnlen(s->serial, sizeof(s->serial));
 
 		s->src = k;
 		s->camera = i;
 		s->d_ready = s->v_ready = -1;	/* nothing captured yet */
-		size_t n = strnlen(s->serial, sizeof(s->serial));
-
 		if (n >= sizeof(s->info.serial))
 			n = sizeof(s->info.serial) - 1;
 		memcpy(s->info.serial, s->serial, n);
@@ -502,31 +763,44 @@ static int kinect_open(void **impl, const char *arg,
 				goto fail;
 			}
 		}
-		/* A configured sensor that is not plugged in (yet) does not
-		 * keep the others from streaming: it is lost, and supervise()
-		 * tries its serial again once a second. fakenect plays one
-		 * device that is there or not at all. */
-		if ((rc = sensor_start(k, s, err, errlen)) < 0) {
-			if (k->fake)
-				goto fail;
-			s->info.lost = 1;
-			s->info.attempts++;
-			s->next_retry = mono_us() + RETRY_US;
-			snprintf(k->err, sizeof(k->err), "kinect: camera %d "
-				 "(%s) not found, retrying every %d s (%s)", i,
-				 s->serial, RETRY_US / 1000000, err);
-			err[0] = '\0';
-		}
 	}
-	if (k->usb) {
-		const struct libusb_pollfd **fds = libusb_get_pollfds(k->usb);
+	if (k->fake) {
+		/* fakenect: the one recorded device, here and now, or not. */
+		struct sensor *s = &k->s[0];
 
-		k->epfd = epoll_create1(EPOLL_CLOEXEC);
-		for (int i = 0; fds && fds[i]; i++)
-			epoll_add(fds[i]->fd, fds[i]->events, k);
-		libusb_free_pollfds(fds);
-		libusb_set_pollfd_notifiers(k->usb, epoll_add, epoll_del, k);
+		s->ctx = k->ctx;
+		rc = freenect_open_device_by_camera_serial(k->ctx, &s->dev,
+							   s->serial);
+		if (rc < 0 || !s->dev) {
+			s->dev = NULL;
+			snprintf(err, errlen, "kinect: camera 0: no Kinect with "
+				 "serial '%s' (fakenect)", s->serial);
+			rc = -ENODEV;
+			goto fail;
+		}
+		if ((rc = sensor_setup(k, s, err, errlen)) < 0)
+			goto fail;
+		atomic_store(&s->state, S_READY);
+		*impl = k;
+		return 0;
 	}
+	/* Real hardware: every open, close and retry on the supervisor. */
+	k->wake = eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
+	{
+		char why[256];
+
+		k->hotplug = usb_hotplug_open(NULL, why, sizeof(why));
+		if (!k->hotplug)
+			post_event(k, "usb hotplug: %s", why);
+	}
+	if (k->wake < 0 ||
+	    pthread_create(&k->sup, NULL, supervise, k) != 0) {
+		snprintf(err, errlen, "kinect: cannot start the supervisor "
+			 "thread");
+		rc = -EAGAIN;
+		goto fail;
+	}
+	k->sup_running = 1;
 	*impl = k;
 	return 0;
 fail:
@@ -549,10 +823,15 @@ static int kinect_fd(void *impl)
 	return ((struct kinect_src *)impl)->epfd;
 }
 
+static int open_now(const struct sensor *s)
+{
+	return atomic_load(&s->state) == S_OPEN;
+}
+
 static int ready(const struct kinect_src *k)
 {
 	for (int i = 0; i < k->nsensors; i++)
-		if (k->s[i].d_ready >= 0)
+		if (open_now(&k->s[i]) && k->s[i].d_ready >= 0)
 			return 1;
 	return 0;
 }
@@ -562,40 +841,46 @@ static int64_t kinect_next_due(void *impl)
 	struct kinect_src *k = impl;
 
 	/* fakenect paces inside process_events; real hardware: the fd, and
-	 * a period's timeout for loss detection and reopen attempts */
+	 * a period's timeout for loss detection and handed-over sensors */
 	if (k->fake || ready(k))
 		return 0;
 	return mono_us() + k->period_us;
 }
 
-/* Lost sensors: detect, close, and retry by serial once a second. */
-static void supervise(struct kinect_src *k, int64_t now)
+/*
+ * The frame thread's side of the handover: adopt what the supervisor
+ * opened; give back what went silent (LOST_PERIODS without a frame).
+ * Never blocks.
+ */
+static void handover(struct kinect_src *k, int64_t now)
 {
-	char e[256];
-
 	for (int i = 0; i < k->nsensors; i++) {
 		struct sensor *s = &k->s[i];
+		int st = atomic_load(&s->state);
 
-		if (s->info.open &&
-		    now - s->last_mono > LOST_PERIODS * k->period_us) {
-			s->info.lost = 1;
-			snprintf(k->err, sizeof(k->err), "kinect: camera %d (%s)"
-				 " lost: no frame for %lld ms", i, s->serial,
-				 (long long)((now - s->last_mono) / 1000));
-			if (!k->fake) {
-				sensor_stop(s);
-				s->next_retry = now + RETRY_US;
-			}
-		}
-		if (!s->dev && !k->fake && now >= s->next_retry) {
-			if (sensor_start(k, s, e, sizeof(e)) == 0) {
+		if (st == S_READY) {
+			s->last_mono = now;
+			if (s->adopted) {
 				s->info.reopens++;
-				snprintf(k->err, sizeof(k->err), "kinect: camera "
-					 "%d (%s) back", i, s->serial);
-			} else {
-				s->info.attempts++;
-				s->next_retry = now + RETRY_US;
+				set_err(k, "kinect: camera %d (%s) back", i,
+					s->serial);
 			}
+			s->adopted = 1;
+			s->info.open = 1;
+			s->info.lost = 0;
+			atomic_store(&s->state, S_OPEN);
+		} else if (st == S_OPEN &&
+			   now - s->last_mono > LOST_PERIODS * k->period_us) {
+			s->info.lost = 1;
+			set_err(k, "kinect: camera %d (%s) lost: no frame for "
+				"%lld ms", i, s->serial,
+				(long long)((now - s->last_mono) / 1000));
+			if (k->fake)
+				continue;	/* nothing to reopen */
+			s->info.open = 0;
+			s->d_ready = s->v_ready = -1;
+			atomic_store(&s->state, S_LOST);
+			wake(k);
 		}
 	}
 }
@@ -651,34 +936,47 @@ static int can_give(const struct kinect_src *k, const struct sensor *s,
 	return now - s->d_arrival > k->period_us / 2;
 }
 
+
 static int kinect_read(void *impl, struct frame_buf *out)
 {
 	struct kinect_src *k = impl;
 	struct timeval tv = { 0, 0 };
 	int64_t now;
-	int rc;
+	int rc = 0;
 
 	if (k->ended)
 		return -ENODATA;
-	rc = freenect_process_events_timeout(k->ctx, &tv);
+	handover(k, mono_us());
+	if (k->fake) {
+		rc = freenect_process_events_timeout(k->ctx, &tv);
+	} else {
+		for (int i = 0; i < k->nsensors; i++) {
+			int r;
+
+			if (!open_now(&k->s[i]))
+				continue;
+			r = freenect_process_events_timeout(k->s[i].ctx, &tv);
+			if (r < 0)
+				rc = r;
+		}
+	}
 	if (rc < 0) {
 		k->errors++;
 		if (k->fake && !ready(k)) {	/* the recording ended */
 			k->ended = 1;
 			return -ENODATA;
 		}
-		snprintf(k->err, sizeof(k->err), "kinect: "
-			 "freenect_process_events: %d (%s)", rc,
-			 libusb_strerror(rc));
+		set_err(k, "kinect: freenect_process_events: %d (%s)", rc,
+			libusb_strerror(rc));
 	} else {
 		k->errors = 0;
 	}
 	now = mono_us();
-	supervise(k, now);
+	handover(k, now);
 	for (int n = 0; n < k->nsensors; n++) {
 		struct sensor *s = &k->s[(k->next + n) % k->nsensors];
 
-		if (can_give(k, s, now)) {
+		if (open_now(s) && can_give(k, s, now)) {
 			k->next = (s->camera + 1) % k->nsensors;
 			return give(k, s, out);
 		}
@@ -691,19 +989,24 @@ static int64_t kinect_malformed(void *impl)
 	return 0;
 }
 
+/* A copy of the error text: the supervisor may be writing the original. */
 static const char *kinect_error(void *impl)
 {
-	return ((struct kinect_src *)impl)->err;
+	struct kinect_src *k = impl;
+
+	pthread_mutex_lock(&k->lock);
+	memcpy(k->err_out, k->err, sizeof(k->err_out));
+	pthread_mutex_unlock(&k->lock);
+	return k->err_out;
 }
 
-/* A Kinect was plugged in: try every missing serial at the next read. */
+/* A Kinect was plugged in (the caller's hotplug): look again now. */
 static void kinect_device_arrived(void *impl)
 {
 	struct kinect_src *k = impl;
 
-	for (int i = 0; i < k->nsensors; i++)
-		if (!k->s[i].dev)
-			k->s[i].next_retry = 0;
+	atomic_store(&k->arrived, 1);
+	wake(k);
 }
 
 static int kinect_camera_status(void *impl, int camera,
@@ -715,13 +1018,29 @@ static int kinect_camera_status(void *impl, int camera,
 	if (camera < 0 || camera >= k->nsensors)
 		return 0;
 	s = &k->s[camera];
-	if (!s->dev)
+	if (!open_now(s))
 		snprintf(out->error, sizeof(out->error), "Kinect %s %s; %lld "
 			 "opens by serial found no device", s->serial,
-			 s->info.reopens || s->info.frames ? "lost"
-							   : "not found",
-			 (long long)s->info.attempts);
+			 s->adopted ? "lost" : "not found",
+			 (long long)atomic_load(&s->attempts));
 	return 0;
+}
+
+/* The supervisor's news, oldest first. */
+static int kinect_next_event(void *impl, char *buf, size_t len)
+{
+	struct kinect_src *k = impl;
+	int got = 0;
+
+	pthread_mutex_lock(&k->lock);
+	if (k->ev_n) {
+		snprintf(buf, len, "%s", k->ev[k->ev_head]);
+		k->ev_head = (k->ev_head + 1) % EVENTS;
+		k->ev_n--;
+		got = 1;
+	}
+	pthread_mutex_unlock(&k->lock);
+	return got;
 }
 
 int kinect_info(void *impl, int camera, struct kinect_info *out)
@@ -733,17 +1052,13 @@ int kinect_info(void *impl, int camera, struct kinect_info *out)
 		return -EINVAL;
 	s = &k->s[camera];
 	*out = s->info;
+	out->attempts = atomic_load(&s->attempts);
 	out->registered = k->registered;
 	out->drift_ppm = (s->dmap.slope - 1.0) * 1e6;
 	out->offset_us = s->dmap.offset;
 	return 0;
 }
 
-/* Kinects come and go on USB: the daemon watches hotplug for us. */
-static unsigned kinect_caps(void *impl)
-{
-	return SOURCE_CAP_USB_HOTPLUG;
-}
 
 static const char *kinect_notice(void *impl)
 {
@@ -763,6 +1078,6 @@ const struct source_ops kinect_source_ops = {
 	.error = kinect_error,
 	.camera_status = kinect_camera_status,
 	.device_arrived = kinect_device_arrived,
-	.caps = kinect_caps,
 	.notice = kinect_notice,
+	.next_event = kinect_next_event,
 };

@@ -3,9 +3,11 @@
  *
  * URL form:  kinect:SERIAL[,SERIAL...]   (camera i = the i-th serial)
  *            kinect:*                    (every sensor found, in bus order)
- * Up to KINECT_MAX_SENSORS sensors in one process, one libfreenect context
- * on a libusb context of our own (so libusb hotplug and libfreenect share
- * it, see usb_hotplug.h). Each sensor streams depth in millimetres
+ * Up to KINECT_MAX_SENSORS sensors in one process, each on a libfreenect
+ * and a libusb context of its own, opened, closed and retried by the
+ * source's supervisor thread, which also watches libusb hotplug
+ * (usb_hotplug.h): read() never blocks on USB (freenect.c says how the two
+ * threads hand a sensor over). Each sensor streams depth in millimetres
  * registered to colour (FREENECT_DEPTH_REGISTERED) and RGB 640x480 at
  * 30 fps into buffers the source owns and registers once
  * (freenect_set_depth_buffer/_video_buffer, two of each so a frame waiting
@@ -32,8 +34,8 @@
  * words the daemon prints at start-up. docs/sensors.md has the alternatives.
  *
  * Loss and return: a sensor with no frame for 3 periods is marked lost
- * (error() names it); while lost the source closes it and tries to reopen
- * it by serial once a second (and at once when libusb hotplug reports a
+ * (error() names it); while lost the supervisor closes it and tries to
+ * reopen it by serial once a second (and at once when libusb hotplug reports a
  * Kinect arriving), so a replugged sensor rejoins within a few seconds. A
  * driver fault never ends the stream: read() returns 0 and error() says
  * what happened. libfreenect's log goes to error(), never to a terminal.
@@ -44,7 +46,8 @@
  * itself (kinect_raw_to_mm(), unregistered); kinect_info() reports which.
  * The end of a fakenect recording ends the stream (-ENODATA).
  *
- * Memory: all buffers allocated at open. One thread.
+ * Memory: all buffers allocated at open. The caller's one thread, plus the
+ * supervisor the source starts and joins (not with fakenect).
  */
 #ifndef MOCAP_FREENECT_H
 #define MOCAP_FREENECT_H

@@ -182,6 +182,11 @@ const char *source_notice(struct source *s)
 	return n ? n : "";
 }
 
+int source_next_event(struct source *s, char *buf, size_t len)
+{
+	return s->ops->next_event ? s->ops->next_event(s->impl, buf, len) : 0;
+}
+
 int source_get_sender_status(struct source *s, int i,
 			     struct source_sender_status *out)
 {

@@ -65,6 +65,9 @@ struct source_options {
  *   SOURCE_CAP_USB_HOTPLUG       the source owns USB devices: the daemon
  *                                watches libusb hotplug and calls
  *                                device_arrived() when one is plugged in.
+ *                                (No source sets it any more: the kinect
+ *                                source watches hotplug on its own
+ *                                supervisor thread; kept for others.)
  */
 #define SOURCE_CAP_TRUTH_EXTRINSICS (1u << 0)
 #define SOURCE_CAP_USB_HOTPLUG (1u << 1)
@@ -128,6 +131,10 @@ struct source_ops {
 	 * frames carry no skeleton): static text, or NULL / "" for nothing;
 	 * may be NULL. */
 	const char *(*notice)(void *impl);
+	/* News for the log that came up since the last call (a device
+	 * plugged in or out, seen by a thread of the source's): 1 with one
+	 * line in buf, 0 for none; may be NULL. Never blocks. */
+	int (*next_event)(void *impl, char *buf, size_t len);
 };
 
 struct source;
@@ -160,6 +167,8 @@ void source_device_arrived(struct source *s);
 unsigned source_caps(struct source *s);
 /* The start-up notice, "" for none. Never fails, never NULL. */
 const char *source_notice(struct source *s);
+/* The next line of news for the log: 1 with it in buf, 0 none. */
+int source_next_event(struct source *s, char *buf, size_t len);
 /* Sender i: 0 with *out, -ENOENT past the last (or no senders). */
 int source_get_sender_status(struct source *s, int i,
 			     struct source_sender_status *out);

@@ -12,7 +12,8 @@
  * callback. usb_hotplug_next() reads the serial outside it, and answers a
  * "left" event with the serial remembered for that port.
  *
- * The loop polls the fds (usb_hotplug_fds(), or the one epoll fd
+ * Its user (the kinect source's supervisor thread, drivers/freenect.c)
+ * polls the fds (usb_hotplug_fds(), or the one epoll fd
  * usb_hotplug_fd() that stands for all of them) and calls
  * usb_hotplug_handle() when one is readable, then drains the queue with
  * usb_hotplug_next().

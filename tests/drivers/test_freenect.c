@@ -123,6 +123,10 @@ static void test_real_library(void)
 		int64_t end = mono_us() + 2300000;
 		int got = 0, rc = 0;
 
+		/* the supervisor thread's first attempt comes at once */
+		for (int i = 0; i < 50 && !strstr(source_error(s), "retrying");
+		     i++)
+			usleep(10000);
 		CHECK(strstr(source_error(s), "A00366A00922043A") &&
 		      strstr(source_error(s), "not found, retrying"),
 		      "it names the missing serial: %s", source_error(s));
@@ -138,26 +142,30 @@ static void test_real_library(void)
 		      (strstr(cs.error, "; 3 opens") || strstr(cs.error, "; 4 opens")),
 		      "status: %s (at start, then once a second)",
 		      cs.error);
-		/* A Kinect plugged in (the loop's hotplug event): the next read
-		 * looks again at once, not at the next second. */
+		/* A Kinect plugged in (hotplug): the supervisor looks again
+		 * at once, not at the next second. */
 		{
 			long a0 = -1, a1 = -1;
 			const char *p;
+			int64_t t0;
 
-			source_read(s, fb);	/* any retry due now is done */
 			source_get_camera_status(s, 0, &cs);
 			p = strstr(cs.error, "; ");
 			if (p)
 				a0 = strtol(p + 2, NULL, 10);
+			t0 = mono_us();
 			source_device_arrived(s);
-			source_read(s, fb);
-			source_get_camera_status(s, 0, &cs);
-			p = strstr(cs.error, "; ");
-			if (p)
-				a1 = strtol(p + 2, NULL, 10);
+			while (mono_us() - t0 < 300000 && a1 <= a0) {
+				usleep(5000);
+				source_get_camera_status(s, 0, &cs);
+				p = strstr(cs.error, "; ");
+				if (p)
+					a1 = strtol(p + 2, NULL, 10);
+			}
 			CHECK(a0 > 0 && a1 == a0 + 1, "a device arrival makes the "
-			      "next read try the serial again at once (%ld -> %ld "
-			      "attempts)", a0, a1);
+			      "supervisor try the serial again at once (%ld -> %ld "
+			      "attempts in %lld ms)", a0, a1,
+			      (long long)(mono_us() - t0) / 1000);
 		}
 		free(fb);
 	}

@@ -33,11 +33,10 @@ int main(void)
 		source_close(s);
 	}
 	/* Kinect and OpenNI2 cannot be opened here: the provider's ops. */
-	CHECK(kinect_source_ops.caps &&
-		      (kinect_source_ops.caps(NULL) & SOURCE_CAP_USB_HOTPLUG) &&
-		      !(kinect_source_ops.caps(NULL) &
-			SOURCE_CAP_TRUTH_EXTRINSICS),
-	      "the kinect source asks for USB hotplug, claims no truth");
+	CHECK(!kinect_source_ops.caps && kinect_source_ops.next_event,
+	      "the kinect source claims no truth and asks the daemon for no "
+	      "USB hotplug: its supervisor thread watches it, and tells of it "
+	      "through next_event()");
 	CHECK(kinect_source_ops.notice &&
 		      strstr(kinect_source_ops.notice(NULL), "skeleton"),
 	      "the kinect source says why its frames have no skeleton");
