@@ -187,7 +187,7 @@ int FaceDetector::DetectRoi(const camera_frame &f, const float head[3],
 }
 
 int FaceDetector::DetectFull(const camera_frame &f, const float *head,
-                             FaceHit *hit) {
+                             FaceHit *hit, bool every_cascade) {
   Impl &m = *impl_;
   const FaceParams &p = m.p;
   *hit = FaceHit{FACE_NONE, 0, 0, 0, 0, 0, 0};
@@ -205,16 +205,22 @@ int FaceDetector::DetectFull(const camera_frame &f, const float *head,
   cv::Rect best;
   int kind = FACE_NONE;
   cv::Mat &mirror = m.full_mirror;
-  hit->cascades = 3;  // the paper's pipeline runs both models every frame
+  hit->cascades = 1;
   bool fr = RunCascade(m.frontal, m.full_grey, m.boxes, p, lo, hi, &best,
                        &hit->rejected);
-  cv::Rect pb;
-  bool pr = RunCascade(m.profile, m.full_grey, m.boxes, p, lo, hi, &pb,
-                       &hit->rejected);
-  cv::flip(m.full_grey, mirror, 1);
-  cv::Rect mb;
-  bool mr = RunCascade(m.profile, mirror, m.boxes, p, lo, hi, &mb,
-                       &hit->rejected);
+  cv::Rect pb, mb;
+  bool pr = false, mr = false;
+  if (every_cascade || !fr) {
+    hit->cascades++;
+    pr = RunCascade(m.profile, m.full_grey, m.boxes, p, lo, hi, &pb,
+                    &hit->rejected);
+  }
+  if (every_cascade || (!fr && !pr)) {
+    hit->cascades++;
+    cv::flip(m.full_grey, mirror, 1);
+    mr = RunCascade(m.profile, mirror, m.boxes, p, lo, hi, &mb,
+                    &hit->rejected);
+  }
   if (fr) {
     kind = FACE_FRONTAL;
   } else if (pr) {

@@ -84,9 +84,13 @@ class FaceDetector {
   // Search around the head joint (camera frame, metres) of f's skeleton.
   // f must carry colour. Returns the hit kind.
   int DetectRoi(const camera_frame &f, const float head[3], FaceHit *hit);
-  // The paper's way: the whole colour image, every cascade (the benchmark's
-  // baseline). The size check uses the head depth when head is not null.
-  int DetectFull(const camera_frame &f, const float *head, FaceHit *hit);
+  // The paper's way: the whole colour image (the benchmark's baselines).
+  // With head (not null) the cascades search only faces of the size the
+  // head's depth implies (the size check's bounds); every_cascade runs the
+  // frontal and both profile searches every time, else the profiles only
+  // when the frontal one finds nothing.
+  int DetectFull(const camera_frame &f, const float *head, FaceHit *hit,
+                 bool every_cascade = true);
   // What DetectRoi's arena (arena.h) served: bytes, high-water, blocks,
   // requests that went to the heap, blocks in use now.
   struct ArenaStatsOut {

@@ -5,12 +5,22 @@
 //   - fusion with the face test as shipped (head ROI sized from depth,
 //     frontal cascade first, a budget of cascade runs per frameset);
 //   - the face test on every camera every frameset (face_rotate = 0);
-// and, measured in the same run as the baselines for the ratios, the
-// paper's own pipeline: full-frame cascades (frontal + both profile
-// directions on every camera) and a FLANN kd-tree rebuilt over the whole
-// unified cloud every frameset, then radius searches and plane fits for
-// every joint of every front camera; beside it the projective window lookup
-// fusion uses for the same normals. Benchmarks print, they do not assert.
+// and, measured in the same run for the ratios, the paper's own pipeline
+// twice:
+//   - as first benchmarked (the old baseline, printed for comparison):
+//     full-frame cascades with no size bound, frontal and both profile
+//     directions always, and a FLANN kd-tree built over the whole unified
+//     cloud of the front cameras every frameset;
+//   - as the paper describes it, written as a careful implementer of the
+//     paper would (the fair baseline): full-frame Viola-Jones (no head ROI:
+//     the paper has none) bounded to the face size the skeleton's head
+//     depth implies, the profile cascades only when the frontal one finds
+//     nothing; the kd-tree over the unified cloud as the paper uses it, but
+//     of the actor's region only (a 0.8 m cylinder round the root joint,
+//     the floor cut), built once per frameset and searched for every joint;
+// then radius searches and plane fits for every joint of every front
+// camera; beside them the projective window lookup fusion uses for the same
+// normals. Benchmarks print, they do not assert.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -25,6 +35,7 @@
 #pragma GCC diagnostic ignored "-Wsign-compare"
 #pragma GCC diagnostic ignored "-Wunused-parameter"
 #include <flann/flann.hpp>
+#include <opencv2/core/utility.hpp>
 #pragma GCC diagnostic pop
 
 #include "drivers/sim/sim.h"
@@ -180,9 +191,11 @@ int main(int argc, char **argv) {
   mocap::Cloud cloud;
   cloud.Init(4 * 640 * 480);
   Series fw, fc, kw, kc, kbw, kbc, pw, pc, roiw, roic;
+  Series ffw, ffc, fkw, fkc, fkbw, fkbc;  // the fair baseline
   const int nfull = std::getenv("BENCH_FULL") ? std::atoi(std::getenv("BENCH_FULL")) : 4;
   const int nkd = 20;
   long kd_points = 0, win_points = 0, kd_nb = 0, nq = 0;
+  long fair_points = 0, fair_nb = 0, fair_q = 0;
   for (int i = 0; i < 30 + std::max(nfull, nkd); i++) {
     sim_next(s, fs, &truth);
     if (i < 30) continue;
@@ -206,6 +219,24 @@ int main(int argc, char **argv) {
       }
       fw.Add(Now(CLOCK_MONOTONIC) - w0);
       fc.Add(Now(CLOCK_THREAD_CPUTIME_ID) - c0);
+      // Fair: the whole image, sizes bounded by the head's depth, the
+      // profiles only when the frontal cascade finds nothing, and OpenCV's
+      // own thread pool on every core (as OpenCV ships; fusion turns it
+      // off for its small regions). Wall time is what counts here: CPU
+      // time is this thread's only.
+      cv::setNumThreads(-1);
+      w0 = Now(CLOCK_MONOTONIC);
+      c0 = Now(CLOCK_THREAD_CPUTIME_ID);
+      for (int c = 0; c < 4; c++) {
+        mocap::FaceHit h;
+        const joint_sample &hd = fs->cam[c].skel.joint[V1_HEAD];
+        det.DetectFull(fs->cam[c],
+                       hd.state != JOINT_NOT_TRACKED ? hd.pos : nullptr, &h,
+                       false);
+      }
+      ffw.Add(Now(CLOCK_MONOTONIC) - w0);
+      ffc.Add(Now(CLOCK_THREAD_CPUTIME_ID) - c0);
+      cv::setNumThreads(0);
       // The ROI test on the same 4 cameras, for the same frames.
       w0 = Now(CLOCK_MONOTONIC);
       c0 = Now(CLOCK_THREAD_CPUTIME_ID);
@@ -258,6 +289,45 @@ int main(int argc, char **argv) {
       kbw.Add(wb);
       kbc.Add(cb);
       kd_points += static_cast<long>(np);
+      // Fair: the same kd-tree use, over the actor's region only (a
+      // cylinder round the root joint as a front camera sees it, the floor
+      // cut): what a careful implementer of the paper would index.
+      {
+        const camera_frame &c0f = *fv[0].f;
+        const float *rq = c0f.skel.joint[V1_HIP_CENTER].pos;
+        Eigen::Vector3f root = fv[0].r * Eigen::Vector3f(rq[0], rq[1], rq[2]) + fv[0].t;
+        w0 = Now(CLOCK_MONOTONIC);
+        c0 = Now(CLOCK_THREAD_CPUTIME_ID);
+        size_t fnp = cloud.Build(fv, nv, 1, 0.02f, root.x(), root.z(), 0.8f);
+        flann::Matrix<float> fdata(cloud.mutable_xyz(), fnp, 3);
+        flann::Index<flann::L2<float>> findex(fdata,
+                                              flann::KDTreeSingleIndexParams(10));
+        findex.buildIndex();
+        fkbw.Add(Now(CLOCK_MONOTONIC) - w0);
+        fkbc.Add(Now(CLOCK_THREAD_CPUTIME_ID) - c0);
+        for (int v = 0; v < nv; v++) {
+          const camera_frame &cf = *fv[v].f;
+          for (int j = 0; j < 20; j++) {
+            if (cf.skel.joint[j].state == JOINT_NOT_TRACKED) continue;
+            const float *q = cf.skel.joint[j].pos;
+            Eigen::Vector3f x = fv[v].r * Eigen::Vector3f(q[0], q[1], q[2]) + fv[v].t;
+            float qq[3] = {x.x(), x.y(), x.z()};
+            flann::Matrix<float> query(qq, 1, 3);
+            findex.radiusSearch(query, idx, dist, 0.15f * 0.15f, sp);
+            pts.clear();
+            for (int id : idx[0])
+              for (int k = 0; k < 3; k++) pts.push_back(cloud.xyz()[3 * id + k]);
+            fair_nb += static_cast<long>(idx[0].size());
+            fair_q++;
+            Eigen::Vector3f nrm;
+            mocap::FitPlane(pts.data(), static_cast<int>(pts.size() / 3), fv[v].t,
+                            &nrm);
+          }
+        }
+        fkw.Add(Now(CLOCK_MONOTONIC) - w0);
+        fkc.Add(Now(CLOCK_THREAD_CPUTIME_ID) - c0);
+        fair_points += static_cast<long>(fnp);
+      }
       // Projective windows for the same joints (fusion's way).
       w0 = Now(CLOCK_MONOTONIC);
       c0 = Now(CLOCK_THREAD_CPUTIME_ID);
@@ -280,7 +350,7 @@ int main(int argc, char **argv) {
   delete fs;
   sim_destroy(s);
 
-  std::printf("\nbaseline, the paper's pipeline:\n");
+  std::printf("\nold baseline, the paper's pipeline as first benchmarked:\n");
   Print("face: full-frame cascades x3, 4 cameras", fw, fc);
   Print("face: head ROI, every cascade needed, 4 cams", roiw, roic);
   Print("normals: kd-tree build (FLANN) only", kbw, kbc);
@@ -291,17 +361,39 @@ int main(int argc, char **argv) {
               kd_points / std::max<long>(1, static_cast<long>(kw.v.size())),
               static_cast<double>(kd_nb) / std::max<long>(1, nq),
               static_cast<double>(win_points) / std::max<long>(1, nq));
+  std::printf("\nfair baseline, the paper's pipeline as a careful implementer "
+              "of it would write it:\n");
+  Print("face: full frame, head-size bounds, 4 cams", ffw, ffc);
+  std::printf("  (OpenCV's thread pool on %d threads for this one)\n",
+              cv::getNumberOfCPUs());
+  Print("normals: kd-tree of the actor only, build", fkbw, fkbc);
+  Print("normals: ... build + radius + fits", fkw, fkc);
+  std::printf("  (the actor's cloud %ld points per frameset, %.0f neighbours "
+              "per joint)\n",
+              fair_points / std::max<long>(1, static_cast<long>(fkw.v.size())),
+              static_cast<double>(fair_nb) / std::max<long>(1, fair_q));
 
   const double base = fw.Pct(0.5) + kw.Pct(0.5);
+  const double fair = ffw.Pct(0.5) + fkw.Pct(0.5);
   const double ours = fd.w[FUSION_STAGE_TOTAL].Pct(0.5);
-  std::printf("\nratios (median wall):\n");
-  std::printf("  paper's pipeline (full cascades + kd-tree) %.1f ms vs fusion "
-              "with face test %.3f ms: %.0fx\n", base, ours, base / ours);
-  std::printf("  full-frame cascades %.1f ms vs the ROI test per frameset "
-              "%.3f ms: %.0fx\n", fw.Pct(0.5), fd.w[FUSION_STAGE_FRONT].Pct(0.5),
-              fw.Pct(0.5) / fd.w[FUSION_STAGE_FRONT].Pct(0.5));
-  std::printf("  kd-tree normals %.2f ms vs projective windows %.3f ms: %.0fx\n",
-              kw.Pct(0.5), pw.Pct(0.5), kw.Pct(0.5) / pw.Pct(0.5));
+  const double front = fd.w[FUSION_STAGE_FRONT].Pct(0.5);
+  std::printf("\nratios (median wall), fair and old:\n");
+  std::printf("  FAIR: the paper's pipeline (bounded full-frame cascades + "
+              "kd-tree of the actor) %.1f ms vs fusion with the face test "
+              "%.3f ms: %.1fx\n", fair, ours, fair / ours);
+  std::printf("  OLD:  the paper's pipeline as first benchmarked (unbounded "
+              "cascades x3 + kd-tree of the whole cloud) %.1f ms vs %.3f ms: "
+              "%.0fx\n", base, ours, base / ours);
+  std::printf("  face, fair: bounded full-frame cascades %.1f ms vs the ROI "
+              "test %.3f ms: %.1fx (old: %.1f ms, %.0fx)\n", ffw.Pct(0.5),
+              front, ffw.Pct(0.5) / front, fw.Pct(0.5), fw.Pct(0.5) / front);
+  std::printf("  the paper's own report (12 framesets/s with I/O, 30 without, "
+              "a 2.4 GHz quad-core i5): %.3f ms is %.0fx and %.0fx faster\n",
+              ours, 1000.0 / 12.0 / ours, 1000.0 / 30.0 / ours);
+  std::printf("  normals, fair: kd-tree of the actor %.2f ms vs projective "
+              "windows %.3f ms: %.1fx (old: %.2f ms, %.0fx)\n", fkw.Pct(0.5),
+              pw.Pct(0.5), fkw.Pct(0.5) / pw.Pct(0.5), kw.Pct(0.5),
+              kw.Pct(0.5) / pw.Pct(0.5));
   std::printf("targets: fusion without face detection p99 %.3f ms live, %.3f "
               "ms recording (<= 1 ms); face test p99 %.3f ms (<= 8 ms) per "
               "frameset\n",
