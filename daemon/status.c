@@ -27,6 +27,7 @@ struct status {
 	char cam_error[MOCAP_MAX_CAMERAS][128];
 	char message[128];
 	char take_file[RECORDER_PATH_MAX];
+	char node[32];
 	mocap_status_t msg;
 	mocap_calibration_t calib;
 	struct recorder_status rst;
@@ -51,6 +52,7 @@ struct status *status_create(const struct status_deps *d)
 			s->cam_error[i < MOCAP_MAX_CAMERAS ? i : 0];
 	s->msg.take_file = s->take_file;
 	s->msg.message = s->message;
+	s->msg.node = s->node;
 	return s;
 }
 
@@ -179,6 +181,10 @@ static void publish_status(struct status *s, const struct status_input *in,
 
 	m->utime = real_us();
 	m->uptime_us = now_mono - s->start_mono;
+	/* the node's name and role: from the running configuration (a
+	 * reload may rename the node) */
+	snprintf(s->node, sizeof(s->node), "%s", s->d.conf->node);
+	m->role = (int8_t)s->d.conf->role;
 	m->framesets = in->framesets;
 	m->published = in->published;
 	m->dropped = in->fusion_errors;

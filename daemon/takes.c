@@ -192,6 +192,17 @@ void takes_action(struct takes *t, int action, int source, int64_t utime,
 		recorder_stop(t->rec);
 		ended(t);
 		log_info("take %d stopped", t->rst.take);
+	} else if (source == MOCAP_TRIGGER_T_SOURCE_CLI ||
+		   source == MOCAP_TRIGGER_T_SOURCE_GPIO) {
+		/* asked for what already is: no event; say so (mocapctl
+		 * reads it from the next status) */
+		recorder_status(t->rec, &t->rst);
+		if (recorder_recording(t->rec))
+			log_info("take: start asked while take %d records: "
+				 "nothing to do", t->rst.take);
+		else
+			log_info("take: stop asked with no take recording: "
+				 "nothing to do");
 	}
 }
 

@@ -2,13 +2,18 @@
  * mocapctl - talk to a running mocapd over LCM.
  *
  *   mocapctl status                 wait for one MOCAP_STATUS, print it
+ *                                   (its node and role on the first line)
  *   mocapctl take start|stop        ask for a take to start or stop
  *                                   (trigger_t request on MOCAP_TRIGGER)
  *                                   and wait for mocapd's trigger event
  *   options: --lcm-url URL (default $LCM_DEFAULT_URL, else mocapd's
- *            default), --timeout SECONDS (default 3)
+ *            default), --timeout SECONDS (default 3), --node NAME (only
+ *            the status of the mocapd with [mocapd] node = NAME; "" for
+ *            the unnamed one)
  *
- * Exit status: 0 done, 1 no (valid) answer within the timeout, 2 usage.
+ * Exit status: 0 done, 1 no (valid) answer within the timeout, 2 usage,
+ * 3 nothing to do: a take start while a take records, or a take stop with
+ * none recording (said at once, from mocapd's next status).
  *
  * Everything received is untrusted: status_t carries strings, whose
  * generated decoder mallocs whatever length the message claims and does
@@ -28,6 +33,7 @@
 
 #include "daemon/conf.h"
 #include "util/num.h"
+#include "util/text.h"
 #include "mocap_status_t.h"
 #include "mocap_trigger_t.h"
 
@@ -38,6 +44,7 @@
 #define LAST_ERROR_MAX 128	/* camera_status_t.lcm: "At most 127 bytes" */
 #define TAKE_FILE_MAX 4096	/* a path */
 #define MESSAGE_MAX 4096
+#define NODE_MAX 64
 #define STATUS_MAX_CAMERAS 8	/* status_t.cameras[8] */
 
 struct ctl {
@@ -46,6 +53,11 @@ struct ctl {
 	int done;
 	int bad;		/* malformed messages seen */
 	mocap_trigger_t ev;	/* the confirming event */
+	const char *node;	/* --node, or NULL: any */
+	int64_t asked;		/* CLOCK_MONOTONIC µs of the take request */
+	int nothing;		/* a status said the take is as asked already */
+	int take_state, take_number;
+	char take_file[256];
 };
 
 static int64_t now_us(clockid_t c)
@@ -134,6 +146,12 @@ static int status_valid(const void *buf, size_t len, const char **why)
 		*why = "message length";
 		return -1;
 	}
+	if (check_string(&r, NODE_MAX)) {
+		*why = "node length";
+		return -1;
+	}
+	if (skip(&r, 1))
+		return -1;
 	return 0;
 }
 
@@ -161,6 +179,7 @@ static void print_status(const mocap_status_t *s)
 	static const char *const cam_state[] = { "absent", "streaming", "lost" };
 	static const char *const take_state[] = { "idle", "recording",
 						  "ended on error" };
+	static const char *const role[] = { "all", "capture", "fuse" };
 	time_t t = (time_t)(s->utime / 1000000);
 	int64_t up = s->uptime_us / 1000000;
 	struct tm tm;
@@ -171,6 +190,15 @@ static void print_status(const mocap_status_t *s)
 		strftime(when, sizeof(when), "%Y-%m-%d %H:%M:%SZ", &tm);
 	printf("mocapd status at %s, up %" PRId64 "h%02" PRId64 "m%02" PRId64 "s\n",
 	       when, up / 3600, up / 60 % 60, up % 60);
+	{
+		char node[2 * NODE_MAX];
+
+		printf("  node:       %s (role %s)\n",
+		       s->node && s->node[0] ? text_escape(s->node, node,
+							 sizeof(node))
+					     : "(unnamed)",
+		       s->role >= 0 && s->role <= 2 ? role[s->role] : "?");
+	}
 	printf("  message:    %s\n", s->message);
 	printf("  framesets:  %" PRId64 " assembled, %" PRId64 " published, %"
 	       PRId64 " dropped, %" PRId64 " malformed inputs\n",
@@ -204,6 +232,12 @@ static void print_status(const mocap_status_t *s)
 
 /* ---- LCM handlers ---- */
 
+/* Is this status from the node asked for (--node)? */
+static int node_wanted(const struct ctl *c, const mocap_status_t *s)
+{
+	return !c->node || !strcmp(c->node, s->node ? s->node : "");
+}
+
 static void on_status(const lcm_recv_buf_t *rb, const char *channel,
 		      void *user)
 {
@@ -211,7 +245,7 @@ static void on_status(const lcm_recv_buf_t *rb, const char *channel,
 	mocap_status_t s;
 	const char *why = "too large";
 
-	if (c->want != 's' || c->done)
+	if (c->done)
 		return;
 	if (rb->data_size > INT32_MAX ||
 	    status_valid(rb->data, rb->data_size, &why) < 0) {
@@ -226,9 +260,24 @@ static void on_status(const lcm_recv_buf_t *rb, const char *channel,
 			"(fingerprint or layout of another version?)\n",
 			channel);
 		c->bad++;
-	} else {
+	} else if (!node_wanted(c, &s)) {
+		/* another node's */
+	} else if (c->want == 's') {
 		print_status(&s);
 		c->done = 1;
+	} else if (now_us(CLOCK_MONOTONIC) - c->asked > 200000) {
+		/* A status sent well after mocapd had our request: had it
+		 * started or stopped a take, its event would have come. */
+		int recording = s.take_state == 1;
+
+		if (recording == (c->action == MOCAP_TRIGGER_T_ACTION_START)) {
+			c->nothing = 1;
+			c->take_state = s.take_state;
+			c->take_number = s.take_number;
+			text_escape(s.take_file ? s.take_file : "", c->take_file,
+				    sizeof(c->take_file));
+			c->done = 1;
+		}
 	}
 	mocap_status_t_decode_cleanup(&s);
 }
@@ -281,10 +330,15 @@ static int wait_for(lcm_t *lcm, struct ctl *c, int64_t deadline)
 static void usage(FILE *f)
 {
 	fprintf(f,
-		"usage: mocapctl [--lcm-url URL] [--timeout SECONDS] COMMAND\n"
+		"usage: mocapctl [--lcm-url URL] [--timeout SECONDS] [--node NAME] "
+		"COMMAND\n"
 		"  status       wait for one MOCAP_STATUS message and print it\n"
 		"  take start   ask mocapd to start a take, wait for its event\n"
 		"  take stop    ask mocapd to stop the take, wait for its event\n"
+		"--node NAME: only that mocapd's status ([mocapd] node; \"\" "
+		"for the unnamed one)\n"
+		"Exit: 0 done, 1 no answer in time, 2 usage, 3 nothing to do "
+		"(the take is already as asked)\n"
 		"URL defaults to $LCM_DEFAULT_URL, else %s\n",
 		CONF_DEFAULT_URL);
 }
@@ -310,6 +364,8 @@ int main(int argc, char **argv)
 					argv[i]);
 				return 2;
 			}
+		} else if (!strcmp(argv[i], "--node") && i + 1 < argc) {
+			c.node = argv[++i];
 		} else if (!strcmp(argv[i], "-h") || !strcmp(argv[i], "--help")) {
 			usage(stdout);
 			return 0;
@@ -343,9 +399,10 @@ int main(int argc, char **argv)
 		fprintf(stderr, "mocapctl: cannot open LCM at '%s'\n", url);
 		return 1;
 	}
-	if (c.want == 's')
-		lcm_subscribe(lcm, CH_STATUS, on_status, &c);
-	else
+	/* a take request listens to status too: a take already as asked
+	 * gets no event, and the next status says so */
+	lcm_subscribe(lcm, CH_STATUS, on_status, &c);
+	if (c.want == 't')
 		lcm_subscribe(lcm, CH_TRIGGER, on_trigger, &c);
 
 	if (c.want == 't') {
@@ -359,6 +416,7 @@ int main(int argc, char **argv)
 		req.source = MOCAP_TRIGGER_T_SOURCE_CLI;
 		req.action = (int8_t)c.action;
 		n = mocap_trigger_t_encode(buf, 0, (int)sizeof(buf), &req);
+		c.asked = now_us(CLOCK_MONOTONIC);
 		if (n < 0 || lcm_publish(lcm, CH_TRIGGER, buf, (unsigned)n) < 0) {
 			fprintf(stderr, "mocapctl: cannot publish on %s at '%s'\n",
 				CH_TRIGGER, url);
@@ -369,6 +427,18 @@ int main(int argc, char **argv)
 	rc = wait_for(lcm, &c, now_us(CLOCK_MONOTONIC) +
 		      (int64_t)(timeout * 1e6));
 	lcm_destroy(lcm);
+	if (rc == 0 && c.want == 't' && c.nothing) {
+		if (c.action == MOCAP_TRIGGER_T_ACTION_START)
+			printf("take %d is already recording (%s): nothing to "
+			       "start; stop it first (mocapctl take stop)\n",
+			       c.take_number, c.take_file);
+		else
+			printf("no take is recording: nothing to stop%s\n",
+			       c.take_state == 2 ? " (the last one ended on an "
+						   "error; see mocapctl status)"
+						 : "");
+		return 3;
+	}
 	if (rc == 0 && c.want == 't') {
 		printf("take %d %s (mocapd event at utime %" PRId64
 		       ", frameset %" PRId64 ")\n", c.ev.take,

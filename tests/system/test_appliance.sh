@@ -54,14 +54,23 @@ check "lcm-logplayer reads the take" bash -c "timeout 10 $LCM_LOGPLAYER --lcm-ur
 # mocapctl: take start / take stop over LCM.
 out=$("$BIN/mocapctl" --lcm-url "$URL" take start 2>&1); rc=$?
 check "mocapctl take start: $out" [ "$rc" -eq 0 ]
-sleep 1
+t0=$(date +%s%N)
+out=$("$BIN/mocapctl" --lcm-url "$URL" take start 2>&1); rc=$?
+ms=$(( ($(date +%s%N) - t0) / 1000000 ))
+check "take start during a take: a clear answer, exit 3, in $ms ms: $out" \
+	bash -c '[ "$1" -eq 3 ] && [ "$2" -lt 2500 ] && [[ "$0" == *"take 2 is already recording"*"nothing to start"* ]]' "$out" "$rc" "$ms"
 out=$("$BIN/mocapctl" --lcm-url "$URL" take stop 2>&1); rc=$?
 check "mocapctl take stop: $out" [ "$rc" -eq 0 ]
+out=$("$BIN/mocapctl" --lcm-url "$URL" take stop 2>&1); rc=$?
+check "take stop with none recording: exit 3: $out" \
+	bash -c '[ "$1" -eq 3 ] && [[ "$0" == *"no take is recording: nothing to stop"* ]]' "$out" "$rc"
 take2=$(ls "$tmp/takes"/*take0002.lcmlog 2>/dev/null)
 s=$(summary "$take2")
 check "take 2 starts and stops with CLI events" [ "$(val "$s" triggers)" = "1:1:2:2,1:2:2:2" ]
 out=$("$BIN/mocapctl" --lcm-url "$URL" status 2>&1)
 check "mocapctl status shows the last take" bash -c '[[ "$0" == *take0002* ]]' "$out"
+check "... and which mocapd it is: $(echo "$out" | grep node:)" \
+	bash -c '[[ "$0" == *"node:       (unnamed) (role all)"* ]]' "$out"
 
 # SIGHUP: a good config is taken, a bad one refused while running on.
 sed -i 's/^debounce_ms = 30/debounce_ms = 30\n/' "$tmp/box.conf"

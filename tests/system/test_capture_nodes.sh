@@ -42,6 +42,14 @@ for k in 0 1 2 3; do
 	"$BIN/mocapd" --foreground --config "$tmp/cap$k.conf" 2>"$tmp/cap$k.log" &
 	caps="$caps $!"
 done
+# Five mocapd on one MOCAP_STATUS: each says which it is.
+sleep 1.5
+st_cap=$("$BIN/mocapctl" --lcm-url "$URL" --node cam2 status 2>&1)
+st_fuse=$("$BIN/mocapctl" --lcm-url "$URL" --node "" status 2>&1)
+check "status of capture node cam2, by name: $(echo "$st_cap" | grep node:)" \
+	bash -c '[[ "$0" == *"node:       cam2 (role capture)"* ]]' "$st_cap"
+check "status of the fusion node (unnamed): $(echo "$st_fuse" | grep node:)" \
+	bash -c '[[ "$0" == *"node:       (unnamed) (role fuse)"* ]]' "$st_fuse"
 rc_caps=0
 for p in $caps; do wait "$p" || rc_caps=1; done
 check "four capture nodes ran their 120 frames and exited 0" [ "$rc_caps" -eq 0 ]
