@@ -3,12 +3,13 @@
  * MOCAP_SKELETON (rate, latency, continuity, one skeleton).
  *
  * usage: mocap-watch [--lcm-url URL] [--duration S] [--count N] [--quiet]
- *        [--channel NAME]
+ *        [--channel NAME] [--summary] [--help]
  * Prints a summary at the end; with --summary a machine-readable line
  *   summary received=N rate_hz=R frame_gaps=G nonmonotonic=M nonfinite=F
  *           malformed=B latency_ms_p50=L latency_ms_max=X first_frame=A
  *           last_frame=Z
- * Exits 0 if at least one valid skeleton arrived, 1 otherwise.
+ * Exits 0 if at least one valid skeleton arrived (or with --help), 1
+ * otherwise, 2 on a bad argument.
  */
 #include <errno.h>
 #include <getopt.h>
@@ -22,6 +23,7 @@
 #include <lcm/lcm.h>
 
 #include "drivers/camera_msg.h"
+#include "util/num.h"
 
 #define MAX_LAT 100000
 
@@ -94,6 +96,21 @@ static void on_skeleton(const lcm_recv_buf_t *rbuf, const char *channel,
 	}
 }
 
+static void usage(FILE *f)
+{
+	fprintf(f,
+		"usage: mocap-watch [options]\n"
+		"  -u, --lcm-url URL   LCM provider URL (default: LCM's)\n"
+		"  -t, --duration S    listen this long (default 10 s)\n"
+		"  -c, --count N       stop after N skeletons (0: no limit)\n"
+		"  -C, --channel NAME  the channel (default MOCAP_SKELETON)\n"
+		"  -q, --quiet         no skeleton printed\n"
+		"  -s, --summary       a machine-readable summary line\n"
+		"  -h, --help\n"
+		"Exits 0 when a valid skeleton arrived, 1 otherwise, 2 on a bad "
+		"argument.\n");
+}
+
 static int cmp_double(const void *a, const void *b)
 {
 	double x = *(const double *)a, y = *(const double *)b;
@@ -110,6 +127,7 @@ int main(int argc, char **argv)
 		{ "channel", required_argument, NULL, 'C' },
 		{ "quiet", no_argument, NULL, 'q' },
 		{ "summary", no_argument, NULL, 's' },
+		{ "help", no_argument, NULL, 'h' },
 		{ NULL, 0, NULL, 0 },
 	};
 	const char *url = NULL, *channel = "MOCAP_SKELETON";
@@ -120,18 +138,35 @@ int main(int argc, char **argv)
 	lcm_t *lcm;
 	int64_t end;
 
-	while ((ch = getopt_long(argc, argv, "u:t:c:C:qs", longopts, NULL)) !=
+	while ((ch = getopt_long(argc, argv, "u:t:c:C:qsh", longopts, NULL)) !=
 	       -1) {
+		int64_t v;
+
 		switch (ch) {
 		case 'u': url = optarg; break;
-		case 't': duration = atof(optarg); break;
-		case 'c': count = atol(optarg); break;
+		case 't':
+			if (num_double(optarg, 0.001, 1e6, &duration) < 0) {
+				fprintf(stderr, "mocap-watch: --duration '%s': "
+					"expected seconds > 0\n", optarg);
+				return 2;
+			}
+			break;
+		case 'c':
+			if (num_int(optarg, 0, INT32_MAX, &v) < 0) {
+				fprintf(stderr, "mocap-watch: --count '%s': "
+					"expected a count >= 0\n", optarg);
+				return 2;
+			}
+			count = (long)v;
+			break;
 		case 'C': channel = optarg; break;
 		case 'q': w.quiet = 1; break;
 		case 's': summary = 1; break;
+		case 'h':
+			usage(stdout);
+			return 0;
 		default:
-			fprintf(stderr, "usage: mocap-watch [--lcm-url URL] "
-				"[--duration S] [--count N] [--summary]\n");
+			usage(stderr);
 			return 2;
 		}
 	}

@@ -26,6 +26,15 @@ check "an unknown source scheme exits 2: $out" [ "$rc" -eq 2 ]
 check "an unknown flag exits 2" [ "$rc" -eq 2 ]
 "$BIN/mocapd" --help | grep -q -- '--check-config'
 check "--help lists the flags" [ "$?" -eq 0 ]
+# The tools' own command lines.
+"$BIN/mocap-watch" --help >"$tmp/w.txt" 2>&1; rc=$?
+check "mocap-watch --help: usage on stdout, exit 0 ($rc)" \
+	bash -c '[ "$0" -eq 0 ] && grep -q -- "--duration" "$1"' "$rc" "$tmp/w.txt"
+"$BIN/mocap-watch" --no-such-flag >/dev/null 2>&1; rc=$?
+check "mocap-watch with an unknown flag exits 2 ($rc)" [ "$rc" -eq 2 ]
+"$BIN/mocap-watch" --duration soon >/dev/null 2>"$tmp/w.txt"; rc=$?
+check "mocap-watch --duration soon: exit 2 naming it ($rc)" \
+	bash -c '[ "$0" -eq 2 ] && grep -q "duration .soon" "$1"' "$rc" "$tmp/w.txt"
 # An exception inside the C++ core (OpenCV cannot parse a cascade) stops
 # at fusion.h: the daemon logs it and exits 1, it does not abort.
 mkdir "$tmp/cascades"
