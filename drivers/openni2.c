@@ -14,7 +14,6 @@
 
 #include "clock.h"
 #include "clock_offset.h"
-#include "freenect.h"
 
 /* OniCTypes.h declares handles the C++ way ("_OniDevice*"): name them. */
 typedef struct _OniDevice _OniDevice;
@@ -407,10 +406,14 @@ int64_t openni2_frames(void *impl)
 	return ((struct oni_src *)impl)->frames;
 }
 
-/* For now the same words as the kinect source's. */
+/* Why its frames carry no skeleton: this source's reason, not
+ * libfreenect's. */
 static const char *oni_notice(void *impl)
 {
-	return kinect_no_skeleton_reason();
+	return "OpenNI2 gives depth and colour only: its skeleton tracker, "
+	       "NiTE2, is closed, not packaged, and this build has no NiTE2 "
+	       "support. Skeletons come from the simulator, or from a capture "
+	       "node publishing MOCAP_CAMERA (source lcm); see docs/sensors.md";
 }
 
 const struct source_ops openni2_source_ops = {

@@ -41,8 +41,13 @@ int main(void)
 		      strstr(kinect_source_ops.notice(NULL), "skeleton"),
 	      "the kinect source says why its frames have no skeleton");
 	CHECK(openni2_source_ops.notice &&
-		      strstr(openni2_source_ops.notice(NULL), "skeleton"),
-	      "the openni2 source says why its frames have no skeleton");
+		      strstr(openni2_source_ops.notice(NULL), "OpenNI2") &&
+		      strstr(openni2_source_ops.notice(NULL), "NiTE2") &&
+		      !strstr(openni2_source_ops.notice(NULL), "libfreenect") &&
+		      !strstr(openni2_source_ops.notice(NULL), "Kinect v1"),
+	      "the openni2 source says why its frames have no skeleton, in "
+	      "its own words, not libfreenect's: %.60s...",
+	      openni2_source_ops.notice ? openni2_source_ops.notice(NULL) : "");
 	/* "lcm" alone: the caller's URL. A bad one shows it was used. */
 	so.lcm_url = "bogus://nowhere";
 	s = source_open("lcm", &so, err, sizeof(err));
