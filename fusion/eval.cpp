@@ -243,6 +243,8 @@ void Evaluator::Add(const EvalFrame &f) {
       }
     }
   }
+  if (f.have_truth) truth_frames_++;
+  if (f.cloud && f.npoints > 0) depth_frames_++;
   if (f.have_truth && LeftRightSwapped(lay_, uni, f.truth)) {
     swaps_++;
     if (swap_frames_ < 1000000) swap_frames_++;
@@ -373,18 +375,27 @@ static std::string SourceName(int s, int ncams) {
   return b;
 }
 
+// One table cell: "-" for a camera that never had the bone (never front).
+static void Cell(FILE *out, float v) {
+  if (std::isnan(v))
+    std::fprintf(out, " %8s", "-");
+  else
+    std::fprintf(out, " %8.4f", v);
+}
+
 void Evaluator::Report(FILE *out) const {
   std::fprintf(out, "mocap-eval: %d framesets, %d cameras, layout %d\n\n",
                frames_, ncams_, lay_->njoints);
   std::fprintf(out, "Bone-length variation (Table 1 style): |mean - ideal| m"
-                    " (cameras over their front-facing frames)\n");
+                    " (cameras over their front-facing frames; - never "
+                    "front)\n");
   std::fprintf(out, "%-18s %7s", "bone", "ideal");
   for (int s = 0; s <= ncams_; s++)
     std::fprintf(out, " %8s", SourceName(s, ncams_).c_str());
   std::fprintf(out, "\n");
   for (int b = 0; b < lay_->nbones; b++) {
     std::fprintf(out, "%-18s %7.4f", lay_->bones[b].name, ideal_[b]);
-    for (int s = 0; s <= ncams_; s++) std::fprintf(out, " %8.4f", BoneDev(s, b));
+    for (int s = 0; s <= ncams_; s++) Cell(out, BoneDev(s, b));
     std::fprintf(out, "\n");
   }
   std::fprintf(out, "\nMean absolute bone-length deviation, m:\n%-18s %7s", "bone", "");
@@ -393,18 +404,36 @@ void Evaluator::Report(FILE *out) const {
   std::fprintf(out, "\n");
   for (int b = 0; b < lay_->nbones; b++) {
     std::fprintf(out, "%-18s %7s", lay_->bones[b].name, "");
-    for (int s = 0; s <= ncams_; s++)
-      std::fprintf(out, " %8.4f", BoneAbsDev(s, b));
+    for (int s = 0; s <= ncams_; s++) Cell(out, BoneAbsDev(s, b));
     std::fprintf(out, "\n");
   }
+  // What a log cannot show is said, not printed as 0 or nan.
+  const char *no_depth = "not measurable: the log has no depth (its camera "
+                         "frames carry no images: record with camera_images "
+                         "= yes, or mocap-sim --images)";
+  const char *no_truth = "not measurable: the log has no truth (no "
+                         "MOCAP_TRUTH: only the simulator knows it)";
   double xu = MeanXiUnified(), xr = MeanXiFront();
-  std::fprintf(out, "\nBounding-box overlap: mean xi_t (unified) %.4f, mean "
-                    "xi_r (front cameras) %.4f, ratio %.3f\n",
-               xu, xr, xr > 0 ? xu / xr : 0.0);
+  if (!depth_frames_ || !(xr > 0))
+    std::fprintf(out, "\nBounding-box overlap (xi_t, xi_r): %s\n",
+                 !depth_frames_ ? no_depth
+                                : "not measurable: no frame with a depth "
+                                  "cloud and a front camera");
+  else
+    std::fprintf(out, "\nBounding-box overlap: mean xi_t (unified) %.4f, mean "
+                      "xi_r (front cameras) %.4f, ratio %.3f\n",
+                 xu, xr, xu / xr);
   double xt = MeanXiTruth();
-  if (xt > 0)
+  if (xt > 0 && xr > 0)
     std::fprintf(out, "  ground truth's mean xi %.4f (ceiling: ratio %.3f)\n", xt,
-                 xr > 0 ? xt / xr : 0.0);
+                 xt / xr);
+  if (!truth_frames_) {
+    std::fprintf(out, "\nMPJPE: %s\n", no_truth);
+    std::fprintf(out, "\nUnified frames with left/right swapped: %s\n",
+                 no_truth);
+    std::fprintf(out, "\nFront/back judgement: %s\n", no_truth);
+    return;
+  }
   std::fprintf(out, "\nMPJPE, m (all frames / front-judged frames):\n");
   for (int s = 0; s <= ncams_; s++)
     std::fprintf(out, "  %-8s %.4f / %.4f\n", SourceName(s, ncams_).c_str(),

@@ -95,6 +95,10 @@ class Evaluator {
   // a camera to the frames it was judged front-facing.
   double Mpjpe(int s, int joint, bool front_only) const;
   int Swaps() const { return swaps_; }
+  // Framesets that had a depth cloud (xi needs one) and ground truth
+  // (MPJPE, swaps and the front/back judgement need it).
+  int DepthFrames() const { return depth_frames_; }
+  int TruthFrames() const { return truth_frames_; }
   int SwapFrames() const { return swap_frames_; }
   // Front/back judgement: counts of frames that should be back (or front)
   // and of those judged so.
@@ -140,6 +144,7 @@ class Evaluator {
   std::vector<float> series_[MOCAP_MAX_CAMERAS + 1];
   std::vector<int64_t> frame_no_;
   std::vector<float> xi_uni_, xi_front_, xi_truth_;
+  int depth_frames_ = 0, truth_frames_ = 0;
   std::vector<float> xi_cam_[MOCAP_MAX_CAMERAS];
   int swaps_ = 0, swap_frames_ = 0;
   int back_exp_[MOCAP_MAX_CAMERAS] = {}, back_ok_[MOCAP_MAX_CAMERAS] = {};

@@ -69,6 +69,23 @@ check "mocap-sim writes a skeleton-only log" \
 	"$BIN/mocap-sim" --frames 60 -o "$tmp/skel.lcmlog"
 check "mocap-eval reads it" sh -c "'$BIN/mocap-eval' '$tmp/skel.lcmlog' >'$tmp/r2.txt' 2>/dev/null"
 check "its report has the MPJPE table" grep -q "unified" "$tmp/r2.txt"
+check "... and says xi is not measurable without depth, no 0.000: $(grep -m1 'overlap' "$tmp/r2.txt" | cut -c1-90)" \
+	sh -c "grep -q 'overlap (xi_t, xi_r): not measurable: the log has no depth' '$tmp/r2.txt' && ! grep -q 'xi_t (unified) 0.0000' '$tmp/r2.txt'"
+# A log without truth (a real rig's, or recorded with publish_truth = no).
+python3 - "$tmp/skel.lcmlog" "$tmp/notruth.lcmlog" <<'PY'
+import struct, sys
+src = open(sys.argv[1], 'rb').read(); out = bytearray(); off = 0; n = 0
+while off + 28 <= len(src):
+    sync, num, ut, cl, dl = struct.unpack('>IqqII', src[off:off + 28])
+    ch = src[off + 28:off + 28 + cl]; data = src[off + 28 + cl:off + 28 + cl + dl]
+    if ch != b'MOCAP_TRUTH':
+        out += struct.pack('>IqqII', sync, n, ut, cl, dl) + ch + data; n += 1
+    off += 28 + cl + dl
+open(sys.argv[2], 'wb').write(out)
+PY
+"$BIN/mocap-eval" "$tmp/notruth.lcmlog" >"$tmp/r3.txt" 2>/dev/null
+check "without truth: MPJPE, swaps and front/back said not measurable, no nan" \
+	sh -c "[ \$(grep -c 'not measurable: the log has no truth' '$tmp/r3.txt') -eq 3 ] && ! grep -q -i nan '$tmp/r3.txt'"
 # Bad input: a clear error naming the file, exit 1, no crash.
 head -c 1000 "$tmp/walk.lcmlog" >"$tmp/cut.lcmlog"
 "$BIN/mocap-eval" "$tmp/cut.lcmlog" >/dev/null 2>"$tmp/e.txt"
