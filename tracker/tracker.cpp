@@ -76,6 +76,7 @@ struct tracker {
   int64_t frames_tracked = 0;
   int64_t frames_learned = 0;  // frames the shape was learned from
   float girth = 1.0f;          // body radii over the generic ones
+  bool stature_final = false;  // measured with the whole body in view
   int ch_next = 0;           // the challengers' rota
   int challenges_won = 0;
   int bad_fit = 0;           // frames in a row the model explained too little
@@ -217,8 +218,11 @@ int ChooseRegion(tracker *t) {
   } else {
     for (int r = 0; r < sc.nregions(); r++) {
       const tk::Region &g = sc.region(r);
-      if (!g.person || g.border) continue;
-      const float lateral = std::fabs(g.plan[0]) + 0.1f * g.plan[1];
+      // A person within the sensor's working range; one cut by the image's
+      // edge is taken only if nobody is wholly in view.
+      if (!g.person || g.plan[1] > t->cfg.max_body_range_m) continue;
+      const float lateral = std::fabs(g.plan[0]) + 0.1f * g.plan[1] +
+                            (g.border ? 10.0f : 0.0f);
       if (lateral < bd) {
         bd = lateral;
         best = r;
@@ -315,12 +319,15 @@ void Acquire(tracker *t, const tk::Region &g, bool new_person) {
   const float top = g.top_m > 0.5f ? g.top_m : 1.7f;
   if (new_person) {
     // A stature from the top of the head, generic proportions for it; the
-    // lengths and radii are then learned from the depth (LearnShape).
-    tk::DefaultShape(t->lay,
-                     std::min(2.3f, std::max(1.0f, top / t->top_ratio)),
-                     &t->shape);
+    // lengths and radii are then learned from the depth. A person cut by
+    // the image's edge may not show their head: a provisional stature,
+    // measured again once they are wholly in view (Stature()).
+    const float st = g.border ? std::max(1.70f, top / t->top_ratio)
+                              : top / t->top_ratio;
+    tk::DefaultShape(t->lay, std::min(2.3f, std::max(1.0f, st)), &t->shape);
     t->frames_learned = 0;
     t->girth = 1.0f;
+    t->stature_final = !g.border;
   }
   // The hip centre: the points at hip height, pushed back from the
   // surface the camera sees toward the body's axis.
@@ -513,6 +520,29 @@ void LearnGirth(tracker *t, const camera_frame &f, float rate) {
     std::fprintf(stderr, "girth %.3f (meas %.3f n %d)\n", t->girth, meas, cnt);
 }
 
+// A stature measured while the head was out of view is replaced by one
+// from the top of the head once the whole body is in view and upright
+// (knees and back nearly straight), and the shape is learned again.
+void Stature(tracker *t, const tk::Region &g) {
+  if (t->stature_final || g.border) return;
+  const float *q = t->pose.q;
+  const bool upright = std::fabs(q[tk::kLumbarFlex]) < 0.25f &&
+                       q[tk::kLegL + tk::kKnee] < 0.3f &&
+                       q[tk::kLegR + tk::kKnee] < 0.3f;
+  if (!upright) return;
+  const float st = std::min(2.3f, std::max(1.0f, g.top_m / t->top_ratio));
+  t->stature_final = true;
+  if (std::fabs(st - t->shape.stature) < 0.03f) return;
+  const float girth = t->girth;
+  tk::DefaultShape(t->lay, st, &t->shape);
+  Shape ref = t->shape;
+  for (int b = 0; b < t->lay->nbones; b++) t->shape.rad[b] = ref.rad[b] * girth;
+  t->shape.torso_r = ref.torso_r * girth;
+  t->shape.torso_half_w = ref.torso_half_w * girth;
+  t->shape.head_r = ref.head_r * (0.5f + 0.5f * girth);
+  t->frames_learned = 0;
+}
+
 // Challengers: the fit can settle in a wrong minimum (turned by a few tens
 // of degrees with the legs crossed, an arm lost to the torso, front for
 // back). Each frame a few alternatives to the tracked pose are fitted to the
@@ -637,6 +667,7 @@ TRACKER_API void tracker_config_default(struct tracker_config *c, int layout) {
   c->learn_s = 2.0f;
   c->use_colour = 1;
   c->min_region_px = 120;
+  c->max_body_range_m = 4.5f;
 }
 
 namespace {
@@ -691,6 +722,12 @@ TRACKER_API int tracker_config_set(struct tracker_config *c, const char *key,
       return -EINVAL;
     }
     c->max_range_m = static_cast<float>(d);
+  } else if (!std::strcmp(key, "max_body_range")) {
+    if (ParseFloat(value, 1.0, 8.0, &d) < 0) {
+      std::snprintf(why, whylen, "a distance between 1 and 8 (metres)");
+      return -EINVAL;
+    }
+    c->max_body_range_m = static_cast<float>(d);
   } else if (!std::strcmp(key, "learn_s")) {
     if (ParseFloat(value, 0.0, 60.0, &d) < 0) {
       std::snprintf(why, whylen, "seconds between 0 and 60");
@@ -874,7 +911,12 @@ TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
       NotTracked(t, out);
       rc = -EINVAL;
     } else {
-      const int r = ChooseRegion(t);
+      int r = ChooseRegion(t);
+      // Beyond the working range the depth is too coarse to fit a body
+      // (Kinect v1: 4 cm noise at 5 m): the track ends there.
+      if (r >= 0 && t->state != TRACKER_SEARCHING &&
+          t->scene.region(r).plan[1] > t->cfg.max_body_range_m + 0.3f)
+        r = -1;
       t->scene.Commit(r, nullptr, 0);
       CollectPoints(t);
       if (r < 0 || t->npts < 30) {
@@ -886,7 +928,9 @@ TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
         NotTracked(t, out);
       } else if (t->state == TRACKER_SEARCHING) {
         // A person must be there two frames running before we fit one.
-        if (++t->seen_candidate >= 2) {
+        // (one cut by the image's edge a third of a second: walking in, it
+        // will be wholly in view by then, and the first fit is better)
+        if (++t->seen_candidate >= (t->scene.region(r).border ? 10 : 2)) {
           t->have_colour_cue = false;
           Acquire(t, t->scene.region(r), true);
           t->lost = 0;
@@ -926,6 +970,7 @@ TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
           LearnGirth(t, *in, learning ? 0.05f : 0.01f);
         if (learning && t->st.inliers > kMinInlierFrac * t->npts)
           t->frames_learned++;
+        Stature(t, t->scene.region(r));
         // the colour cue at the head
         t->body.Forward(t->pose, t->shape, &t->kin);
         float cue;

@@ -59,6 +59,8 @@ struct tracker_config {
 	int max_points;		/* depth points in the fit (default 500) */
 	int iterations;		/* fit iterations per frame (default 7) */
 	float max_range_m;	/* farthest depth considered (default 5.5) */
+	float max_body_range_m;	/* farthest person tracked, m (default 4.5:
+				   a Kinect v1 is rated to 4 m) */
 	float learn_s;		/* seconds of shape estimation (default 2) */
 	int use_colour;		/* 1: face/hair cue from colour (default 1) */
 	int min_region_px;	/* smallest person region, working pixels */

@@ -68,7 +68,11 @@ static inline double SkelError(const skeleton &s, const skeleton &truth_cam,
   double e = 0, em = 0;
   int k = 0;
   for (int j = 0; j < l->njoints; j++) {
-    if (s.joint[j].state == JOINT_NOT_TRACKED) continue;
+    // joints the tracker reports, where the truth has the joint (not
+    // hidden beyond a wall of the room)
+    if (s.joint[j].state == JOINT_NOT_TRACKED ||
+        truth_cam.joint[j].state == JOINT_NOT_TRACKED)
+      continue;
     const float *p = s.joint[j].pos, *q = truth_cam.joint[j].pos,
                 *m = truth_cam.joint[l->mirror[j]].pos;
     e += std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
@@ -159,9 +163,13 @@ static inline bool RunTracker(const char *scenario, int ncams, int frames,
       // The actor in view of this camera: its root projects into the image.
       float u, v;
       const intrinsics &k = f.k;
+      // The actor is there for this camera when its root is in the image
+      // and within the sensor's rated working range (the tracker's
+      // max_body_range, 4.5 m by default).
       const bool inview = actor_there &&
           camera_project(&k, tc_cam.joint[0].pos, &u, &v) == 0 && u >= 0 &&
-          v >= 0 && u < k.width && v < k.height;
+          v >= 0 && u < k.width && v < k.height &&
+          tc_cam.joint[0].pos[2] < tc.max_body_range_m;
       bool has = false;
       for (int j = 0; j < out.layout; j++)
         has |= out.joint[j].state != JOINT_NOT_TRACKED;
@@ -199,7 +207,9 @@ static inline bool RunTracker(const char *scenario, int ncams, int frames,
         res->swapped[c] += sw;
         const bool far_ok = !std::getenv("TR_MIND") || tc_cam.joint[0].pos[2] > std::atof(std::getenv("TR_MIND"));
         for (int j = 0; j < out.layout && far_ok; j++) {
-          if (out.joint[j].state == JOINT_NOT_TRACKED) continue;
+          if (out.joint[j].state == JOINT_NOT_TRACKED ||
+              tc_cam.joint[j].state == JOINT_NOT_TRACKED)
+            continue;
           const float *p = out.joint[j].pos, *q = tc_cam.joint[j].pos;
           res->joint_sum[j] += std::sqrt((p[0] - q[0]) * (p[0] - q[0]) +
                                          (p[1] - q[1]) * (p[1] - q[1]) +
