@@ -61,6 +61,27 @@ struct CalibParams {
   // off. Measured on walk over 10 seeds (docs/fusion.md): the worst camera
   // 2.7 cm from the truth with it, 3.7 cm without.
   float prior_gate = 2.0f;
+  // Beyond the paper (issue 12): any pair of cameras that both track the
+  // person is calibrated, faces or not; a frameset where one of a pair's
+  // skeletons fits the other better with left and right exchanged (a Kinect
+  // seeing the back) is left out; a consensus over the recent framesets
+  // (RANSAC) keeps tracking failures out and notices a camera that moved.
+  bool any_pair = true;
+  float consensus_gate_m = 0.03f;  // a frameset agrees: its RMS under the
+                                   // consensus at most this above its own
+  int calibrated_frames = 45;      // agreeing framesets on a camera's link
+  float stable_m = 0.02f;          // the pose moved less over kStableSpan
+  float stable_deg = 1.0f;
+};
+
+// How far a camera's calibration has come (issue 12; in MOCAP_CALIBRATION
+// and status).
+enum CalibState {
+  kCalUncalibrated = 0,  // no link to the reference: its joints are unused
+  kCalConverging = 1,    // linked, but not yet on enough agreeing framesets
+  kCalCalibrated = 2,
+  kCalDrifted = 3,       // was calibrated; its framesets now disagree (the
+                         // camera was moved): being solved again
 };
 
 // The calibration of the rig: world-from-camera poses and how they came.
@@ -68,36 +89,74 @@ class Calibrator {
  public:
   void Init(const CalibParams &p, int ncameras);
   void SetGiven(int cam, const Eigen::Matrix3d &r, const Eigen::Vector3d &t);
-  // One frameset: cam_ok[c] = present and front-facing; skel[c] in camera c's
-  // frame; s1[c] the Eq. 1 terms. Updates the poses by the mode's rule.
+  // One frameset: cam_ok[c] = present and usable (front-facing, or with
+  // any_pair any camera whose skeleton tracks the body); skel[c] in camera
+  // c's frame; s1[c] the Eq. 1 terms. Updates the poses by the mode's rule.
   void Update(const uint8_t *cam_ok, const skeleton *const *skel,
               const JointTerms (*s1)[SKELETON_MAX_JOINTS], int njoints);
+  // Where the rig's solved poses sit in the world: the reference camera's
+  // pose (world from camera). Without given poses the reference camera's
+  // own frame is the rig's; fusion.cpp estimates the world frame (floor,
+  // capture centre) and places the rig with this. No effect on given poses.
+  void SetReferencePose(const Eigen::Matrix3d &r, const Eigen::Vector3d &t);
+  bool HasGiven() const;
   bool Known(int c) const { return known_[c]; }
   const Eigen::Matrix3d &R(int c) const { return r_[c]; }
   const Eigen::Vector3d &T(int c) const { return t_[c]; }
   float Residual(int c) const { return residual_[c]; }
   int JointsUsed(int c) const { return used_[c]; }
   bool Given(int c) const { return given_[c]; }
+  int State(int c) const { return state_[c]; }
+  // Framesets agreeing on camera c's weakest link to the reference.
+  int Frames(int c) const { return frames_[c]; }
   // Pair statistics of cameras a < b (for tests and reports).
   const PairAccum &Pair(int a, int b) const { return acc_[a][b]; }
   int Solves() const { return solves_; }
+  // Framesets left out because one skeleton was mirrored, over all pairs.
+  long Mirrored() const { return mirrored_; }
 
  private:
+  static constexpr int kRing = 48;        // recent framesets per pair
+  static constexpr int kStableSpan = 30;  // framesets of pose history
+  struct Ring {
+    PairAccum fs[kRing];
+    float rms[kRing];      // each frameset's own fit
+    int n, head, since;
+    bool has;              // a consensus
+    Eigen::Matrix3d r;     // ... q_b = r p_a + t
+    Eigen::Vector3d t;
+    int drift_votes;
+  };
   void Chain(const PairAccum (*acc)[MOCAP_MAX_CAMERAS], int min_frames,
              bool keep_given);
+  void Consensus(int a, int b);
+  void UpdateStates();
   CalibParams p_;
   int n_ = 0;
   int solves_ = 0;
+  long mirrored_ = 0;
+  int64_t updates_ = 0;
   bool known_[MOCAP_MAX_CAMERAS];
   bool given_[MOCAP_MAX_CAMERAS];
+  int state_[MOCAP_MAX_CAMERAS];
+  int frames_[MOCAP_MAX_CAMERAS];
+  int drifted_until_[MOCAP_MAX_CAMERAS];
+  int parent_[MOCAP_MAX_CAMERAS];  // spanning tree: the camera linked to
   Eigen::Matrix3d r_[MOCAP_MAX_CAMERAS];
   Eigen::Vector3d t_[MOCAP_MAX_CAMERAS];
+  Eigen::Matrix3d ref_r_;          // the reference's pose without a given one
+  Eigen::Vector3d ref_t_;
   Eigen::Matrix3d given_r_[MOCAP_MAX_CAMERAS];
   Eigen::Vector3d given_t_[MOCAP_MAX_CAMERAS];
   float residual_[MOCAP_MAX_CAMERAS];
   int used_[MOCAP_MAX_CAMERAS];
+  // pose history (relative to the reference) for the stability check
+  Eigen::Vector3d hist_t_[MOCAP_MAX_CAMERAS][kStableSpan];
+  Eigen::Matrix3d hist_r_[MOCAP_MAX_CAMERAS][kStableSpan];
+  int hist_n_ = 0;
   PairAccum acc_[MOCAP_MAX_CAMERAS][MOCAP_MAX_CAMERAS];    // static: all frames
   PairAccum frame_[MOCAP_MAX_CAMERAS][MOCAP_MAX_CAMERAS];  // this frameset
+  Ring ring_[MOCAP_MAX_CAMERAS][MOCAP_MAX_CAMERAS];
 };
 
 }  // namespace mocap

@@ -31,6 +31,7 @@
 #include <new>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 
 #include "bones.h"
@@ -44,6 +45,7 @@
 #include "select.h"
 #include "smooth.h"
 #include "views.h"
+#include "world.h"
 
 namespace {
 
@@ -114,6 +116,12 @@ struct fusion {
   bool fwd_ok;
   // all_views: side and back views (views.h).
   OtherViews views;
+  // The world frame of a self-calibrated rig (world.h).
+  WorldFrame world;
+  int world_how;          // WorldFrame::k* bits of the last estimate
+  int world_settled;      // framesets with every present camera calibrated
+  bool world_frozen;
+  int no_body;            // framesets in a row with no tracked joint
   int rotate_next;
   // Look-ahead ring.
   Held *held;
@@ -153,6 +161,10 @@ int Init(fusion *f, const fusion_config *c, char *err, size_t errlen) {
   f->cfg = *c;
   f->lay = skeleton_layout_get(c->layout);
   f->views.Reset();
+  f->world.Reset();
+  f->world_how = 0;
+  f->world_settled = 0;
+  f->world_frozen = false;
   for (int j = 0; j < SKELETON_MAX_JOINTS; j++) f->parent_of[j] = -1;
   for (int b = 0; b < f->lay->nbones; b++)
     f->parent_of[f->lay->bones[b].child] =
@@ -357,6 +369,38 @@ int ValidateFrameset(const fusion *f, const frameset *fs) {
   return 0;
 }
 
+// A skeleton that tracks the body: enough TRACKED joints to fit a pose.
+bool Tracks(const skeleton &s) {
+  int n = 0;
+  for (int j = 0; j < s.layout; j++) n += s.joint[j].state == JOINT_TRACKED;
+  return n >= 6;
+}
+
+// The cosine of the angle between the body's forward (its own left across
+// hips and shoulders, crossed with its own up) and the direction from its
+// root to the camera, in the camera's frame: meaningful only for a
+// skeleton that names the body's own left and right (SKELETON_BODY).
+bool BodyFacingCos(const skeleton_layout *lay, const skeleton &s, float *cosv) {
+  auto p = [&](int j) {
+    return Vector3f(s.joint[j].pos[0], s.joint[j].pos[1], s.joint[j].pos[2]);
+  };
+  auto ok = [&](int j) { return s.joint[j].state != JOINT_NOT_TRACKED; };
+  if (!ok(lay->hip_left) || !ok(lay->hip_right) || !ok(lay->root) ||
+      !ok(lay->neck))
+    return false;
+  Vector3f left = p(lay->hip_left) - p(lay->hip_right);
+  if (ok(lay->shoulder_left) && ok(lay->shoulder_right))
+    left += p(lay->shoulder_left) - p(lay->shoulder_right);
+  const Vector3f up = p(lay->neck) - p(lay->root);
+  Vector3f fwd = left.cross(up);
+  Vector3f to = -p(lay->root);
+  fwd -= fwd.dot(up.normalized()) * up.normalized();
+  to -= to.dot(up.normalized()) * up.normalized();
+  if (fwd.norm() < 1e-6f || to.norm() < 1e-6f) return false;
+  *cosv = fwd.normalized().dot(to.normalized());
+  return true;
+}
+
 // Step 5, first half: the face test's evidence for each camera of fs.
 //
 // face_rotate = 0 runs the cascades on every camera with colour. With
@@ -377,6 +421,16 @@ void GatherEvidence(fusion *f, const frameset *fs, Evidence *ev) {
     ev[c] = Evidence{-1, FACE_UNKNOWN, 0};
     if (!fs->present[c]) continue;
     const camera_frame &cf = fs->cam[c];
+    float fc;
+    if (cf.skel.convention == SKELETON_BODY) {
+      // A skeleton that knows which way the body faces (mocapd's tracker):
+      // no face test needed, beyond the paper (it faces the camera within
+      // 70 degrees).
+      if (Tracks(cf.skel) && BodyFacingCos(f->lay, cf.skel, &fc))
+        ev[c] = Evidence{fc > 0.34f, FACE_UNKNOWN, 0};
+      searched[c] = 1;
+      continue;
+    }
     if (f->det && cf.colour) {
       // No new evidence unless searched below.
       if (f->cam[c].last_face_frame >= 0) ev[c] = Evidence{-2, FACE_NONE, 0};
@@ -407,13 +461,13 @@ void GatherEvidence(fusion *f, const frameset *fs, Evidence *ev) {
   };
   if (!f->cfg.face_rotate) {
     for (int c = 0; c < n; c++)
-      if (fs->present[c] && fs->cam[c].colour) detect(c);
+      if (fs->present[c] && fs->cam[c].colour && !searched[c]) detect(c);
     return;
   }
   float need[MOCAP_MAX_CAMERAS];
   for (int c = 0; c < n; c++) {
     need[c] = -1.0f;
-    if (!fs->present[c] || !fs->cam[c].colour) continue;
+    if (!fs->present[c] || !fs->cam[c].colour || searched[c]) continue;
     const Cam &k = f->cam[c];
     float age = k.last_face_frame < 0
                     ? 1e6f
@@ -475,6 +529,46 @@ struct StageClock {
     c0 = c;
   }
 };
+
+// A camera's pose in the rig: the reference camera's frame.
+void RigPose(const fusion *f, int c, Matrix3d *r, Vector3d *t) {
+  const int ref = f->cfg.reference_camera;
+  const Matrix3d rr = f->calib.R(ref).transpose();
+  *r = rr * f->calib.R(c);
+  *t = rr * (f->calib.T(c) - f->calib.T(ref));
+}
+
+// A self-calibrated rig in the world frame docs/lcm.md promises (world.h):
+// the floor from depth now and then, the capture centre from the cameras'
+// optical axes; settled once every camera has been calibrated for 10 s.
+void PlaceRig(fusion *f, const frameset *fs) {
+  if (f->cfg.calibration == FUSION_CALIB_FIXED || f->calib.HasGiven() ||
+      f->world_frozen)
+    return;
+  const int n = f->cfg.ncameras;
+  Matrix3d rr[MOCAP_MAX_CAMERAS];
+  Vector3d rt[MOCAP_MAX_CAMERAS];
+  uint8_t known[MOCAP_MAX_CAMERAS] = {};
+  bool all = true;
+  for (int c = 0; c < n; c++) {
+    known[c] = f->calib.Known(c) && f->calib.State(c) == kCalCalibrated;
+    if (fs->present[c] && !known[c]) all = false;
+    if (known[c]) RigPose(f, c, &rr[c], &rt[c]);
+  }
+  if (fs->frame % 15 == 0)
+    for (int c = 0; c < n; c++)
+      if (known[c] && fs->present[c] && fs->cam[c].depth)
+        f->world.AddDepth(fs->cam[c], rr[c], rt[c]);
+  f->world_settled = all ? f->world_settled + 1 : 0;
+  if (fs->frame % 30 != 0 && f->world_how) return;
+  Matrix3d r;
+  Vector3d t;
+  int how = 0;
+  if (!f->world.Estimate(rr, rt, known, n, &r, &t, &how)) return;
+  f->calib.SetReferencePose(r, t);
+  f->world_how = how;
+  if (f->world_settled >= 300) f->world_frozen = true;
+}
 
 // Steps 5 (decision) to 10 on one frameset whose evidence is known.
 // ahead[c]: -1 live, else whether a face comes back within the look-ahead.
@@ -545,13 +639,26 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   uint8_t cal_ok[MOCAP_MAX_CAMERAS] = {};
   for (int c = 0; c < n; c++) {
     skel[c] = &fs->cam[c].skel;
-    cal_ok[c] = fs->present[c] && front[c];
+    // The paper's rule: front cameras. Beyond it (calib.h, any_pair): a
+    // camera whose skeleton names the body's own left and right, or one
+    // with no face evidence at all (no colour, no hint: a skeleton-only
+    // recording), pairs whenever it tracks the body; a mirrored frameset
+    // is then told apart by the skeletons themselves.
+    cal_ok[c] = fs->present[c] &&
+                (front[c] ||
+                 (f->cp.any_pair && Tracks(fs->cam[c].skel) &&
+                  (fs->cam[c].skel.convention == SKELETON_BODY ||
+                   ev[c].value == -1)));
     std::memcpy(all_terms[c], f->cam[c].terms, sizeof(all_terms[c]));
   }
   terms = all_terms;
   f->calib.Update(cal_ok, skel, terms, nj);
+  PlaceRig(f, fs);
   for (int c = 0; c < n; c++) {
-    posed[c] = fs->present[c] && f->calib.Known(c);
+    // Only a calibrated camera's joints enter the unified skeleton: a
+    // converging pose may still be wrong (issue 12).
+    posed[c] = fs->present[c] && f->calib.Known(c) &&
+               f->calib.State(c) == kCalCalibrated;
     if (posed[c]) WorldJoints(f, fs, c);
   }
   clk->Lap(&tm, FUSION_STAGE_CALIB);
@@ -678,6 +785,34 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   // INFERRED joints at the ideal bone lengths (bones.h).
   if (f->cfg.inferred_bones && f->bones.Known())
     PlaceInferred(lay, f->bones.Ideal(), out);
+  // The lowest foot and the root, for the world frame's floor without
+  // depth and the capture centre without axes (world.h), in the rig frame.
+  if (!f->world_frozen && !f->calib.HasGiven()) {
+    const int ref = f->cfg.reference_camera;
+    const Matrix3d rr = f->calib.R(ref).transpose();
+    const Vector3d tr = f->calib.T(ref);
+    int lowest = -1;
+    double lo = 1e9;
+    const int feet[4] = {f->lay->hip_left + 3, f->lay->hip_right + 3,
+                         f->lay->hip_left + 2, f->lay->hip_right + 2};
+    Vector3d up = rr.col(1);  // the world's up in the rig frame
+    for (int j : feet) {
+      if (out->joint[j].state != JOINT_TRACKED) continue;
+      const Vector3d p = rr * (Vector3d(out->joint[j].pos[0], out->joint[j].pos[1],
+                                        out->joint[j].pos[2]) - tr);
+      const double h = up.dot(p);
+      if (h < lo) {
+        lo = h;
+        lowest = j;
+      }
+    }
+    const unified_joint &rj = out->joint[f->lay->root];
+    if (lowest >= 0 && rj.state != JOINT_NOT_TRACKED) {
+      const unified_joint &fj = out->joint[lowest];
+      f->world.AddBody(rr * (Vector3d(fj.pos[0], fj.pos[1], fj.pos[2]) - tr),
+                       rr * (Vector3d(rj.pos[0], rj.pos[1], rj.pos[2]) - tr));
+    }
+  }
 
   // The body's facing for the next frameset's front decision: the root
   // joint's normal in the unified cloud, checked against (and, failing a
@@ -794,13 +929,19 @@ int Step(fusion *f, const frameset *fs, unified_skeleton *out) {
   }
   clk.Lap(&f->timing, FUSION_STAGE_SMOOTH);
   f->timing.face_cascades = cascades;
+  if (ready) {
+    int tracked = 0;
+    for (int j = 0; j < out->layout; j++)
+      tracked += out->joint[j].state != JOINT_NOT_TRACKED;
+    if (!tracked) ready = -1;
+  }
   if (f->cfg.timing) {
     double w = NowUs(CLOCK_MONOTONIC), c = NowUs(CLOCK_THREAD_CPUTIME_ID);
     f->timing.wall_us[FUSION_STAGE_TOTAL] = w - total.w0;
     f->timing.cpu_us[FUSION_STAGE_TOTAL] = c - total.c0;
     f->timing_valid = true;
   }
-  return ready ? 0 : -EAGAIN;
+  return ready > 0 ? 0 : ready < 0 ? -ENODATA : -EAGAIN;
 }
 
 }  // namespace
@@ -834,6 +975,18 @@ extern "C" int fusion_camera_report(const fusion *f, int camera,
                                     struct fusion_camera_report *out) {
   if (!f || !out || camera < 0 || camera >= f->cfg.ncameras) return -EINVAL;
   *out = f->report[camera];
+  return 0;
+}
+
+extern "C" int fusion_calibration_report(const fusion *f, int camera,
+                                         struct fusion_calib_report *out) {
+  if (!f || !out || camera < 0 || camera >= f->cfg.ncameras) return -EINVAL;
+  out->state = f->calib.State(camera);
+  out->residual_m = f->calib.Residual(camera);
+  out->joints_used = f->calib.JointsUsed(camera);
+  out->frames = f->calib.Frames(camera);
+  out->world = f->calib.HasGiven() ? FUSION_WORLD_GIVEN : f->world_how;
+  out->mirrored = f->calib.Mirrored();
   return 0;
 }
 

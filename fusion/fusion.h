@@ -151,14 +151,45 @@ FUSION_API int fusion_get_extrinsics(const struct fusion *f, int camera,
 				     struct pose *out, float *residual_m,
 				     int *joints_used);
 
+/* How far a camera's calibration has come (issue 12). */
+enum fusion_calib_state {
+	FUSION_CALIB_UNCALIBRATED = 0,	/* no link to the reference camera:
+					   its joints are not used */
+	FUSION_CALIB_CONVERGING = 1,	/* linked, not yet settled: not used */
+	FUSION_CALIB_CALIBRATED = 2,	/* used */
+	FUSION_CALIB_DRIFTED = 3,	/* was calibrated, its skeletons no
+					   longer agree (moved): solved again */
+};
+
+/* Bits of fusion_calib_report.world: how the world frame was placed. */
+#define FUSION_WORLD_GIVEN 0x10		/* given / loaded extrinsics */
+#define FUSION_WORLD_FLOOR_DEPTH 0x1	/* floor fitted in depth */
+#define FUSION_WORLD_FLOOR_FEET 0x2	/* floor from the feet over time */
+#define FUSION_WORLD_CENTRE_AXES 0x4	/* origin under the optical axes */
+#define FUSION_WORLD_CENTRE_TRACK 0x8	/* origin under the actor's track */
+
+struct fusion_calib_report {
+	int state;		/* enum fusion_calib_state */
+	float residual_m;	/* RMS of the joints on its link */
+	int joints_used;	/* correspondences on its link */
+	int frames;		/* agreeing framesets on its weakest link */
+	int world;		/* FUSION_WORLD_* bits (the rig as a whole) */
+	long mirrored;		/* framesets left out, mirrored (all pairs) */
+};
+
+/* Camera c's calibration state. 0, or -EINVAL. */
+FUSION_API int fusion_calibration_report(const struct fusion *f, int camera,
+					 struct fusion_calib_report *out);
+
 /*
  * Fuse one frameset into *out. 0, -EINVAL on a malformed frameset, -ENOMEM
  * or -EIO when something threw (fusion_last_error() says what). With
  * L = face_lookahead + smooth_lookahead > 0 the output is the frameset L
  * steps back (its own frame number and utime), and the first L calls
- * return -EAGAIN (*out is then no result). fusion_camera_report describes
- * the frameset processed last (its .frame): face_lookahead steps back,
- * not L.
+ * return -EAGAIN (*out is then no result). -ENODATA: no calibrated camera
+ * tracks anyone in this frameset (*out has every joint NOT_TRACKED, at
+ * zero): nothing to publish. fusion_camera_report describes the frameset
+ * processed last (its .frame): face_lookahead steps back, not L.
  */
 FUSION_API int fusion_step(struct fusion *f, const struct frameset *fs,
 			   struct unified_skeleton *out);

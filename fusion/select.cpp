@@ -36,7 +36,9 @@ void SelectJoint(const SelectParams &p, int j, const Candidate *cand, int n,
     out->state = JOINT_NOT_TRACKED;
     out->score = 0.0f;
     out->camera = -1;
-    for (int k = 0; k < 3; k++) out->pos[k] = st->have[j] ? st->pos[j][k] : 0.0f;
+    // A joint nobody tracks carries no position (zeros, as the Kinect SDK
+    // does): a client that does not read the state sees no frozen body.
+    for (int k = 0; k < 3; k++) out->pos[k] = 0.0f;
     st->cam[j] = -1;
     return;
   }

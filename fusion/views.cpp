@@ -27,7 +27,15 @@ void OtherViews::Classify(const ViewFrame &v, int ncameras, bool all_views,
   for (int c = 0; c < ncameras; c++) {
     view[c] = FUSION_VIEW_NONE;
     if (front[c] && posed[c]) view[c] = FUSION_VIEW_FRONT;
-    if (!all_views || front[c] || !posed[c] || !facing.ok) continue;
+    if (!all_views || front[c] || !posed[c]) continue;
+    // A tracker that names the body's own left and right (mocapd's depth
+    // tracker) is never mirrored: seen from the side or behind it is used
+    // as it came.
+    if (fs->cam[c].skel.convention == SKELETON_BODY) {
+      view[c] = FUSION_VIEW_SIDE;
+      continue;
+    }
+    if (!facing.ok) continue;
     float as_is = 0.0f, mirrored = 0.0f;
     bool ok = true;
     for (int j : torso) {

@@ -319,7 +319,7 @@ int main(int argc, char **argv) {
     int r = 0;
     if (do_fuse) {
       r = fusion_step(fu, fs, &u);
-      if (r < 0 && r != -EAGAIN) return;  // a bad frameset
+      if (r < 0 && r != -EAGAIN && r != -ENODATA) return;  // a bad frameset
       for (int c = 0; c < sc.ncams; c++) {
         float res;
         int used;

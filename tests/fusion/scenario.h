@@ -148,7 +148,8 @@ static inline bool RunScenario(const char *scenario, int ncams, int frames,
     unified_skeleton u;
     rc = fusion_step(fu, fs, &u);
     if (rc == -EAGAIN) continue;  // the look-ahead filling
-    if (rc < 0) {
+    // -ENODATA: nobody tracked this frameset; u has every joint NOT_TRACKED
+    if (rc < 0 && rc != -ENODATA) {
       std::snprintf(res->err, sizeof(res->err), "fusion_step: %d", rc);
       break;
     }
