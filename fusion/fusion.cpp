@@ -530,6 +530,25 @@ struct StageClock {
   }
 };
 
+// Camera c's torso (shoulders, hips) against the last unified one, as it
+// came and with left and right exchanged: true when exchanged fits clearly
+// better (mean over 4 joints: under 0.6 x and as it came over 12 cm).
+bool FlippedAgainstLast(const fusion *f, const frameset *fs, int c) {
+  const skeleton_layout *lay = f->lay;
+  const int torso[4] = {lay->shoulder_left, lay->shoulder_right, lay->hip_left,
+                        lay->hip_right};
+  float as_is = 0.0f, mirrored = 0.0f;
+  for (int j : torso) {
+    const int m = lay->mirror[j];
+    if (!f->sel.have[j] || fs->cam[c].skel.joint[j].state == JOINT_NOT_TRACKED ||
+        fs->cam[c].skel.joint[m].state == JOINT_NOT_TRACKED)
+      return false;
+    as_is += (f->cam[c].world[j] - f->sel.pos[j]).norm();
+    mirrored += (f->cam[c].world[m] - f->sel.pos[j]).norm();
+  }
+  return as_is > 4 * 0.12f && mirrored < 0.6f * as_is;
+}
+
 // A camera's pose in the rig: the reference camera's frame.
 void RigPose(const fusion *f, int c, Matrix3d *r, Vector3d *t) {
   const int ref = f->cfg.reference_camera;
@@ -579,6 +598,7 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   const skeleton_layout *lay = f->lay;
   uint8_t front[MOCAP_MAX_CAMERAS] = {};
   uint8_t posed[MOCAP_MAX_CAMERAS] = {};
+  uint8_t flipped[MOCAP_MAX_CAMERAS] = {};
   fusion_timing &tm = f->timing;
 
   // Step 5, second half: the front decision with its sanity checks.
@@ -619,6 +639,14 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
     front[c] = static_cast<uint8_t>(
         FrontDecide(&f->cam[c].track, e[c].value, rok, rdot, ahead[c],
                     fs->frame, f->fp));
+    // A tracker that names the body's own left and right can still take
+    // the body's front for its back now and then: a skeleton that matches
+    // the last unified torso clearly better mirrored is left out.
+    if (posed[c] && fs->cam[c].skel.convention == SKELETON_BODY &&
+        FlippedAgainstLast(f, fs, c)) {
+      front[c] = 0;
+      flipped[c] = 1;
+    }
   }
   clk->Lap(&tm, FUSION_STAGE_FRONT);
 
@@ -756,6 +784,8 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   uint8_t view[MOCAP_MAX_CAMERAS];
   f->views.Classify(vf, n, f->cfg.all_views != 0, front, posed, f->sel, facing,
                     view);
+  for (int c = 0; c < n; c++)
+    if (flipped[c]) view[c] = FUSION_VIEW_NONE;
   // Parents before children (limb coherence looks at the parent's camera).
   for (int k = 0; k < nj; k++) {
     const int j = f->order[k];

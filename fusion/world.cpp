@@ -55,7 +55,9 @@ void WorldFrame::AddDepth(const camera_frame &f, const Matrix3d &rig_r,
   Vector3d p[kMax];
   int np = 0;
   const int W = f.k.width, H = f.k.height;
-  const int step = std::max(4, W / 80);
+  // a grid over the lower two thirds with at most kMax points in it
+  const int step = std::max(
+      4, static_cast<int>(std::ceil(std::sqrt(W * (H - H / 3) / double(kMax)))) + 1);
   for (int v = H / 3; v < H && np < kMax; v += step)
     for (int u = 0; u < W && np < kMax; u += step) {
       const uint16_t mm = f.depth[static_cast<size_t>(v) * W + u];

@@ -15,6 +15,7 @@
 #include "fusion/cloud.h"
 #include "fusion/eval.h"
 #include "fusion/fusion.h"
+#include "tracker/tracker.h"
 
 struct ScenarioResult {
   bool ok = false;
@@ -28,11 +29,16 @@ struct ScenarioResult {
   // use contradicts the sim's skeleton (a side view that was mirrored, a
   // back view that was not): each would put a limb on the wrong side.
   int side_views = 0, back_views = 0, wrong_views = 0;
+  std::vector<int64_t> swapped_frames;  // unified left/right swapped (truth)
 };
 
 // opts: extra "key=value" pairs for the simulator, separated by spaces;
 // fopts: same for [fusion]. given_poses: 1 = all true extrinsics, 0 = only
-// the reference camera's (self-calibration).
+// the reference camera's (self-calibration), -1 none (self-calibration and
+// the world frame from the floor, as a new rig). Frames without a skeleton
+// ([sim] sensor_skeleton = no, as a Kinect on Linux) go through one of
+// mocapd's trackers per camera first, as [tracker] enable = auto does.
+// eval_from: framesets before it are fused but not evaluated.
 // width: 320 (x240) or 640 (x480; the real face detector needs it: at
 // 320x240 a face at 2.5 m is 14 px, below the cascades' 20-24 px windows).
 // face_hints: 1 = stand in for a working face detector at the capture node:
@@ -44,7 +50,7 @@ static inline bool RunScenario(const char *scenario, int ncams, int frames,
                                const char *fopts, int given_poses,
                                mocap::Evaluator *ev, ScenarioResult *res,
                                fusion **keep = nullptr, int face_hints = 0,
-                               int width = 320) {
+                               int width = 320, int eval_from = 0) {
   uint64_t miss_rng = seed * 2654435761u + 1;
   sim_options so;
   sim_options_default(&so);
@@ -98,7 +104,7 @@ static inline bool RunScenario(const char *scenario, int ncams, int frames,
   skeleton truth;
   for (int c = 0; c < ncams; c++) sim_extrinsics(sm, c, &truth_pose[c]);
   for (int c = 0; c < ncams; c++)
-    if (given_poses || c == fc.reference_camera)
+    if (given_poses > 0 || (given_poses == 0 && c == fc.reference_camera))
       fusion_set_extrinsics(fu, c, &truth_pose[c]);
   mocap::Cloud cloud;
   // The evaluation's cloud samples every cstride-th pixel: about 77 k
@@ -116,9 +122,20 @@ static inline bool RunScenario(const char *scenario, int ncams, int frames,
   mocap::EvalHold hold;
   hold.Init(lag);
   std::vector<uint8_t> back(static_cast<size_t>(frames + lag) * MOCAP_MAX_CAMERAS);
+  tracker *trk[MOCAP_MAX_CAMERAS] = {};
   for (int i = 0; i < frames + lag; i++) {
     int rc = sim_next(sm, fs, &truth);
     if (rc < 0) break;
+    for (int c = 0; c < ncams; c++) {
+      if (!fs->present[c] || fs->cam[c].skel.layout != 0) continue;
+      if (!trk[c]) {
+        tracker_config tc;
+        tracker_config_default(&tc, so.layout);
+        trk[c] = tracker_create(&tc, res->err, sizeof(res->err));
+        if (!trk[c]) break;
+      }
+      tracker_step(trk[c], &fs->cam[c], &fs->cam[c].skel, nullptr);
+    }
     for (int c = 0; c < ncams; c++) sim_extrinsics(sm, c, &truth_pose[c]);
     if (face_hints) {
       for (int c = 0; c < ncams; c++) {
@@ -194,10 +211,23 @@ static inline bool RunScenario(const char *scenario, int ncams, int frames,
       e.cloud = cloud.xyz();
       e.npoints = static_cast<int>(cloud.size());
     }
-    ev->Add(e);
+    // (the first eval_from framesets run but are not evaluated: a new rig
+    // calibrating itself)
+    if (u.frame >= eval_from) {
+      ev->Add(e);
+      skeleton us;
+      us.layout = u.layout;
+      for (int j = 0; j < u.layout; j++) {
+        std::memcpy(us.joint[j].pos, u.joint[j].pos, sizeof(us.joint[j].pos));
+        us.joint[j].state = u.joint[j].state;
+      }
+      if (mocap::LeftRightSwapped(skeleton_layout_get(u.layout), us, e.truth))
+        res->swapped_frames.push_back(u.frame);
+    }
     res->frames++;
   }
   delete fs;
+  for (int c = 0; c < MOCAP_MAX_CAMERAS; c++) tracker_destroy(trk[c]);
   sim_destroy(sm);
   if (keep)
     *keep = fu;
