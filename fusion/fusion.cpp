@@ -115,6 +115,9 @@ struct fusion {
   // all_views: side and back views (views.h).
   OtherViews views;
   int rotate_next;
+  // A frameset whose depth-only cameras (layout 0) were given a skeleton
+  // of every joint NOT_TRACKED (Step()).
+  frameset none_fs;
   // Look-ahead ring.
   Held *held;
   int nheld;
@@ -336,7 +339,9 @@ int ValidateFrameset(const fusion *f, const frameset *fs) {
   for (int c = 0; c < fs->ncameras; c++) {
     if (!fs->present[c]) continue;
     const camera_frame &cf = fs->cam[c];
-    if (cf.skel.layout != f->cfg.layout) return -EINVAL;
+    // layout 0: a depth-only camera without a skeleton this frame (its
+    // tracker is off or failed); Step() makes it one of NOT_TRACKED joints.
+    if (cf.skel.layout != f->cfg.layout && cf.skel.layout != 0) return -EINVAL;
     if (cf.depth || cf.colour) {
       if (cf.k.width < 8 || cf.k.width > MOCAP_MAX_WIDTH || cf.k.height < 8 ||
           cf.k.height > MOCAP_MAX_HEIGHT)
@@ -345,7 +350,7 @@ int ValidateFrameset(const fusion *f, const frameset *fs) {
           !std::isfinite(cf.k.cy))
         return -EINVAL;
     }
-    for (int j = 0; j < f->cfg.layout; j++) {
+    for (int j = 0; j < cf.skel.layout; j++) {
       const joint_sample &s = cf.skel.joint[j];
       if (s.state < JOINT_NOT_TRACKED || s.state > JOINT_TRACKED) return -EINVAL;
       if (s.state == JOINT_NOT_TRACKED) continue;
@@ -742,6 +747,23 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
 int Step(fusion *f, const frameset *fs, unified_skeleton *out) {
   int rc = ValidateFrameset(f, fs);
   if (rc < 0) return rc;
+  // A present camera with no skeleton (layout 0) is a camera whose joints
+  // are all NOT_TRACKED this frame, not a malformed frameset: the rest of
+  // the pipeline reads joints up to cfg.layout, so give it those.
+  bool none = false;
+  for (int c = 0; c < fs->ncameras; c++)
+    none |= fs->present[c] && fs->cam[c].skel.layout == 0;
+  if (none) {
+    f->none_fs = *fs;
+    for (int c = 0; c < fs->ncameras; c++) {
+      skeleton &s = f->none_fs.cam[c].skel;
+      if (!fs->present[c] || s.layout != 0) continue;
+      std::memset(&s, 0, sizeof(s));
+      s.layout = f->cfg.layout;
+      s.convention = SKELETON_SENSOR;
+    }
+    fs = &f->none_fs;
+  }
   StageClock clk;
   StageClock total;
   clk.Start(f->cfg.timing != 0);
