@@ -8,6 +8,7 @@
 #   make sweep   the scenario tests over twelve seeds: figures for docs
 #   make asan    ASan+UBSan build under build/asan and its test run
 #   make fuzz    run each fuzz target longer than make test does
+#   make fuzz-corpus  remake the camera-frame fuzz seeds (after an LCM change)
 #   make install PREFIX=/usr DESTDIR=/tmp/stage
 #   make clean
 
@@ -81,7 +82,9 @@ $(GEN)/.stamp: $(LCM_TYPES)
 	@mkdir -p $(GEN)
 	$(LCM_GEN) -c --c-cpath $(GEN) --c-hpath $(GEN) $(LCM_TYPES)
 	@touch $@
+# (a recipe, so that make looks at the files again once lcm-gen ran)
 $(GEN_C): $(GEN)/.stamp
+	@:
 # Python bindings, for the tests that read streams and takes as any other
 # LCM client would.
 $(BUILD)/py/.stamp: $(LCM_TYPES)
@@ -144,6 +147,15 @@ $(BUILD)/fuzz/$(basename $(notdir $(1))): $(call obj,$(1)) $(call obj,tests/fuzz
 	$$(CXX) $$(LDFLAGS) $$^ $$(LDLIBS) -o $$@
 endef
 $(foreach t,$(FUZZ_SRC),$(eval $(call fuzz_rule,$(t))))
+# Their seed corpora of camera frames, made by our own encoder: make
+# fuzz-corpus after camera_frame_t changes (test_fuzz.sh checks them).
+MKCORPUS := $(BUILD)/fuzz/mkcorpus
+$(MKCORPUS): $(call obj,tests/fuzz/mkcorpus.c) $(LIB)
+	@mkdir -p $(dir $@)
+	$(CXX) $(LDFLAGS) $^ $(LDLIBS) -o $@
+.PHONY: fuzz-corpus
+fuzz-corpus: $(MKCORPUS)
+	$(MKCORPUS) tests/fuzz/corpus
 
 # The malloc-counting LD_PRELOAD shim of the zero-allocation test.
 $(SHIM): tests/shim/malloc_count.c
@@ -171,7 +183,7 @@ test: deps
 check: test
 
 .PHONY: all-tests
-all-tests: all $(TESTS) $(FUZZ)
+all-tests: all $(TESTS) $(FUZZ) $(MKCORPUS)
 
 demo: deps
 	$(MAKE) all

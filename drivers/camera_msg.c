@@ -54,7 +54,7 @@ static void skeleton_to_msg(const struct skeleton *s, mocap_skeleton_t *m)
 		memcpy(m->joints[j].position, s->joint[j].pos,
 		       sizeof(m->joints[j].position));
 		m->joints[j].state = s->joint[j].state;
-		m->joints[j].score = 0.0f;
+		m->joints[j].score = s->joint[j].conf;
 		m->joints[j].camera = -1;
 	}
 }
@@ -182,10 +182,11 @@ int camera_msg_encode_packed(const struct camera_frame *f, int flags,
 	static uint8_t empty[2] __attribute__((aligned(2)));
 	int len;
 
+	/* layout 0: no skeleton (a depth-only camera) */
 	if (f->camera < 0 || f->camera >= MOCAP_MAX_CAMERAS ||
 	    f->k.width < 1 || f->k.width > MOCAP_MAX_WIDTH ||
 	    f->k.height < 1 || f->k.height > MOCAP_MAX_HEIGHT ||
-	    !skeleton_layout_get(f->skel.layout))
+	    (f->skel.layout != 0 && !skeleton_layout_get(f->skel.layout)))
 		return -EINVAL;
 	memset(&m, 0, sizeof(m));
 	m.utime = f->utime;
@@ -201,6 +202,8 @@ int camera_msg_encode_packed(const struct camera_frame *f, int flags,
 	m.skeleton.frame = f->sequence;
 	m.skeleton.camera = (int8_t)f->camera;
 	skeleton_to_msg(&f->skel, &m.skeleton);
+	m.skeleton_convention = f->skel.convention;
+	m.skeleton_confidence = f->skel.confidence;
 	m.face = f->face;
 	/* empty arrays still need a pointer: the encoder memcpy()s 0 bytes */
 	m.depth = m.colour = empty;
@@ -273,10 +276,14 @@ static int finite3(const float p[3])
 	return isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]);
 }
 
-/* The skeleton_t body (no fingerprint) at the cursor into *s. */
+/*
+ * The skeleton_t body (no fingerprint) at the cursor into *s. in_frame: the
+ * skeleton of a camera_frame_t, where layout 0 means none and each joint's
+ * score is the tracker's confidence in it, 0..1 (into joint[j].conf).
+ */
 static int read_skeleton(struct cursor *c, struct skeleton *s, int64_t *utime,
 			 int64_t *frame, int *camera, float *score,
-			 int8_t *src, char *why, size_t whylen)
+			 int8_t *src, int in_frame, char *why, size_t whylen)
 {
 	int64_t t = 0, fr = 0;
 	int8_t layout = 0, cam = 0;
@@ -287,9 +294,10 @@ static int read_skeleton(struct cursor *c, struct skeleton *s, int64_t *utime,
 	CUR_READ(c, int8_t, &cam);
 	if (c->bad)
 		return fail(why, whylen, "skeleton: truncated header");
-	if (!skeleton_layout_get(layout))
-		return fail(why, whylen,
-			    "skeleton.layout = %d, expected 20 or 25", layout);
+	if (!skeleton_layout_get(layout) && !(in_frame && layout == 0))
+		return fail(why, whylen, "skeleton.layout = %d, expected %s",
+			    layout, in_frame ? "0 (none), 20 or 25"
+					     : "20 or 25");
 	if (cam < -1 || cam >= MOCAP_MAX_CAMERAS)
 		return fail(why, whylen,
 			    "skeleton.camera = %d, expected -1..%d", cam,
@@ -317,8 +325,14 @@ static int read_skeleton(struct cursor *c, struct skeleton *s, int64_t *utime,
 			return fail(why, whylen,
 				    "skeleton.joints[%d].state = %d, expected "
 				    "0, 1 or 2", j, st);
+		if (in_frame && !(sc >= 0.0f && sc <= 1.0f))
+			return fail(why, whylen,
+				    "skeleton.joints[%d].score = %g, expected "
+				    "a confidence 0..1", j, (double)sc);
 		memcpy(s->joint[j].pos, p, sizeof(p));
 		s->joint[j].state = st;
+		if (in_frame)
+			s->joint[j].conf = sc;
 		if (score)
 			score[j] = sc;
 		if (src)
@@ -360,7 +374,7 @@ int skeleton_msg_decode(const uint8_t *buf, size_t len, struct skeleton *s,
 		       whylen);
 	if (r < 0)
 		return r;
-	return read_skeleton(&c, s, utime, frame, camera, score, src, why,
+	return read_skeleton(&c, s, utime, frame, camera, score, src, 0, why,
 			     whylen);
 }
 
@@ -457,7 +471,9 @@ int camera_msg_decode(const uint8_t *buf, size_t len, struct frame_buf *out,
 {
 	struct cursor c = { buf, 0, len > (size_t)INT32_MAX ? 0 : (int)len, 0 };
 	struct camera_frame *f = &out->f;
-	int8_t cam = 0, face = 0, radius = 0;
+	int8_t cam = 0, face = 0, radius = 0, conv = 0;
+	float conf = 0.0f;
+	struct cursor tail;
 	int16_t w = 0, h = 0;
 	int32_t patches = 0;
 	int have, r;
@@ -498,7 +514,7 @@ int camera_msg_decode(const uint8_t *buf, size_t len, struct frame_buf *out,
 	f->camera = cam;
 	f->k.width = w;
 	f->k.height = h;
-	r = read_skeleton(&c, &f->skel, NULL, NULL, NULL, NULL, NULL, why,
+	r = read_skeleton(&c, &f->skel, NULL, NULL, NULL, NULL, NULL, 1, why,
 			  whylen);
 	if (r < 0)
 		return r;
@@ -532,9 +548,28 @@ int camera_msg_decode(const uint8_t *buf, size_t len, struct frame_buf *out,
 		return fail(why, whylen, "patch_count = %d, expected 0 or %d",
 			    patches, SKELETON_MAX_JOINTS * (2 * radius + 1) *
 			    (2 * radius + 1));
-	if ((int64_t)patches * 2 != (int64_t)(c.len - c.pos))
+	/* after the patches: the skeleton's convention and confidence */
+	if ((int64_t)patches * 2 + 5 != (int64_t)(c.len - c.pos))
 		return fail(why, whylen, "patch_depth: %d bytes remain, "
-			    "expected %d", c.len - c.pos, patches * 2);
+			    "expected %d (the patches, skeleton_convention and "
+			    "skeleton_confidence)", c.len - c.pos,
+			    patches * 2 + 5);
+	tail = c;
+	tail.pos += patches * 2;
+	CUR_READ(&tail, int8_t, &conv);
+	CUR_READ(&tail, float, &conf);
+	if (tail.bad)
+		return fail(why, whylen, "camera_frame_t: truncated at "
+			    "skeleton_convention");
+	if (conv != SKELETON_SENSOR && conv != SKELETON_BODY)
+		return fail(why, whylen, "skeleton_convention = %d, expected 0 "
+			    "(the sensor's left/right) or 1 (the body's)",
+			    conv);
+	if (!(conf >= 0.0f && conf <= 1.0f))
+		return fail(why, whylen, "skeleton_confidence = %g, expected "
+			    "0..1", (double)conf);
+	f->skel.convention = conv;
+	f->skel.confidence = conf;
 	if (patches && !f->depth && out->depth_buf) {
 		if (out->depth_cap < pixels)
 			return -ENOSPC;

@@ -55,8 +55,9 @@ enum camera_msg_flags {
 
 /*
  * Encode a camera frame as camera_frame_t into buf (cap bytes). Images are
- * included when flagged and present. Returns the encoded length or
- * -ENOSPC / -EINVAL.
+ * included when flagged and present. The skeleton goes with its layout (0:
+ * none), convention, confidence and each joint's conf (as its score).
+ * Returns the encoded length or -ENOSPC / -EINVAL.
  */
 int camera_msg_encode(const struct camera_frame *f, int flags, uint8_t *buf,
 		      size_t cap);
@@ -77,8 +78,10 @@ int camera_msg_encode_packed(const struct camera_frame *f, int flags,
 /*
  * Decode a camera_frame_t from untrusted bytes into out (its buffers are
  * caller-owned, see source.h). Checks the fingerprint, every length field
- * against its bound and the remaining bytes, the camera id, the layout,
- * the intrinsics and that every position is finite. Returns 0 or -EBADMSG
+ * against its bound and the remaining bytes, the camera id, the layout
+ * (0 = no skeleton, 20 or 25), the intrinsics, that every position is
+ * finite, every joint's score (into joint[j].conf) and the skeleton's
+ * confidence are 0..1 and its convention 0 or 1. Returns 0 or -EBADMSG
  * (malformed), -ENOSPC (out's buffers too small for a valid frame).
  */
 int camera_msg_decode(const uint8_t *buf, size_t len, struct frame_buf *out,

@@ -897,7 +897,7 @@ static int give(struct kinect_src *k, struct sensor *s, struct frame_buf *out)
 	out->f.sequence = s->seq++;
 	out->f.camera = s->camera;
 	out->f.k = kinect_v1_intrinsics(W, H);
-	out->f.skel.layout = SKELETON_LAYOUT_V1;	/* all NOT_TRACKED */
+	/* no skeleton (layout 0, memset above): the tracker fits one */
 	out->f.face = FACE_UNKNOWN;
 	if (k->want_images && out->depth_buf && out->depth_cap >= pixels) {
 		if (k->registered) {

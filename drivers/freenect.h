@@ -29,9 +29,10 @@
  * measurable here and is left to the rig's clock offsets.
  *
  * Skeletons: none. Kinect v1 has no skeleton tracker on Linux (the Kinect
- * SDK is Windows-only; NiTE2 is not packaged). Frames carry skel.layout 20
- * with every joint NOT_TRACKED; kinect_no_skeleton_reason() says why, in
- * words the daemon prints at start-up. docs/sensors.md has the alternatives.
+ * SDK is Windows-only; NiTE2 is not packaged). Frames carry no skeleton
+ * (skel.layout 0); the daemon's tracker ([tracker], daemon/tracking.h) fits
+ * one to the depth. kinect_no_skeleton_reason() says why in words the
+ * daemon prints at start-up. docs/sensors.md.
  *
  * Loss and return: a sensor with no frame for 3 periods is marked lost
  * (error() names it); while lost the supervisor closes it and tries to

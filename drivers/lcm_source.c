@@ -295,9 +295,11 @@ void lcm_source_inject_channel(struct lcm_source *s, const char *channel,
 		drop(s, who, c, LCM_DROP_FUTURE, why);
 		return;
 	}
-	if (s->o.layout && fb->f.skel.layout != s->o.layout) {
-		snprintf(why, sizeof(why), "layout = %d, expected %d",
-			 fb->f.skel.layout, s->o.layout);
+	/* layout 0 (no skeleton: a depth-only camera) passes any option */
+	if (s->o.layout && fb->f.skel.layout &&
+	    fb->f.skel.layout != s->o.layout) {
+		snprintf(why, sizeof(why), "layout = %d, expected %d (or 0, no "
+			 "skeleton)", fb->f.skel.layout, s->o.layout);
 		drop(s, who, c, LCM_DROP_LAYOUT, why);
 		return;
 	}

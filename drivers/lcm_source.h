@@ -27,7 +27,8 @@
  *   (mocapd: its own [mocapd] lcm_url), else on LCM's default URL
  *   ($LCM_DEFAULT_URL or udpm default).
  *   Keys: cameras (1..8, default 4), fps (default 30), stale_ms (default
- *   500), future_ms (default 100), layout (0 = any, 20 or 25; default 0),
+ *   500), future_ms (default 100), layout (0 = any, 20 or 25; default 0;
+ *   a frame without a skeleton, layout 0, passes either),
  *   ring (frames buffered, 2..64, default 16), channel (an LCM
  *   channel regex, default MOCAP_CAMERA(/.+)?: the plain channel and every
  *   node's).

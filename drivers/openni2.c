@@ -365,7 +365,7 @@ static int oni_read(void *impl, struct frame_buf *out)
 	out->f.sequence = o->seq++;
 	out->f.camera = 0;
 	out->f.k = o->k;
-	out->f.skel.layout = SKELETON_LAYOUT_V1;	/* all NOT_TRACKED */
+	/* no skeleton (layout 0, memset above): the tracker fits one */
 	out->f.face = FACE_UNKNOWN;
 	if (o->want_images && out->depth_buf && out->depth_cap >= pixels) {
 		memcpy(out->depth_buf, o->dbuf, pixels * 2);

@@ -29,7 +29,7 @@
  * (OpenNI2 stays initialised until the process exits).
  *
  * Skeletons: none (NiTE2 support is not built: no NiTE2 headers here);
- * frames carry layout 20, every joint NOT_TRACKED.
+ * frames carry no skeleton (layout 0): the daemon's tracker fits one.
  * Memory: all buffers at open. One thread (plus OpenNI2's own).
  */
 #ifndef MOCAP_OPENNI2_H

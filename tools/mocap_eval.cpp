@@ -181,7 +181,8 @@ int main(int argc, char **argv) {
         const camera_frame &cf = scratch.fb.f;
         sc.camera_events++;
         if (cf.camera + 1 > sc.ncams) sc.ncams = cf.camera + 1;
-        sc.layout = cf.skel.layout;
+        if (cf.skel.layout)  // 0: a depth-only camera, no skeleton
+          sc.layout = cf.skel.layout;
         if (!open_group || seen[cf.camera] ||
             std::llabs(cf.utime - group_utime) > 20000) {
           std::memset(seen, 0, sizeof(seen));
@@ -205,6 +206,16 @@ int main(int argc, char **argv) {
     }
   }
   if (rc < 0) std::fprintf(stderr, "mocap-eval: warning: %s (evaluating what came before)\n", err);
+  if (sc.ncams > 0 && sc.layout == 0) {
+    std::fprintf(stderr,
+                 "mocap-eval: %s: its camera frames carry no skeleton (layout 0: a "
+                 "depth-only recording); replay it through mocapd "
+                 "(--source replay:FILE --record DIR, [tracker] enable = auto) so "
+                 "the tracker fits skeletons, then evaluate that take\n",
+                 path);
+    lcmlog_close(log);
+    return 1;
+  }
   if (sc.ncams == 0 || !skeleton_layout_get(sc.layout)) {
     std::fprintf(stderr, "mocap-eval: %s: no valid MOCAP_CAMERA frames\n", path);
     lcmlog_close(log);

@@ -215,12 +215,9 @@ int main(int argc, char **argv)
 				continue;
 			struct camera_frame f = fs.cam[c];
 
-			/* camera_frame_t always carries a skeleton of layout
-			 * 20 or 25: a frame without one (sensor_skeleton = no)
-			 * goes out all NOT_TRACKED, as the freenect and
-			 * OpenNI2 drivers send theirs */
-			if (!f.skel.layout)
-				f.skel.layout = o.layout;
+			/* sensor_skeleton = no: the frame carries no
+			 * skeleton (layout 0), as a Kinect on Linux: a
+			 * depth-only recording (docs/lcm.md) */
 			n = camera_msg_encode(&f, images ? CAMERA_MSG_DEPTH |
 					      CAMERA_MSG_COLOUR : 0, buf, cap);
 			if (n < 0) {

@@ -3,8 +3,11 @@
  *
  * Round trips against the generated code, then hostile bytes: every
  * truncation of a valid message, lying length fields (the bad-inputs
- * README's negative n), NaN positions, unknown layouts, bad fingerprints.
- * Each must come back as -EBADMSG with a message, never a crash.
+ * README's negative n), NaN positions, unknown layouts, bad fingerprints,
+ * conventions and confidences out of range. Each must come back as
+ * -EBADMSG with a message, never a crash. A frame without a skeleton
+ * (layout 0: a depth-only camera) encodes and decodes; the skeleton's
+ * convention, confidence and per-joint conf (as joint_t.score) cross.
  */
 #include <errno.h>
 #include <math.h>
@@ -30,8 +33,11 @@ static void make_frame(struct camera_frame *f, uint64_t *rng)
 	f->camera = 3;
 	f->k = kinect_v1_intrinsics(W, H);
 	f->skel.layout = 20;
+	f->skel.convention = SKELETON_BODY;
+	f->skel.confidence = 0.8125f;
 	f->face = FACE_FRONTAL;
 	for (int j = 0; j < 20; j++) {
+		f->skel.joint[j].conf = (float)j / 20.0f;
 		for (int k = 0; k < 3; k++) {
 			*rng = *rng * 6364136223846793005ULL + 1442695040888963407ULL;
 			f->skel.joint[j].pos[k] = (float)(*rng >> 40) / 1e7f;
@@ -80,9 +86,6 @@ int main(void)
 	      "generated decoder sees camera, size and image lengths");
 	CHECK(rc >= 0 && memcmp(m.depth, depth, sizeof(depth)) == 0,
 	      "raw depth is little-endian uint16 on the wire");
-	if (rc >= 0)
-		mocap_camera_frame_t_decode_cleanup(&m);
-
 	rc = decode(buf, (size_t)len, why, sizeof(why));
 	CHECK(rc == 0, "validated decode of a good frame (%s)",
 	      rc ? why : "ok");
@@ -92,10 +95,21 @@ int main(void)
 	CHECK(memcmp(out.f.skel.joint, f.skel.joint,
 		     sizeof(f.skel.joint[0]) * 20) == 0,
 	      "all 20 joints round-trip exactly");
+	CHECK(out.f.skel.convention == SKELETON_BODY &&
+	      out.f.skel.confidence == 0.8125f && out.f.skel.joint[7].conf ==
+	      7.0f / 20.0f, "the skeleton's convention (%d), confidence (%g) "
+	      "and each joint's conf (joint 7: %g) round-trip",
+	      out.f.skel.convention, (double)out.f.skel.confidence,
+	      (double)out.f.skel.joint[7].conf);
+	CHECK(m.skeleton_convention == 1 && m.skeleton_confidence == 0.8125f &&
+	      m.skeleton.joints[7].score == 7.0f / 20.0f, "... as any LCM "
+	      "client reads them: skeleton_convention, skeleton_confidence, "
+	      "joints[j].score");
 	CHECK(out.f.depth && memcmp(out.f.depth, depth, sizeof(depth)) == 0,
 	      "depth image round-trips");
 	CHECK(out.f.colour && memcmp(out.f.colour, colour, sizeof(colour)) == 0,
 	      "colour image round-trips");
+	mocap_camera_frame_t_decode_cleanup(&m);
 
 	/* Every truncation is an error with a message, not a crash. */
 	int all_bad = 1, all_said = 1;
@@ -152,6 +166,67 @@ int main(void)
 	f.camera = 9;
 	CHECK(camera_msg_encode(&f, 0, buf, sizeof(buf)) == -EINVAL,
 	      "encode refuses camera 9");
+	make_frame(&f, &rng);
+	f.skel.layout = 17;
+	CHECK(camera_msg_encode(&f, 0, buf, sizeof(buf)) == -EINVAL,
+	      "encode refuses layout 17");
+
+	/* No skeleton: a depth-only camera (layout 0). */
+	make_frame(&f, &rng);
+	memset(&f.skel, 0, sizeof(f.skel));
+	len = camera_msg_encode(&f, CAMERA_MSG_DEPTH, buf, sizeof(buf));
+	CHECK(len > W * H * 2, "a depth-only frame (layout 0) encodes (%d "
+	      "bytes)", len);
+	rc = decode(buf, (size_t)len, why, sizeof(why));
+	CHECK(rc == 0 && out.f.skel.layout == 0 && out.f.depth &&
+	      memcmp(out.f.depth, depth, sizeof(depth)) == 0 && !out.f.colour,
+	      "... and decodes: layout 0, its depth (%s)", rc ? why : "ok");
+	rc = mocap_camera_frame_t_decode(buf, 0, len, &m);
+	CHECK(rc == len && m.skeleton.layout == 0 &&
+	      m.skeleton.joints[0].state == 0 && m.skeleton_confidence == 0,
+	      "any LCM client reads layout 0, zero joints, confidence 0");
+	if (rc >= 0)
+		mocap_camera_frame_t_decode_cleanup(&m);
+	{
+		mocap_skeleton_t sk;
+		struct skeleton s0;
+
+		memset(&sk, 0, sizeof(sk));
+		rc = mocap_skeleton_t_encode(buf, 0, (int)sizeof(buf), &sk);
+		CHECK(rc > 0 && skeleton_msg_decode(buf, (size_t)rc, &s0,
+						    NULL, NULL, NULL, NULL,
+						    NULL, why, sizeof(why)) ==
+		      -EBADMSG && strstr(why, "layout = 0"),
+		      "but a skeleton_t message of layout 0 (MOCAP_SKELETON, "
+		      "MOCAP_TRUTH) is refused: %s", why);
+	}
+
+	/* The skeleton's convention and confidence, each joint's score. */
+	{
+		struct { int conv; float conf, score; const char *field; }
+		bad[] = {
+			{ 2, 0.5f, 0.5f, "skeleton_convention = 2" },
+			{ -1, 0.5f, 0.5f, "skeleton_convention = -1" },
+			{ 1, 1.5f, 0.5f, "skeleton_confidence = 1.5" },
+			{ 1, NAN, 0.5f, "skeleton_confidence = nan" },
+			{ 1, -0.25f, 0.5f, "skeleton_confidence = -0.25" },
+			{ 1, 0.5f, -0.5f, "joints[4].score = -0.5" },
+			{ 1, 0.5f, 2.0f, "joints[4].score = 2" },
+		};
+
+		for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
+			make_frame(&f, &rng);
+			f.skel.convention = (int8_t)bad[i].conv;
+			f.skel.confidence = bad[i].conf;
+			f.skel.joint[4].conf = bad[i].score;
+			len = camera_msg_encode(&f, 0, buf, sizeof(buf));
+			why[0] = '\0';
+			rc = decode(buf, (size_t)len, why, sizeof(why));
+			CHECK(rc == -EBADMSG && strstr(why, bad[i].field),
+			      "%s is refused naming it: %s", bad[i].field,
+			      why);
+		}
+	}
 
 	/* Depth patches: the bounded depth summary of a capture node. */
 	{

@@ -277,9 +277,7 @@ static int run_fakenect(const char *dir)
 				dmax = d;
 		}
 		prev = f->utime;
-		for (int j = 0; j < 20; j++)
-			skel_ok &= f->skel.joint[j].state == JOINT_NOT_TRACKED;
-		skel_ok &= f->skel.layout == 20;
+		skel_ok &= f->skel.layout == 0;
 	}
 	gaps = dmin >= 30000 && dmax <= 37000;
 	CHECK(rc == -ENODATA, "the end of the recording ends the stream "
@@ -295,7 +293,7 @@ static int run_fakenect(const char *dir)
 	CHECK(mono && gaps, "capture times increase, %.1f..%.1f ms apart (the "
 	      "device counter, wrapping once, mapped to host time)",
 	      dmin / 1000, dmax / 1000);
-	CHECK(skel_ok, "no skeleton: layout 20, every joint NOT_TRACKED");
+	CHECK(skel_ok, "no skeleton: layout 0 in every frame");
 	source_close(s);
 	free(fb.depth_buf);
 	free(fb.colour_buf);

@@ -152,6 +152,14 @@ static void test_validation(uint64_t seed)
 		len = camera_msg_encode(&f, 0, msg, sizeof(msg));
 		lcm_source_inject(s, msg, (size_t)len, now);
 	}
+	/* a depth-only frame (no skeleton, layout 0) passes layout=20 */
+	len = encode(1, now, 8, 0);
+	lcm_source_inject(s, msg, (size_t)len, now);
+	rc = lcm_source_read(s, out);
+	CHECK(rc == 1 && out->f.sequence == 8 && out->f.skel.layout == 0 &&
+	      out->f.depth && memcmp(out->f.depth, depth, sizeof(depth)) == 0,
+	      "a frame without a skeleton (layout 0) passes the layout=20 "
+	      "option, its depth with it");
 	len = encode(1, now, 6, 20);
 	lcm_source_inject(s, msg, (size_t)len / 2, now);	/* truncated */
 	len = encode(0, now, 7, 20);
@@ -183,8 +191,8 @@ static void test_validation(uint64_t seed)
 	      "per claimed camera");
 	CHECK(drops(&st, MOCAP_MAX_CAMERAS, LCM_DROP_MALFORMED) == 1,
 	      "7 bytes of garbage: malformed, camera unknown");
-	CHECK(st.dropped == 9 && st.accepted == 1 && st.received == 10,
-	      "totals: 10 received, 1 accepted, 9 dropped (%lld/%lld/%lld)",
+	CHECK(st.dropped == 9 && st.accepted == 2 && st.received == 11,
+	      "totals: 11 received, 2 accepted, 9 dropped (%lld/%lld/%lld)",
 	      (long long)st.received, (long long)st.accepted,
 	      (long long)st.dropped);
 	CHECK(strstr(st.last_why, "malformed") != NULL,

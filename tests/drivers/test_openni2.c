@@ -90,15 +90,14 @@ static int live(void)
 		if (prev)
 			mono &= fb->f.utime > prev;
 		prev = fb->f.utime;
-		skel &= fb->f.skel.layout == 20 &&
-			fb->f.skel.joint[0].state == JOINT_NOT_TRACKED;
+		skel &= fb->f.skel.layout == 0;
 	}
 	CHECK(n == 20, "20 depth frames from the Dummy device through the "
 	      "source interface (%d)", n);
 	CHECK(sizes, "320x240 (the Dummy's mode), depth present, intrinsics "
 	      "from its field of view");
 	CHECK(mono, "capture times increase");
-	CHECK(skel, "no skeleton: layout 20, NOT_TRACKED (no NiTE2)");
+	CHECK(skel, "no skeleton: layout 0 (no NiTE2)");
 	source_close(s);
 	return test_done();
 }
@@ -388,8 +387,7 @@ static int play_written(const char *path)
 		if (n)
 			mono &= fb->f.utime > prev;
 		prev = fb->f.utime;
-		skel &= fb->f.skel.layout == 20 &&
-			fb->f.skel.joint[0].state == JOINT_NOT_TRACKED;
+		skel &= fb->f.skel.layout == 0;
 		n++;
 	}
 	printf("# played %d of %d written frames in %.1f s; ended with %d "
@@ -402,7 +400,7 @@ static int play_written(const char *path)
 	CHECK(pixels, "every pixel of every frame is the depth written, in "
 	      "order");
 	CHECK(mono, "capture times increase");
-	CHECK(skel, "no skeleton: layout 20, NOT_TRACKED");
+	CHECK(skel, "no skeleton: layout 0 in every frame");
 	CHECK(rc == -ENODATA, "the end of the recording ends the stream "
 	      "(%d)", rc);
 	source_close(s);

@@ -3,6 +3,10 @@
 # its corpus and tests/data/bad-inputs (make fuzz runs them longer).
 cd "$(dirname "$0")/../.."
 . tests/lib.sh
+# Seeds with a stale fingerprint would stop every input at its first 8
+# bytes: the committed camera-frame seeds are what our encoder makes now.
+out=$("$BUILD/fuzz/mkcorpus" --check tests/fuzz/corpus 2>&1); rc=$?
+check "the camera-frame seed corpora are current: $(echo "$out" | tail -n 1)" [ "$rc" -eq 0 ]
 for f in "$BUILD"/fuzz/fuzz_*; do
 	[ -x "$f" ] || continue
 	name=$(basename "$f"); corpus=tests/fuzz/corpus/${name#fuzz_}
