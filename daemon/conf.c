@@ -299,6 +299,52 @@ static void recorder_key(struct parse *p, const char *k, const char *v)
 	}
 }
 
+/*
+ * One key of [tracker]: enable here, every other key is the tracker's
+ * (tracker_config_set()). Its numbers and booleans are read by util/num.h
+ * first, the house's one syntax (decimal or 0x hex, never octal, blanks
+ * around, finite; yes/no/on/off/true/false), and handed to the tracker in
+ * a form its own parser reads the same way; the tracker checks the range.
+ */
+static void tracker_key(struct parse *p, const char *k, const char *v)
+{
+	struct conf *c = p->c;
+	char why[192] = "", canon[64];
+	const char *val = v;
+	int64_t n;
+	double d;
+	int b, rc;
+
+	if (!strcmp(k, "enable")) {
+		if (!strcmp(v, "auto"))
+			c->tracker_enable = CONF_TRACKER_AUTO;
+		else if (num_bool(v, &b) == 0)
+			c->tracker_enable = b ? CONF_TRACKER_YES
+					      : CONF_TRACKER_NO;
+		else
+			set_err(p, "tracker", k, v, "expected auto (on cameras "
+				"whose frames bring no skeleton), yes (on every "
+				"camera, replacing its sensor's skeleton) or no");
+		return;
+	}
+	if (num_int(v, INT32_MIN, INT32_MAX, &n) == 0) {
+		snprintf(canon, sizeof(canon), "%lld", (long long)n);
+		val = canon;
+	} else if (num_double(v, -1e300, 1e300, &d) == 0) {
+		snprintf(canon, sizeof(canon), "%.17g", d);
+		val = canon;
+	} else if (num_bool(v, &b) == 0) {
+		val = b ? "yes" : "no";
+	}
+	rc = tracker_config_set(&c->tracker, k, val, why, sizeof(why));
+	if (rc == -ENOENT)
+		set_err(p, "tracker", k, v, "unknown key in [tracker], expected "
+			"enable, work_width, max_points, iterations, max_range, "
+			"learn_s, use_colour or min_region_px");
+	else if (rc < 0)
+		set_err(p, "tracker", k, v, "expected %s", why);
+}
+
 static int handler(void *user, const char *section, const char *key,
 		   const char *value)
 {
@@ -324,14 +370,16 @@ static int handler(void *user, const char *section, const char *key,
 				"unknown key in [fusion]");
 		else if (rc < 0)
 			set_err(p, section, key, value, "expected %s", why);
+	} else if (!strcmp(section, "tracker")) {
+		tracker_key(p, key, value);
 	} else if (!strcmp(section, "trigger")) {
 		trigger_key(p, key, value);
 	} else if (!strcmp(section, "recorder")) {
 		recorder_key(p, key, value);
 	} else {
 		set_err(p, section, key, value, "unknown section [%s], "
-			"expected mocapd, sim, fusion, trigger or recorder",
-			section);
+			"expected mocapd, sim, fusion, tracker, trigger or "
+			"recorder", section);
 	}
 	return p->failed ? 0 : 1;
 }
@@ -380,6 +428,8 @@ void conf_default(struct conf *c)
 	c->recorder_lz4 = 1;
 	sim_options_default(&c->sim);
 	fusion_config_default(&c->fusion, c->sim.ncameras, c->layout);
+	c->tracker_enable = CONF_TRACKER_AUTO;
+	tracker_config_default(&c->tracker, c->layout);
 }
 
 /* The text is UTF-8 without control bytes (but tab and line ends). */
@@ -437,6 +487,7 @@ static int run(struct parse *p, struct conf *c, size_t len)
 	}
 	c->fusion.layout = c->layout;
 	c->fusion.ncameras = c->sim.ncameras;
+	c->tracker.layout = c->layout;	/* it reports the rig's layout */
 	return conf_check(c, p->err, p->errlen);
 }
 
@@ -579,6 +630,16 @@ int conf_check(const struct conf *c, char *err, size_t errlen)
 		snprintf(err, errlen, "%s: [fusion] %s", file, why);
 		return -EINVAL;
 	}
+	if (c->tracker_enable < CONF_TRACKER_NO ||
+	    c->tracker_enable > CONF_TRACKER_YES) {
+		snprintf(err, errlen, "%s: [tracker] enable = %d: expected "
+			 "auto, yes or no", file, c->tracker_enable);
+		return -EINVAL;
+	}
+	if (tracker_config_check(&c->tracker, why, sizeof(why)) < 0) {
+		snprintf(err, errlen, "%s: [tracker]: expected %s", file, why);
+		return -EINVAL;
+	}
 	if (c->record_at_start && !c->record_dir[0]) {
 		snprintf(err, errlen, "%s: [mocapd] record_at_start = yes: "
 			 "expected record_dir to be set too", file);
@@ -667,6 +728,34 @@ static void diff_sim(const struct sim_options *a, const struct sim_options *b,
 	}
 }
 
+/*
+ * [tracker]: enable decides which cameras get a tracker at start, and
+ * work_width and max_range size its buffers (the working image, the plan
+ * view of the room): a restart. The others are read per frame, but only
+ * at tracker_create(): live, by making the trackers anew (loop_reload()).
+ */
+static void diff_tracker(const struct conf *a, const struct conf *b,
+			 struct conf_diff *d)
+{
+	const struct tracker_config *x = &a->tracker, *y = &b->tracker;
+	struct tracker_config xs = *x, ys = *y;
+	int before = d->nlive + d->nrestart;
+
+	DIFF_NUM("tracker", "enable", tracker_enable, 1);
+	DIFF_NUM("tracker", "work_width", tracker.work_width, 1);
+	DIFF_NUM("tracker", "max_range", tracker.max_range_m, 1);
+	DIFF_NUM("tracker", "max_points", tracker.max_points, 0);
+	DIFF_NUM("tracker", "iterations", tracker.iterations, 0);
+	DIFF_NUM("tracker", "learn_s", tracker.learn_s, 0);
+	DIFF_NUM("tracker", "use_colour", tracker.use_colour, 0);
+	DIFF_NUM("tracker", "min_region_px", tracker.min_region_px, 0);
+	/* a key added to struct tracker_config since: a restart until it is
+	 * named here (layout is [mocapd] layout's, named there) */
+	xs.layout = ys.layout = 0;
+	if (d->nlive + d->nrestart == before && memcmp(&xs, &ys, sizeof(xs)))
+		diff_add(d, 1, "tracker", "(a key)");
+}
+
 void conf_diff(const struct conf *a, const struct conf *b,
 	       struct conf_diff *d)
 {
@@ -706,6 +795,7 @@ void conf_diff(const struct conf *a, const struct conf *b,
 	DIFF_NUM("recorder", "fsync_ms", recorder_fsync_ms, 0);
 	DIFF_NUM("recorder", "compress", recorder_lz4, 1);
 	diff_sim(&a->sim, &b->sim, d);
+	diff_tracker(a, b, d);
 	/* fusion's ncameras and layout are derived ([sim], [mocapd] layout,
 	 * or the source's rig), named where they come from */
 	fa = a->fusion;

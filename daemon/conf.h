@@ -7,8 +7,9 @@
  * key, the value found and what was expected, in `err`.
  *
  * Sections: [mocapd] (this module), [sim] (drivers/sim/sim.h),
- * [fusion] (fusion/fusion.h), [trigger] (a GPIO line, daemon/trigger.h)
- * and [recorder] (takes, daemon/recorder.h).
+ * [fusion] (fusion/fusion.h), [tracker] (enable here, the rest
+ * tracker/tracker.h; the stage is daemon/tracking.h), [trigger] (a GPIO
+ * line, daemon/trigger.h) and [recorder] (takes, daemon/recorder.h).
  * The shipped, commented default is etc/mocapd.conf.
  */
 #ifndef MOCAP_CONF_H
@@ -18,6 +19,7 @@
 
 #include "../drivers/sim/sim.h"
 #include "../fusion/fusion.h"
+#include "../tracker/tracker.h"
 
 #define CONF_PATH_LEN 512
 #define CONF_MAX_BYTES 65536	/* largest configuration file read */
@@ -25,6 +27,15 @@
 #define CONF_DEFAULT_URL "udpm://239.255.76.67:7667?ttl=0"
 
 enum conf_role { ROLE_ALL = 0, ROLE_CAPTURE = 1, ROLE_FUSE = 2 };
+
+/* [tracker] enable: where the built-in skeleton tracker runs. */
+enum conf_tracker {
+	CONF_TRACKER_NO = 0,	/* never */
+	CONF_TRACKER_AUTO = 1,	/* on every frame that brings no skeleton
+				   (layout 0: a depth-only camera) */
+	CONF_TRACKER_YES = 2,	/* on every frame with depth, replacing the
+				   sensor's skeleton */
+};
 
 struct conf {
 	char path[CONF_PATH_LEN];	/* file it came from, "" for none */
@@ -63,6 +74,10 @@ struct conf {
 	int recorder_lz4;		/* LZ4-compress images in takes */
 	struct sim_options sim;
 	struct fusion_config fusion;
+	/* [tracker]: enable, then every tracker_config_set() key (its layout
+	   is derived: [mocapd] layout) */
+	int tracker_enable;		/* enum conf_tracker */
+	struct tracker_config tracker;
 };
 
 /* Fill *c with the built-in defaults. Never fails. */
@@ -98,10 +113,15 @@ int conf_check(const struct conf *c, char *err, size_t errlen);
  *   [trigger] every key (the line is reopened)
  *   [recorder] queue_mb fsync_ms (the recorder is reopened between takes)
  *   [fusion] the selection and scoring parameters (fusion_config_diff())
+ *   [tracker] max_points iterations learn_s use_colour min_region_px
+ *            (the trackers are made anew with them: each forgets its
+ *            room and person and acquires again)
  * A restart (they size or open what was allocated at start):
  *   [mocapd] source lcm_url role layout realtime replay_speed
  *            camera_images calibration_file record_at_start
  *   [recorder] compress; [sim] every key (the source's settings);
+ *   [tracker] enable (which cameras have a tracker), work_width and
+ *            max_range (they size the tracker's buffers);
  *   [fusion] face_detection cascade_dir face_lookahead smooth_lookahead
  *            learn_frames ideal_bones calibration reference_camera
  *            calib_min_score (and the derived ncameras, layout).

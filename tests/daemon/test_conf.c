@@ -157,6 +157,90 @@ static void test_diff(void)
 	      "restart keys, each named: %s | live: %s", d.restart, d.live);
 }
 
+/* [tracker]: enable, the tracker's own keys, their errors, reload. */
+static void test_tracker(void)
+{
+	static struct conf a, b;
+	struct conf_diff d;
+	int rc;
+
+	rc = conf_parse_string(&c, "t.conf", "", err, sizeof(err));
+	CHECK(rc == 0 && c.tracker_enable == CONF_TRACKER_AUTO &&
+	      c.tracker.layout == 20 && c.tracker.work_width == 160,
+	      "default: [tracker] enable = auto, the rig's layout, the "
+	      "tracker's defaults");
+	rc = conf_parse_string(&c, "t.conf",
+			       "[mocapd]\nlayout = 25\n[sim]\nlayout = 25\n"
+			       "[tracker]\nenable = yes\nwork_width = 0x100\n"
+			       "max_points = 800\niterations = 010\n"
+			       "max_range = 4.5\nlearn_s = 1.5\n"
+			       "use_colour = off\nmin_region_px =  200 \n",
+			       err, sizeof(err));
+	CHECK(rc == 0 && c.tracker_enable == CONF_TRACKER_YES &&
+	      c.tracker.layout == 25 && c.tracker.work_width == 256 &&
+	      c.tracker.max_points == 800 && c.tracker.iterations == 10 &&
+	      c.tracker.max_range_m == 4.5f && c.tracker.learn_s == 1.5f &&
+	      c.tracker.use_colour == 0 && c.tracker.min_region_px == 200,
+	      "every key taken, numbers and booleans in the house's syntax "
+	      "(0x100, 010 is ten, off, blanks): %s", rc ? err : "ok");
+	rc = conf_parse_string(&c, "t.conf", "[tracker]\nenable = no\n", err,
+			       sizeof(err));
+	CHECK(rc == 0 && c.tracker_enable == CONF_TRACKER_NO, "enable = no");
+	bad("bad enable", "[tracker]\nenable = sometimes\n", "t.conf:2:",
+	    "[tracker] enable = 'sometimes'", "expected auto");
+	bad("unknown [tracker] key", "[mocapd]\n[tracker]\nwork_widht = 160\n",
+	    "t.conf:3:", "[tracker] work_widht = '160'",
+	    "unknown key in [tracker], expected enable, work_width");
+	bad("work_width out of range", "[tracker]\nwork_width = 1000\n",
+	    "t.conf:2:", "[tracker] work_width = '1000'", "expected an integer "
+	    "between 80 and 320 (pixels)");
+	bad("max_points not a number", "[tracker]\nmax_points = many\n",
+	    "t.conf:2:", "[tracker] max_points = 'many'", "expected an integer "
+	    "between 100 and");
+	bad("max_range beyond 8 m", "[tracker]\n\nmax_range = 12\n",
+	    "t.conf:3:", "[tracker] max_range = '12'", "between 1 and 8 "
+	    "(metres)");
+	bad("max_range not finite", "[tracker]\nmax_range = nan\n",
+	    "t.conf:2:", "[tracker] max_range = 'nan'", "(metres)");
+	bad("use_colour not a boolean", "[tracker]\nuse_colour = maybe\n",
+	    "t.conf:2:", "[tracker] use_colour = 'maybe'", "expected yes or no");
+	bad("iterations with trailing text", "[tracker]\niterations = 7x\n",
+	    "t.conf:2:", "[tracker] iterations = '7x'", "between 1 and 50");
+	bad("learn_s negative", "[tracker]\nlearn_s = -1\n", "t.conf:2:",
+	    "[tracker] learn_s = '-1'", "seconds between 0 and 60");
+
+	/* reload: enable and what sizes buffers need a restart */
+	conf_parse_string(&a, "a.conf", "[tracker]\nenable = auto\n", err,
+			  sizeof(err));
+	conf_parse_string(&b, "b.conf", "[tracker]\nenable = auto\n"
+			  "iterations = 9\nmax_points = 900\nlearn_s = 3\n"
+			  "use_colour = no\nmin_region_px = 150\n", err,
+			  sizeof(err));
+	conf_diff(&a, &b, &d);
+	CHECK(d.nrestart == 0 && d.nlive == 5 &&
+	      strstr(d.live, "[tracker] iterations") &&
+	      strstr(d.live, "[tracker] max_points") &&
+	      strstr(d.live, "[tracker] learn_s") &&
+	      strstr(d.live, "[tracker] use_colour") &&
+	      strstr(d.live, "[tracker] min_region_px"),
+	      "[tracker] live keys, each named: %s", d.live);
+	conf_parse_string(&b, "b.conf", "[tracker]\nenable = no\n"
+			  "work_width = 200\nmax_range = 4\niterations = 9\n",
+			  err, sizeof(err));
+	conf_diff(&a, &b, &d);
+	CHECK(d.nrestart == 3 && strstr(d.restart, "[tracker] enable") &&
+	      strstr(d.restart, "[tracker] work_width") &&
+	      strstr(d.restart, "[tracker] max_range") &&
+	      strstr(d.live, "[tracker] iterations"),
+	      "[tracker] restart keys, each named: %s | live: %s", d.restart,
+	      d.live);
+	b = a;
+	b.tracker.layout = 25;	/* derived: named as [mocapd] layout */
+	conf_diff(&a, &b, &d);
+	CHECK(d.nrestart == 0 && d.nlive == 0, "the derived layout is not a "
+	      "[tracker] key");
+}
+
 int main(void)
 {
 	int rc;
@@ -227,5 +311,6 @@ int main(void)
 	      rc ? err : "ok");
 	test_input();
 	test_diff();
+	test_tracker();
 	return test_done();
 }
