@@ -2,8 +2,9 @@
  * loop.c - see loop.h.
  *
  * Order of work in one turn of the loop: read what the source has ready
- * into the sync's staging buffer, complete framesets, fuse and publish
- * each, then the triggers and takes (takes.h), the source's news for the
+ * into the sync's staging buffer, run the tracker on it in place (frames
+ * without a skeleton, daemon/tracking.h), complete framesets, fuse and
+ * publish each, then the triggers and takes (takes.h), the source's news for the
  * log, status and calibration at 1 Hz (status.h), the watchdog, then sleep
  * in ppoll() until the nearest deadline. Nothing here blocks on a device:
  * a source that must (opening a USB sensor) does it on a thread of its
@@ -28,6 +29,7 @@
 #include "status.h"
 #include "sync.h"
 #include "takes.h"
+#include "tracking.h"
 #include "trigger.h"
 
 #define READS_PER_TURN 64	/* bound the work between housekeeping */
@@ -41,6 +43,7 @@ struct loop {
 	struct notify *notify;
 	struct takes *takes;
 	struct status *status;
+	struct tracking *tracking;	/* NULL: [tracker] enable = no */
 	int ncameras;
 	int64_t period_us;
 	int ended;		/* the source has no more frames */
@@ -116,9 +119,24 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 	if (!l->src)
 		goto fail;
 	l->ncameras = source_ncameras(l->src);
-	/* e.g. depth sensors on Linux come without a skeleton tracker */
-	if (source_notice(l->src)[0])
-		log_warnx("%s", source_notice(l->src));
+	if (c->tracker_enable != CONF_TRACKER_NO) {
+		/* every camera's tracker now: fixed memory, none made later */
+		l->tracking = tracking_create(&l->conf, l->ncameras, err,
+					      errlen);
+		if (!l->tracking)
+			goto fail;
+	}
+	/* e.g. depth sensors on Linux come without a skeleton: say whether
+	 * the tracker makes up for it */
+	if (source_notice(l->src)[0] && l->tracking)
+		log_info("%s. The built-in tracker fits a skeleton to each "
+			 "camera's depth ([tracker] enable = %s)",
+			 source_notice(l->src),
+			 c->tracker_enable == CONF_TRACKER_YES ? "yes" : "auto");
+	else if (source_notice(l->src)[0])
+		log_warnx("%s, and [tracker] enable = no: these cameras give "
+			  "fusion no skeleton (docs/sensors.md)",
+			  source_notice(l->src));
 	l->period_us = source_period_us(l->src);
 	fc = c->fusion;
 	fc.ncameras = l->ncameras;
@@ -158,7 +176,7 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 	l->status = status_create(&(struct status_deps){
 		.out = l->out, .notify = l->notify, .src = l->src,
 		.sync = l->sync, .fusion = l->fusion, .takes = l->takes,
-		.conf = &l->conf });
+		.tracking = l->tracking, .conf = &l->conf });
 	if (!l->status) {
 		snprintf(err, errlen, "status: out of memory");
 		goto fail;
@@ -199,6 +217,7 @@ void loop_destroy(struct loop *l)
 	takes_close(l->takes);	/* drains, syncs and closes a running take */
 	lcm_out_close(l->out);
 	sync_destroy(l->sync);
+	tracking_destroy(l->tracking);
 	fusion_destroy(l->fusion);
 	source_close(l->src);
 	free(l);
@@ -259,7 +278,8 @@ static void process(struct loop *l, const struct frameset *fs)
 static int pump(struct loop *l, int64_t *budget)
 {
 	for (int n = 0; n < READS_PER_TURN && !l->ended; n++) {
-		int rc = source_read(l->src, sync_slot(l->sync));
+		struct frame_buf *slot = sync_slot(l->sync);
+		int rc = source_read(l->src, slot);
 
 		if (rc == 0)
 			break;
@@ -278,6 +298,10 @@ static int pump(struct loop *l, int64_t *budget)
 				why[0] ? why : strerror(-rc));
 			return -EIO;
 		}
+		/* the tracker writes the skeleton into the frame in place:
+		 * publish, takes and fusion all see it */
+		if (l->tracking)
+			tracking_frame(l->tracking, &slot->f, mono_us());
 		sync_push(l->sync, mono_us());
 		while ((!budget || *budget > 0) &&
 		       sync_pop(l->sync, mono_us(), 0, &l->fs) == 1) {
@@ -365,6 +389,8 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 		}
 		takes_poll(l->takes, last_frame(l));
 		source_events(l);
+		if (l->tracking)
+			tracking_tick(l->tracking, mono_us());
 		now = mono_us();
 		status_input(l, &in);
 		status_watch(l->status, &in, now);
@@ -427,7 +453,7 @@ int loop_reload(struct loop *l, const struct conf *c, char *err,
 	static struct conf next;	/* 40 kB: not on the stack */
 	struct conf_diff d;
 	char why[256];
-	int rc;
+	int rc, retrack;
 
 	next = *c;
 	next.fusion.ncameras = l->ncameras;	/* derived as at create */
@@ -445,9 +471,25 @@ int loop_reload(struct loop *l, const struct conf *c, char *err,
 		return 0;
 	}
 	notify_reloading(l->notify);
-	/* What can fail goes first, and is undone if what follows fails. */
+	/* What can fail goes first, and is undone if what follows fails.
+	 * The trackers' live keys: new trackers made aside, swapped in last
+	 * (enable, and what sizes them, are restart keys: conf_diff). */
+	retrack = l->tracking && memcmp(&l->conf.tracker, &next.tracker,
+					sizeof(next.tracker));
+	if (retrack) {
+		rc = tracking_prepare(l->tracking, &next.tracker, why,
+				      sizeof(why));
+		if (rc < 0) {
+			snprintf(err, errlen, "tracker: %s; keeping the running "
+				 "configuration", why);
+			notify_ready(l->notify, "streaming");
+			return rc;
+		}
+	}
 	rc = fusion_reconfigure(l->fusion, &next.fusion, why, sizeof(why));
 	if (rc < 0) {
+		if (retrack)
+			tracking_abort(l->tracking);
 		snprintf(err, errlen, "%s; keeping the running configuration",
 			 why);
 		notify_ready(l->notify, "streaming");
@@ -455,12 +497,16 @@ int loop_reload(struct loop *l, const struct conf *c, char *err,
 	}
 	rc = takes_reconfigure(l->takes, &l->conf, &next, why, sizeof(why));
 	if (rc < 0) {
+		if (retrack)
+			tracking_abort(l->tracking);
 		fusion_reconfigure(l->fusion, &l->conf.fusion, NULL, 0);
 		snprintf(err, errlen, "%s; keeping the running configuration",
 			 why);
 		notify_ready(l->notify, "streaming");
 		return rc;
 	}
+	if (retrack)
+		tracking_commit(l->tracking);	/* each camera starts over */
 	sync_set_deadline(l->sync, (int64_t)(next.sync_deadline_ms * 1000.0));
 	lcm_out_set_publish_camera(l->out, next.publish_camera ||
 						   next.role == ROLE_CAPTURE);

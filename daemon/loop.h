@@ -1,8 +1,10 @@
 /*
- * loop.h - the fixed-memory frame loop: source -> sync -> fusion -> LCM.
+ * loop.h - the fixed-memory frame loop: source -> tracker -> sync -> fusion
+ * -> LCM.
  *
- * loop_create() opens the source, the fusion core, LCM and every buffer the
- * loop will ever use; after it returns, processing a frameset allocates
+ * loop_create() opens the source, the trackers (one per camera unless
+ * [tracker] enable = no, daemon/tracking.h), the fusion core, LCM and every
+ * buffer the loop will ever use; after it returns, processing a frameset allocates
  * nothing (tests/daemon/test_no_alloc.c proves it). One thread, one ppoll()
  * that owns every fd and sleeps until the nearest deadline (next frame due,
  * frameset deadline, status tick, watchdog ping, end of --duration).
@@ -57,7 +59,9 @@ int64_t loop_run_framesets(struct loop *l, int64_t n);
  * keys that differ from the running configuration (conf_diff()) are either
  * all applied — the fusion parameters, [trigger], the recorder's keys
  * between takes, log_level, sync_deadline_ms, duration (counted from the
- * start), publish_camera, publish_truth, capture_cameras, node — and
+ * start), publish_camera, publish_truth, capture_cameras, node, the
+ * tracker's per-frame keys (new trackers are made: each camera starts
+ * over) — and
  * logged by name ("reload: applied ..."), or, when any of them needs a
  * restart (source, role, lcm_url, cameras, image size, ...), none is:
  * -EPERM with err naming those keys. Applying is all or nothing: a new

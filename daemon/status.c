@@ -33,6 +33,7 @@ struct status {
 	struct recorder_status rst;
 	struct source_camera_status cst;
 	struct source_sender_status sst;
+	struct tracking_camera tcs;
 	int64_t sender_logged[SOURCE_MAX_SENDERS];	/* drops already logged */
 	long arena_logged;	/* face arena overflows already logged */
 };
@@ -177,7 +178,7 @@ static void publish_status(struct status *s, const struct status_input *in,
 			   int64_t now_mono)
 {
 	mocap_status_t *m = &s->msg;
-	int streaming = 0;
+	int streaming = 0, tracked = 0, tracking = 0;
 
 	m->utime = real_us();
 	m->uptime_us = now_mono - s->start_mono;
@@ -219,6 +220,22 @@ static void publish_status(struct status *s, const struct status_input *in,
 			      s->cst.dropped;
 		cs->state = (int8_t)camera_state(s, in, &st, now_mono);
 		streaming += cs->state == 1;
+		cs->tracker_state = -1;
+		cs->tracker_confidence = 0.0f;
+		cs->tracker_ms = cs->tracker_max_ms = 0.0f;
+		cs->tracker_acquisitions = cs->tracker_losses = 0;
+		cs->tracker_no_depth = 0;
+		if (tracking_get_camera(s->d.tracking, c, &s->tcs, 1) == 0) {
+			cs->tracker_state = (int8_t)s->tcs.state;
+			cs->tracker_confidence = s->tcs.confidence;
+			cs->tracker_ms = s->tcs.cost_ms;
+			cs->tracker_max_ms = s->tcs.cost_max_ms;
+			cs->tracker_acquisitions = s->tcs.acquisitions;
+			cs->tracker_losses = s->tcs.losses;
+			cs->tracker_no_depth = s->tcs.no_depth;
+			tracked += s->tcs.state >= 0;
+			tracking += s->tcs.state == TRACKER_TRACKING;
+		}
 	}
 	m->take_state = 0;
 	m->disk_free_bytes = -1;
@@ -233,8 +250,13 @@ static void publish_status(struct status *s, const struct status_input *in,
 	}
 	status_log_sender_drops(s);
 	s->last_mono = now_mono;
-	snprintf(s->message, sizeof(s->message), "streaming %d of %d cameras",
-		 streaming, s->ncameras);
+	if (tracked)
+		snprintf(s->message, sizeof(s->message), "streaming %d of %d "
+			 "cameras; tracker on %d, tracking a person on %d",
+			 streaming, s->ncameras, tracked, tracking);
+	else
+		snprintf(s->message, sizeof(s->message), "streaming %d of %d "
+			 "cameras", streaming, s->ncameras);
 	lcm_out_status(s->d.out, m);
 	notify_status(s->d.notify, s->message);
 }

@@ -7,7 +7,8 @@
  * fusion latency percentiles (frameset complete -> published, over the last
  * STATUS_LAT_RING framesets), per camera its state (absent, streaming,
  * lost: nothing for 2.5 frame periods), fps, drops, clock offset and last
- * error, and the take. A camera lost or back is published at once, not at
+ * error, its tracker's state, confidence and cost (daemon/tracking.h), and
+ * the take. A camera lost or back is published at once, not at
  * the next tick. MOCAP_CALIBRATION: the extrinsics fusion works with, and
  * before them the source's own when they are the rig's ground truth
  * (SOURCE_CAP_TRUTH_EXTRINSICS, drivers/source.h).
@@ -30,6 +31,7 @@
 #include "notify.h"
 #include "sync.h"
 #include "takes.h"
+#include "tracking.h"
 
 #define STATUS_LAT_RING 64	/* latencies kept for the percentiles */
 #define STATUS_PERIOD_US 1000000
@@ -43,6 +45,7 @@ struct status_deps {
 	struct sync *sync;
 	struct fusion *fusion;
 	struct takes *takes;
+	struct tracking *tracking;	/* NULL: [tracker] enable = no */
 	const struct conf *conf;
 };
 

@@ -124,12 +124,10 @@ static struct {
 
 const char *kinect_no_skeleton_reason(void)
 {
-	return "Kinect v1 through libfreenect gives depth and colour only: no "
-	       "skeleton tracker for Kinect v1 exists on Linux (the Kinect SDK "
-	       "is Windows-only, NiTE2 is not packaged and this build has no "
-	       "NiTE2 support). Skeletons come from the simulator, or from a "
-	       "capture node publishing MOCAP_CAMERA (source lcm); see "
-	       "docs/sensors.md";
+	return "Kinect v1 through libfreenect gives depth and colour only: "
+	       "its frames bring no skeleton (the Kinect SDK's tracker is "
+	       "Windows-only, NiTE2 is not packaged and this build has no "
+	       "NiTE2 support)";
 }
 
 uint16_t kinect_raw_to_mm(uint16_t raw)

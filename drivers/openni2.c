@@ -410,10 +410,9 @@ int64_t openni2_frames(void *impl)
  * libfreenect's. */
 static const char *oni_notice(void *impl)
 {
-	return "OpenNI2 gives depth and colour only: its skeleton tracker, "
-	       "NiTE2, is closed, not packaged, and this build has no NiTE2 "
-	       "support. Skeletons come from the simulator, or from a capture "
-	       "node publishing MOCAP_CAMERA (source lcm); see docs/sensors.md";
+	return "OpenNI2 gives depth and colour only: its frames bring no "
+	       "skeleton (its skeleton tracker, NiTE2, is closed, not "
+	       "packaged, and this build has no NiTE2 support)";
 }
 
 const struct source_ops openni2_source_ops = {

@@ -133,6 +133,10 @@ static int status_valid(const void *buf, size_t len, const char **why)
 			*why = "cameras[].last_error length";
 			return -1;
 		}
+		/* tracker_state, _confidence, _ms, _max_ms, _acquisitions,
+		 * _losses, _no_depth */
+		if (skip(&r, 1 + 4 + 4 + 4 + 4 + 4 + 8))
+			return -1;
 	}
 	if (skip(&r, 1 + 4))
 		return -1;
@@ -177,6 +181,8 @@ static void print_bytes(const char *label, int64_t b)
 static void print_status(const mocap_status_t *s)
 {
 	static const char *const cam_state[] = { "absent", "streaming", "lost" };
+	static const char *const trk_state[] = { "searching (nobody in view)",
+						 "acquiring", "tracking" };
 	static const char *const take_state[] = { "idle", "recording",
 						  "ended on error" };
 	static const char *const role[] = { "all", "capture", "fuse" };
@@ -216,6 +222,20 @@ static void print_status(const mocap_status_t *s)
 		       (double)c->fps, c->frames, c->dropped,
 		       c->clock_offset_us, c->last_error[0] ? ", last error: " : "",
 		       c->last_error);
+		if (c->tracker_state >= 0 && c->tracker_state <= 2)
+			printf("      tracker: %s, confidence %.2f, %.2f ms per "
+			       "frame (max %.2f), %d acquired, %d lost%s\n",
+			       trk_state[c->tracker_state],
+			       (double)c->tracker_confidence,
+			       (double)c->tracker_ms,
+			       (double)c->tracker_max_ms,
+			       c->tracker_acquisitions, c->tracker_losses,
+			       c->tracker_no_depth ? ", frames without depth"
+						   : "");
+		else
+			printf("      tracker: off (%s)\n", c->tracker_state == -1
+			       ? "frames bring their own skeleton, or enable = "
+				 "no" : "?");
 	}
 	printf("  take:       %s", s->take_state >= 0 && s->take_state <= 2 ?
 	       take_state[s->take_state] : "?");

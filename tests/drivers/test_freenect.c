@@ -170,7 +170,7 @@ static void test_real_library(void)
 		free(fb);
 	}
 	source_close(s);
-	CHECK(strstr(kinect_no_skeleton_reason(), "no skeleton tracker") != NULL,
+	CHECK(strstr(kinect_no_skeleton_reason(), "bring no skeleton") != NULL,
 	      "the no-skeleton reason is stated: %.60s...",
 	      kinect_no_skeleton_reason());
 }

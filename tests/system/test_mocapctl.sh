@@ -47,6 +47,10 @@ for i in range(8):
     c.camera, c.state, c.fps = i, 1 if i < 2 else 0, 30.0 if i < 2 else 0.0
     c.frames, c.dropped, c.clock_offset_us = 100 * i, i, -12 * i
     c.last_error = "usb timeout" if i == 1 else ""
+    c.tracker_state = 2 if i == 0 else -1
+    if i == 0:
+        c.tracker_confidence, c.tracker_ms, c.tracker_max_ms = 0.875, 3.25, 4.5
+        c.tracker_acquisitions, c.tracker_losses = 3, 2
     s.cameras.append(c)
 s.take_state, s.take_number = 1, 7
 s.take_file = "/var/lib/mocapd/takes/mocap-20261212-083015Z-take0007.lcmlog"
@@ -84,6 +88,10 @@ check "status: prints the take (number, file, state)" \
 	grep -q 'recording, take 7, /var/lib/mocapd/takes/mocap-20261212-083015Z-take0007.lcmlog' "$tmp/out"
 check "status: prints each camera, with its last error" \
 	grep -q 'camera 1: streaming, 30.0 fps, 100 frames, 1 dropped, clock offset -12 us, last error: usb timeout' "$tmp/out"
+check "status: each camera's tracker: state, confidence, cost, acquisitions, losses" \
+	grep -q 'tracker: tracking, confidence 0.88, 3.25 ms per frame (max 4.50), 3 acquired, 2 lost$' "$tmp/out"
+check "status: a camera whose tracker does not run says so" \
+	grep -q 'tracker: off (frames bring their own skeleton, or enable = no)' "$tmp/out"
 check "status: uptime, latency, disk free" \
 	sh -c "grep -q 'up 1h02m03s' '$tmp/out' && grep -q 'p50 0.50 ms, p99 0.90 ms' '$tmp/out' && grep -q 'disk free:  5.0 GiB' '$tmp/out'"
 check "status: the malformed one is named and skipped" grep -q 'malformed status_t.*take_file length' "$tmp/err"
