@@ -14,6 +14,15 @@
  *    source_open("kinect:SERIAL"): 640x480 frames, depth in mm against the
  *    scene, colour paired with the depth of the same frame, increasing
  *    capture times 33 ms apart, no skeleton.
+ * 3. The tracker through that real path: a short simulator take of a person
+ *    (640x480, sensor_skeleton = no, surface_detail) written as a fakenect
+ *    recording (depth as raw 11-bit disparity, colour with the frame number
+ *    in its first pixel), played through the real libfreenect's fakenect
+ *    into source_open("kinect:SERIAL"), each frame through the daemon's
+ *    tracker stage (daemon/tracking.h): tracked skeletons, the tracker's
+ *    convention, as near the simulator's truth as the same take tracked
+ *    straight from the simulator's depth (within 3 cm: the driver's
+ *    disparity-to-mm conversion costs a few mm of bias).
  */
 #include <errno.h>
 #include <math.h>
@@ -26,6 +35,7 @@
 #include "drivers/clock.h"
 #include "drivers/freenect.h"
 #include "drivers/source.h"
+#include "tests/drivers/sim_take.h"
 #include "tests/harness.h"
 
 #define W 640
@@ -92,6 +102,161 @@ static int write_recording(const char *dir)
 	}
 	fclose(idx);
 	return 0;
+}
+
+#define SIM_FRAMES 60
+
+/* The take tracked straight from the simulator's depth: mean error, m. */
+static double direct_error(const struct sim_take *t)
+{
+	static struct conf c;
+	struct track_score sc = { 0 };
+	struct tracking *tr;
+	char err[256];
+
+	conf_default(&c);
+	tr = tracking_create(&c, 1, err, sizeof(err));
+	if (!tr)
+		return -1;
+	for (int i = 0; i < t->n; i++) {
+		struct camera_frame f;
+
+		memset(&f, 0, sizeof(f));
+		f.k = t->k;
+		f.depth = t->depth + (size_t)i * W * H;
+		f.colour = t->colour + (size_t)i * W * H * 3;
+		track_score_frame(tr, &f, t, i, mono_us(), &sc);
+	}
+	tracking_destroy(tr);
+	return sc.err_n ? sc.err_sum / sc.err_n : -1;
+}
+
+/* The simulator's take as a fakenect recording, and its truth. */
+static int write_sim_recording(const char *dir, double *direct, char *err,
+			       size_t errlen)
+{
+	static uint16_t d[W * H];
+	struct sim_take t;
+	char path[512];
+	FILE *idx, *f;
+	int rc = -1;
+
+	if (sim_take_make(&t, W, H, SIM_FRAMES, err, errlen) < 0)
+		goto out;
+	*direct = direct_error(&t);
+	snprintf(path, sizeof(path), "%s/truth.bin", dir);
+	if (sim_take_save_truth(&t, path) < 0)
+		goto out;
+	snprintf(path, sizeof(path), "%s/INDEX.txt", dir);
+	idx = fopen(path, "w");
+	if (!idx)
+		goto out;
+	for (int i = 0; i < SIM_FRAMES; i++) {
+		const uint16_t *mm = t.depth + (size_t)i * W * H;
+		uint8_t *c = t.colour + (size_t)i * W * H * 3;
+		double ts = 2000.0 + i / 30.0;
+		uint32_t tick = 12345u + (uint32_t)i * 2000000u;
+		char name[128];
+
+		/* 0 (no reading) is raw 2047, as the sensor sends it */
+		for (int k = 0; k < W * H; k++)
+			d[k] = mm[k] ? raw_for_mm(mm[k]) : 2047;
+		snprintf(name, sizeof(name), "d-%f-%u.pgm", ts, tick);
+		snprintf(path, sizeof(path), "%s/%s", dir, name);
+		f = fopen(path, "wb");
+		if (!f)
+			break;
+		fprintf(f, "P5 %d %d 65535\n", W, H);
+		fwrite(d, 2, W * H, f);
+		fclose(f);
+		fprintf(idx, "%s\n", name);
+		c[0] = (uint8_t)i;	/* the frame number, in the colour */
+		c[1] = 0xab;
+		snprintf(name, sizeof(name), "r-%f-%u.ppm", ts + 0.004,
+			 tick + 240000u);
+		snprintf(path, sizeof(path), "%s/%s", dir, name);
+		f = fopen(path, "wb");
+		if (!f)
+			break;
+		fprintf(f, "P6 %d %d 255\n", W, H);
+		fwrite(c, 3, W * H, f);
+		fclose(f);
+		fprintf(idx, "%s\n", name);
+		rc = i == SIM_FRAMES - 1 ? 0 : -1;
+	}
+	fclose(idx);
+out:
+	sim_take_free(&t);
+	return rc;
+}
+
+/* Child: the simulator's take through fakenect and the tracker stage. */
+static int run_fakenect_sim(const char *dir, double direct)
+{
+	struct source_options so = { .want_images = 1 };
+	struct frame_buf fb = { 0 };
+	struct track_score sc = { 0 };
+	static struct conf c;
+	struct tracking *tr;
+	struct sim_take truth;
+	struct source *s;
+	char err[512], path[512];
+	int rc, scored = 0;
+
+	snprintf(path, sizeof(path), "%s/truth.bin", dir);
+	if (!CHECK(sim_take_load_truth(&truth, path) == 0, "the take's truth "
+		   "read"))
+		return test_done();
+	conf_default(&c);	/* [tracker] enable = auto, layout 20 */
+	tr = tracking_create(&c, 1, err, sizeof(err));
+	if (!CHECK(tr != NULL, "the tracker stage for one camera (%s)",
+		   tr ? "ok" : err))
+		return test_done();
+	fb.depth_cap = W * H;
+	fb.colour_cap = W * H * 3;
+	fb.depth_buf = malloc(fb.depth_cap * 2);
+	fb.colour_buf = malloc(fb.colour_cap);
+	s = source_open("kinect:A00366A00922043A", &so, err, sizeof(err));
+	if (!CHECK(s != NULL, "kinect source opens on fakenect playing the "
+		   "simulator's take (%s)", s ? "ok" : err))
+		return test_done();
+	while ((rc = source_read(s, &fb)) >= 0) {
+		int index = -1;
+
+		if (rc == 0)
+			continue;
+		if (fb.f.skel.layout != 0 || !fb.f.depth)
+			continue;	/* counted below: frames != n */
+		if (fb.f.colour && fb.f.colour[1] == 0xab)
+			index = fb.f.colour[0];
+		scored += index >= 0;
+		track_score_frame(tr, &fb.f, &truth, index, mono_us(), &sc);
+	}
+	printf("# %d frames through fakenect and the tracker stage: %d with "
+	       "10+ joints tracked, %d scored, %.1f cm over %d joints\n",
+	       sc.frames, sc.tracked, scored,
+	       sc.err_n ? 100 * sc.err_sum / sc.err_n : -1.0, sc.err_n);
+	CHECK(sc.frames >= SIM_FRAMES - 2, "%d of %d frames of depth without "
+	      "a skeleton (layout 0) came through the real libfreenect",
+	      sc.frames, SIM_FRAMES);
+	CHECK(sc.body == sc.frames, "the tracker stage gave every one a "
+	      "skeleton of layout 20, the body's convention (%d)", sc.body);
+	CHECK(sc.tracked >= (sc.frames - 5) * 8 / 10, "%d of them have 10 or "
+	      "more joints TRACKED (acquired within the first frames)",
+	      sc.tracked);
+	CHECK(scored >= sc.frames - 2 && sc.err_n >= 10 * sc.tracked &&
+	      direct > 0 && sc.err_sum / sc.err_n < direct + 0.03 &&
+	      sc.err_sum / sc.err_n < 0.12, "the tracked joints are %.1f cm "
+	      "from the simulator's truth (%d joints), tracked straight from "
+	      "the simulator's depth %.1f cm (at most 3 cm more, and < 12)",
+	      sc.err_n ? 100 * sc.err_sum / sc.err_n : -1.0, sc.err_n,
+	      100 * direct);
+	source_close(s);
+	tracking_destroy(tr);
+	sim_take_free(&truth);
+	free(fb.depth_buf);
+	free(fb.colour_buf);
+	return test_done();
 }
 
 static void test_real_library(void)
@@ -304,10 +469,13 @@ int main(int argc, char **argv)
 {
 	char dir[] = "/tmp/mocap-fakenect-XXXXXX";
 	char cmd[600];
+	double direct = -1;
 	int rc;
 
 	if (argc == 3 && !strcmp(argv[1], "--fakenect"))
 		return run_fakenect(argv[2]);
+	if (argc == 4 && !strcmp(argv[1], "--fakenect-sim"))
+		return run_fakenect_sim(argv[2], atof(argv[3]));
 	test_real_library();
 	test_raw_to_mm();
 	test_tsmap(test_seed());
@@ -325,6 +493,23 @@ int main(int argc, char **argv)
 		 "'%s' --fakenect %s", FAKENECT_LIB, dir, argv[0], dir);
 	rc = system(cmd);
 	CHECK(rc == 0, "the fakenect run passed (exit %d)", rc);
+	snprintf(cmd, sizeof(cmd), "rm -rf '%s'/*", dir);
+	if (system(cmd) != 0)
+		CHECK(0, "empty %s", dir);
+
+	/* The tracker through the same real path. */
+	if (!CHECK(write_sim_recording(dir, &direct, cmd, sizeof(cmd)) == 0,
+		   "write the simulator's take as a fakenect recording (%s)",
+		   cmd))
+		return test_done();
+	printf("# wrote a %d-frame simulator take as a fakenect recording\n",
+	       SIM_FRAMES);
+	fflush(stdout);
+	snprintf(cmd, sizeof(cmd), "LD_LIBRARY_PATH=%s FAKENECT_PATH=%s "
+		 "'%s' --fakenect-sim %s %.4f", FAKENECT_LIB, dir, argv[0], dir,
+		 direct);
+	rc = system(cmd);
+	CHECK(rc == 0, "the tracker run through fakenect passed (exit %d)", rc);
 	snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
 	if (system(cmd) != 0)
 		CHECK(0, "remove %s", dir);

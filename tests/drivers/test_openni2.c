@@ -22,6 +22,12 @@
  *    increasing capture times come out of the common source interface.
  *    The same file without the xnCropping record plays zero frames: the
  *    control that shows that record is what the player needs.
+ * 5. The tracker through that real path: a short simulator take of a person
+ *    (320x240 depth, sensor_skeleton = no, surface_detail) written as such
+ *    a .oni, played by the OniFile driver through "openni2:FILE.oni", each
+ *    frame through the daemon's tracker stage (daemon/tracking.h): tracked
+ *    skeletons in the tracker's convention, as near the simulator's truth
+ *    as the same take tracked straight from the simulator's depth.
  * Each part with OpenNI2 runs in a child process with an alarm, because
  * OpenNI2 has its own threads and known hangs.
  */
@@ -46,6 +52,7 @@ typedef struct _OniRecorder _OniRecorder;
 #include "drivers/clock.h"
 #include "drivers/openni2.h"
 #include "drivers/source.h"
+#include "tests/drivers/sim_take.h"
 #include "tests/harness.h"
 
 static struct frame_buf *new_buf(void)
@@ -271,12 +278,29 @@ static uint16_t oni_depth(int i, int x, int y)
 	return (uint16_t)(700 + 13 * i + x + 5 * y);
 }
 
-/* Write the file; with_cropping = 0 leaves out the xnCropping record. */
-static int write_oni(const char *path, int with_cropping)
+/* What a written .oni holds: size, frames, field of view, the pixels. */
+struct oni_spec {
+	int w, h, frames;
+	double hfov, vfov;
+	void (*fill)(int i, uint16_t *px, const void *user);
+	const void *user;
+};
+
+static void pattern_fill(int i, uint16_t *px, const void *user)
 {
-	static uint16_t px[ONI_W * ONI_H];
+	for (int y = 0; y < ONI_H; y++)
+		for (int x = 0; x < ONI_W; x++)
+			px[y * ONI_W + x] = oni_depth(i, x, y);
+}
+
+/* Write the file; with_cropping = 0 leaves out the xnCropping record. */
+static int write_oni_spec(const char *path, int with_cropping,
+			  const struct oni_spec *sp)
+{
+	static uint16_t px[MOCAP_MAX_WIDTH * MOCAP_MAX_HEIGHT];
+	size_t frame_bytes = (size_t)sp->w * (size_t)sp->h * 2;
 	struct oni_out o = { .f = fopen(path, "wb") };
-	uint64_t last = (uint64_t)(ONI_FRAMES - 1) * ONI_PERIOD_US;
+	uint64_t last = (uint64_t)(sp->frames - 1) * ONI_PERIOD_US;
 
 	if (!o.f)
 		return -errno;
@@ -291,24 +315,24 @@ static int write_oni(const char *path, int with_cropping)
 	put_str(&o, "Depth");
 	put32(&o, 2);			/* node type: depth */
 	put(&o, "NONE", 4);		/* codec: uncompressed */
-	put32(&o, ONI_FRAMES);
+	put32(&o, (uint32_t)sp->frames);
 	put64(&o, 0);
 	put64(&o, last);
 	put64(&o, 0);			/* no seek table */
 	emit(&o, REC_NODE_ADDED, 1, NULL, 0);
-	int_prop(&o, "oniRequiredFrameSize", sizeof(px));
+	int_prop(&o, "oniRequiredFrameSize", frame_bytes);
 	int_prop(&o, "xnIsGenerating", 1);
 	int_prop(&o, "xnDeviceMaxDepth", 10000);
 	put_str(&o, "xnMapOutputMode");	/* XnMapOutputMode: x, y, fps */
 	put32(&o, 12);
-	put32(&o, ONI_W);
-	put32(&o, ONI_H);
+	put32(&o, (uint32_t)sp->w);
+	put32(&o, (uint32_t)sp->h);
 	put32(&o, 30);
 	emit(&o, REC_GENERAL, 1, NULL, 0);
 	int_prop(&o, "xnPixelFormat", 4);	/* grayscale 16 bit */
 	int_prop(&o, "oniPixelFormat", ONI_PIXEL_FORMAT_DEPTH_1_MM);
 	{
-		double fov[2] = { ONI_HFOV, ONI_VFOV };	/* XnFieldOfView */
+		double fov[2] = { sp->hfov, sp->vfov };	/* XnFieldOfView */
 		uint64_t b[2];
 
 		memcpy(b, fov, sizeof(b));
@@ -328,19 +352,127 @@ static int write_oni(const char *path, int with_cropping)
 		emit(&o, REC_GENERAL, 1, NULL, 0);
 	}
 	emit(&o, REC_STATE_READY, 1, NULL, 0);
-	put32(&o, ONI_FRAMES);
+	put32(&o, (uint32_t)sp->frames);
 	put64(&o, last);
 	emit(&o, REC_DATA_BEGIN, 1, NULL, 0);
-	for (int i = 0; i < ONI_FRAMES; i++) {
-		for (int y = 0; y < ONI_H; y++)
-			for (int x = 0; x < ONI_W; x++)
-				px[y * ONI_W + x] = oni_depth(i, x, y);
+	for (int i = 0; i < sp->frames; i++) {
+		sp->fill(i, px, sp->user);
 		put64(&o, (uint64_t)i * ONI_PERIOD_US);
 		put32(&o, (uint32_t)i + 1);
-		emit(&o, REC_NEW_DATA, 1, px, sizeof(px));
+		emit(&o, REC_NEW_DATA, 1, px, (uint32_t)frame_bytes);
 	}
 	emit(&o, REC_END, 0, NULL, 0);
 	return fclose(o.f) == 0 ? 0 : -EIO;
+}
+
+static int write_oni(const char *path, int with_cropping)
+{
+	struct oni_spec sp = { ONI_W, ONI_H, ONI_FRAMES, ONI_HFOV, ONI_VFOV,
+			       pattern_fill, NULL };
+
+	return write_oni_spec(path, with_cropping, &sp);
+}
+
+/* 5: the simulator's take of a person, as a .oni, through the tracker. */
+#define SIM_W 320
+#define SIM_H 240
+#define SIM_FRAMES 60
+static struct sim_take g_take;
+static double g_direct;	/* its error tracked from the simulator's depth */
+
+static void take_fill(int i, uint16_t *px, const void *user)
+{
+	const struct sim_take *t = user;
+
+	memcpy(px, t->depth + (size_t)i * SIM_W * SIM_H, SIM_W * SIM_H * 2);
+}
+
+/* The take tracked straight from the simulator's depth (no colour, as
+ * the .oni has none): mean error, m. */
+static double direct_error(const struct sim_take *t)
+{
+	static struct conf c;
+	struct track_score sc = { 0 };
+	struct tracking *tr;
+	char err[256];
+
+	conf_default(&c);
+	tr = tracking_create(&c, 1, err, sizeof(err));
+	if (!tr)
+		return -1;
+	for (int i = 0; i < t->n; i++) {
+		struct camera_frame f;
+
+		memset(&f, 0, sizeof(f));
+		f.k = t->k;
+		f.depth = t->depth + (size_t)i * SIM_W * SIM_H;
+		track_score_frame(tr, &f, t, i, mono_us(), &sc);
+	}
+	tracking_destroy(tr);
+	return sc.err_n ? sc.err_sum / sc.err_n : -1;
+}
+
+static int play_take(const char *path)
+{
+	struct source_options so = { .want_images = 1 };
+	struct frame_buf *fb = new_buf();
+	struct track_score sc = { 0 };
+	static struct conf c;
+	struct tracking *tr;
+	char err[512], url[300];
+	struct source *s;
+	int rc = 0, n = 0, skel = 1;
+	int64_t t0;
+
+	conf_default(&c);	/* [tracker] enable = auto, layout 20 */
+	tr = tracking_create(&c, 1, err, sizeof(err));
+	if (!CHECK(tr != NULL, "the tracker stage for one camera (%s)",
+		   tr ? "ok" : err))
+		return test_done();
+	snprintf(url, sizeof(url), "openni2:%s", path);
+	s = source_open(url, &so, err, sizeof(err));
+	if (!CHECK(s != NULL, "the OniFile driver opens the simulator's take "
+		   "(%s)", s ? "ok" : err))
+		return test_done();
+	t0 = mono_us();
+	while (mono_us() - t0 < 20000000) {
+		struct pollfd p = { source_fd(s), POLLIN, 0 };
+
+		rc = source_read(s, fb);
+		if (rc < 0)
+			break;
+		if (rc == 0) {
+			poll(&p, 1, 50);
+			continue;
+		}
+		/* the player never skips: frame n is the n-th written */
+		skel &= fb->f.skel.layout == 0 && fb->f.depth &&
+			fb->f.k.width == SIM_W;
+		track_score_frame(tr, &fb->f, &g_take, n, mono_us(), &sc);
+		n++;
+	}
+	printf("# %d frames through OniFile and the tracker stage: %d with "
+	       "10+ joints tracked, %.1f cm over %d joints (straight from the "
+	       "simulator: %.1f cm)\n", sc.frames, sc.tracked,
+	       sc.err_n ? 100 * sc.err_sum / sc.err_n : -1.0, sc.err_n,
+	       100 * g_direct);
+	CHECK(n == SIM_FRAMES && skel, "all %d frames of depth without a "
+	      "skeleton came out of the real OniFile driver (%d)", SIM_FRAMES,
+	      n);
+	CHECK(sc.body == sc.frames, "the tracker stage gave every one a "
+	      "skeleton of layout 20, the body's convention (%d)", sc.body);
+	CHECK(sc.tracked >= (sc.frames - 5) * 8 / 10, "%d of them have 10 or "
+	      "more joints TRACKED", sc.tracked);
+	CHECK(sc.err_n >= 10 * sc.tracked && g_direct > 0 &&
+	      sc.err_sum / sc.err_n < g_direct + 0.03 &&
+	      sc.err_sum / sc.err_n < 0.12, "the tracked joints are %.1f cm "
+	      "from the simulator's truth (%d joints), tracked straight from "
+	      "the simulator's depth %.1f cm (at most 3 cm more, and < 12)",
+	      sc.err_n ? 100 * sc.err_sum / sc.err_n : -1.0, sc.err_n,
+	      100 * g_direct);
+	source_close(s);
+	tracking_destroy(tr);
+	return test_done();
 }
 
 /* Play the written file through the source: all of it, exactly. */
@@ -492,6 +624,27 @@ int main(void)
 	CHECK(rc == 0, "without xnCropping the player gives zero frames and "
 	      "the source a clear error (exit %d)", rc);
 	unlink(path);
+
+	/* 5: the tracker through the OniFile path */
+	rc = sim_take_make(&g_take, SIM_W, SIM_H, SIM_FRAMES, err, sizeof(err));
+	if (CHECK(rc == 0, "a %d-frame simulator take of a person, %dx%d (%s)",
+		  SIM_FRAMES, SIM_W, SIM_H, rc ? err : "ok")) {
+		struct oni_spec sp = {
+			SIM_W, SIM_H, SIM_FRAMES,
+			2 * atan(0.5 * SIM_W / g_take.k.fx),
+			2 * atan(0.5 * SIM_H / g_take.k.fy), take_fill, &g_take
+		};
+
+		g_direct = direct_error(&g_take);
+		snprintf(path, sizeof(path), "%s/take.oni", dir);
+		rc = write_oni_spec(path, 1, &sp);
+		CHECK(rc == 0, "wrote it as %s", path);
+		rc = child(play_take, path, 60);
+		CHECK(rc == 0, "the tracker run through OniFile passed (exit "
+		      "%d)", rc);
+		unlink(path);
+	}
+	sim_take_free(&g_take);
 	rmdir(dir);
 	return test_done();
 }
