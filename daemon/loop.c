@@ -227,6 +227,15 @@ void loop_get_stats(const struct loop *l, struct loop_stats *out)
 {
 	*out = l->stats;
 	out->malformed = source_malformed(l->src);
+	for (int c = 0; l->tracking && c < l->ncameras; c++) {
+		struct tracking_camera tc;
+
+		if (tracking_get_camera(l->tracking, c, &tc, 0) < 0)
+			continue;
+		out->tracked_frames += tc.frames;
+		out->tracker_acquisitions += tc.acquisitions;
+		out->tracker_losses += tc.losses;
+	}
 }
 
 /* Fuse one frameset and publish what it gives. No allocation. */

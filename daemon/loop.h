@@ -29,6 +29,10 @@ struct loop_stats {
 	int64_t published;	/* unified skeletons published */
 	int64_t fusion_errors;
 	int64_t malformed;	/* input frames dropped as malformed */
+	/* the tracker stage, over every camera (0 with enable = no) */
+	int64_t tracked_frames;	/* frames the tracker wrote a skeleton in */
+	int64_t tracker_acquisitions;
+	int64_t tracker_losses;
 };
 
 enum loop_result {

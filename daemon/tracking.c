@@ -104,11 +104,19 @@ void tracking_destroy(struct tracking *t)
 /* What the rate limit held back, as words for the next line. */
 static void held_back(struct tcam *k, char *buf, size_t len)
 {
+	char a[48] = "", b[48] = "";
+
 	buf[0] = '\0';
-	if (k->quiet_acq || k->quiet_loss)
-		snprintf(buf, len, " (%d more acquisitions and %d losses in "
-			 "the last %d s not logged)", k->quiet_acq,
-			 k->quiet_loss, TRACKING_LOG_US / 1000000);
+	if (k->quiet_acq)
+		snprintf(a, sizeof(a), "%d acquisition%s", k->quiet_acq,
+			 k->quiet_acq > 1 ? "s" : "");
+	if (k->quiet_loss)
+		snprintf(b, sizeof(b), "%d loss%s", k->quiet_loss,
+			 k->quiet_loss > 1 ? "es" : "");
+	if (a[0] || b[0])
+		snprintf(buf, len, " (and %s%s%s before it, not logged: at most "
+			 "one line every %d s)", a, a[0] && b[0] ? " and " : "",
+			 b, TRACKING_LOG_US / 1000000);
 	k->quiet_acq = k->quiet_loss = 0;
 }
 
@@ -223,7 +231,7 @@ void tracking_tick(struct tracking *t, int64_t now_mono)
 			continue;
 		held_back(k, more, sizeof(more));
 		k->last_log = now_mono;
-		log_info("camera %d: tracker %s%s", c,
+		log_info("camera %d: tracker now %s%s", c,
 			 k->state >= 0 && k->state <= 2 ? what[k->state] : "?",
 			 more);
 	}

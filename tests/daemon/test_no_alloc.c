@@ -15,7 +15,13 @@
  *  - the same with record_dir set: the take starts and stops by mocapctl
  *    inside the window (LCM receive, the recorder's queue and writer);
  *  - a fusion node: loop_run() with source = lcm, role = fuse, fed by a
- *    mocapd capture node in another process (LCM receive of camera frames).
+ *    mocapd capture node in another process (LCM receive of camera frames);
+ *  - the tracker stage: depth-only cameras ([sim] sensor_skeleton = no,
+ *    surface_detail, 320x240, the actor leaving the room and coming back),
+ *    600 framesets through loop_run_framesets() in which the trackers
+ *    track, lose the actor and acquire it again (their log lines at info),
+ *    then the whole loop_run() on it for 8 s (status with the trackers'
+ *    state at 1 Hz).
  * Face detection's OpenCV allocations come from its arena (fusion/arena.h),
  * whose overflows must be zero too. A positive control proves the shim
  * counts.
@@ -96,6 +102,25 @@ static struct loop *make_loop(int face_detection, int lookahead)
 	if (!l)
 		printf("# loop_create: %s\n", err);
 	return l;
+}
+
+/* Depth-only cameras: the tracker stage on every frame. */
+static void tracker_conf(struct conf *c)
+{
+	char why[128];
+
+	conf_default(c);
+	snprintf(c->lcm_url, sizeof(c->lcm_url), "%s",
+		 "udpm://239.255.76.67:7667?ttl=0");
+	c->realtime = 0;
+	c->fusion.face_detection = 0;
+	sim_options_set(&c->sim, "width", "320", why, sizeof(why));
+	sim_options_set(&c->sim, "height", "240", why, sizeof(why));
+	sim_options_set(&c->sim, "frames", "0", why, sizeof(why));
+	sim_options_set(&c->sim, "scenario", "leave", why, sizeof(why));
+	sim_options_set(&c->sim, "sensor_skeleton", "no", why, sizeof(why));
+	sim_options_set(&c->sim, "surface_detail", "yes", why, sizeof(why));
+	c->tracker_enable = CONF_TRACKER_AUTO;
 }
 
 extern char **environ;
@@ -257,6 +282,67 @@ static void test_shipped(void)
 	      (long long)st.published);
 }
 
+static void test_tracker(arm_fn arm, get_fn get)
+{
+	static struct conf c;
+	struct loop_stats s0, s1;
+	struct loop *l;
+	char err[512];
+	long before, after;
+	int64_t n;
+
+	tracker_conf(&c);
+	l = loop_create(&c, err, sizeof(err));
+	if (!CHECK(l != NULL, "loop with depth-only cameras and the tracker "
+		   "(%s)", l ? "ok" : err))
+		return;
+	n = loop_run_framesets(l, 60);
+	loop_get_stats(l, &s0);
+	CHECK(n == 60 && s0.tracker_acquisitions >= 4, "warm-up: %lld "
+	      "framesets, %lld acquisitions", (long long)n,
+	      (long long)s0.tracker_acquisitions);
+	log_set_level(LOG_LEVEL_INFO);	/* its acquired/lost lines too */
+	before = get();
+	arm(1);
+	n = loop_run_framesets(l, 600);
+	arm(0);
+	after = get();
+	log_set_level(LOG_LEVEL_WARNING);
+	loop_get_stats(l, &s1);
+	CHECK(n == 600 && s1.tracked_frames - s0.tracked_frames >= 4 * 590 &&
+	      s1.published - s0.published >= 600, "%lld framesets, %lld "
+	      "camera frames through the tracker stage, %lld skeletons "
+	      "published", (long long)n,
+	      (long long)(s1.tracked_frames - s0.tracked_frames),
+	      (long long)(s1.published - s0.published));
+	CHECK(s1.tracker_losses > s0.tracker_losses &&
+	      s1.tracker_acquisitions > s0.tracker_acquisitions,
+	      "... in which the trackers lost the actor (%lld) and acquired "
+	      "it again (%lld): the actor left and came back",
+	      (long long)(s1.tracker_losses - s0.tracker_losses),
+	      (long long)(s1.tracker_acquisitions - s0.tracker_acquisitions));
+	CHECK(after - before == 0, "the tracker on: zero heap allocations "
+	      "over %lld framesets (counted %ld)", (long long)n,
+	      after - before);
+	loop_destroy(l);
+
+	/* The whole loop_run(): real time, status with the trackers' state. */
+	tracker_conf(&c);
+	c.realtime = 1;
+	c.publish_camera = 1;
+	{
+		struct loop_stats st;
+		long counted = run_window(&c, 3.0, 8.0, &st);
+
+		CHECK(counted == 0 && st.tracked_frames > 4 * 8 * 25,
+		      "the whole loop_run() with the tracker, 8 s armed "
+		      "(status at 1 Hz, camera frames published): %ld heap "
+		      "allocations, %lld frames tracked, %lld skeletons "
+		      "published", counted, (long long)st.tracked_frames,
+		      (long long)st.published);
+	}
+}
+
 int main(int argc, char **argv)
 {
 	arm_fn arm;
@@ -339,6 +425,7 @@ int main(int argc, char **argv)
 		      (long long)n, after - before);
 		loop_destroy(l);
 	}
+	test_tracker(arm, get);
 	test_shipped();
 	return test_done();
 }
