@@ -205,7 +205,8 @@ asan: deps
 
 fuzz: deps
 	$(MAKE) all-tests
-	for f in $(FUZZ); do FUZZ_RUNS=200000 $$f tests/fuzz/corpus || exit 1; done
+	for f in $(FUZZ); do n=200000; case $$f in *_tracker) n=20000;; esac; \
+		FUZZ_RUNS=$$n $$f tests/fuzz/corpus || exit 1; done
 
 # Like a Debian package: the config is a conffile (tools/install-conf.sh
 # never overwrites one that was edited), every document is installed.

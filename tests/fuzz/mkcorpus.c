@@ -13,9 +13,14 @@
  * The seeds: skeleton-only frames of layout 20 and 25 (the Kinect SDK's
  * convention), raw images, LZ4 images with depth patches, a tracker's
  * skeleton (the body's convention, confidences), and a depth-only frame
- * (layout 0, no skeleton). Deterministic: no clock, no random seed.
+ * (layout 0, no skeleton). And DIR/tracker/, the input of fuzz_tracker.c
+ * (its header comment has the format): person-shaped scenes at 640x480,
+ * 512x424 and 640x576 with their sensors' intrinsics, raw depth and colour
+ * at 160x120, sizes beyond the bounds and negative, NaN focal lengths, a
+ * frame without depth. Deterministic: no clock, no random seed.
  */
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -79,6 +84,89 @@ static const struct seed seeds[] = {
 
 static const char *const dirs[] = { "camera_msg", "lcm_source" };
 
+/* fuzz_tracker.c's input: flags, int16 w h, float fx fy cx cy, payload. */
+struct tseed {
+	const char *name;
+	int flags, w, h;
+	float fx, fy, cx, cy;
+	uint8_t scene[7];	/* the scene's parameters (flags bit 1) */
+};
+
+static const struct tseed tseeds[] = {
+	{ "person640.bin", 2 | 1 | 3 << 3, 640, 480, 525, 525, 319.5f, 239.5f,
+	  { 80, 120, 128, 128, 40, 1, 0 } },
+	{ "person512.bin", 2 | 3 << 3, 512, 424, 365, 365, 255.5f, 211.5f,
+	  { 60, 90, 128, 160, 30, 2, 0 } },
+	{ "person640x576.bin", 2 | 1 | 3 << 3, 640, 576, 504, 504, 319.5f,
+	  287.5f, { 100, 140, 100, 140, 60, 0, 20 } },
+	{ "raw160.bin", 1, 160, 120, 131.25f, 131.25f, 79.5f, 59.5f, { 0 } },
+	{ "beyond.bin", 0, 2000, 10, 525, 525, 999.5f, 4.5f, { 0 } },
+	{ "negative.bin", 2, -640, 480, 525, 525, 319.5f, 239.5f, { 0 } },
+	{ "nan.bin", 2 | 3 << 3, 640, 480, NAN, 525, 319.5f, 239.5f,
+	  { 80, 120, 128, 128, 40, 1, 0 } },
+	{ "nodepth.bin", 32, 640, 480, 525, 525, 319.5f, 239.5f, { 0 } },
+};
+
+/* One tracker seed's bytes into buf; its length. */
+static size_t tseed_bytes(const struct tseed *t, uint8_t *b)
+{
+	float fl[4] = { t->fx, t->fy, t->cx, t->cy };
+	size_t n = 0;
+
+	b[n++] = (uint8_t)t->flags;
+	b[n++] = (uint8_t)(t->w & 0xff);
+	b[n++] = (uint8_t)((t->w >> 8) & 0xff);
+	b[n++] = (uint8_t)(t->h & 0xff);
+	b[n++] = (uint8_t)((t->h >> 8) & 0xff);
+	for (int i = 0; i < 4; i++) {
+		uint32_t u;
+
+		memcpy(&u, &fl[i], 4);
+		for (int k = 0; k < 4; k++)
+			b[n++] = (uint8_t)(u >> (8 * k));
+	}
+	if (t->flags & 2) {
+		memcpy(b + n, t->scene, sizeof(t->scene));
+		n += sizeof(t->scene);
+		for (int i = 0; i < 249; i++)	/* the holes' pattern */
+			b[n++] = (uint8_t)(i * 37 + 11);
+	} else {
+		for (int i = 0; i < 512; i++)	/* raw depth 0.5..4.6 m */
+			b[n++] = (uint8_t)(i & 1 ? 2 + (i * 7) % 16
+						 : (i * 53) & 0xff);
+	}
+	return n;
+}
+
+/* Write or check one seed file. 1 if it was stale. */
+static int seed_file(const char *path, const uint8_t *b, size_t len,
+		     int check)
+{
+	FILE *fp;
+
+	if (check) {
+		size_t got = 0;
+
+		fp = fopen(path, "rb");
+		if (fp) {
+			got = fread(old, 1, sizeof(old), fp);
+			fclose(fp);
+		}
+		if (!fp || got != len || memcmp(old, b, got)) {
+			printf("%s: stale or missing (make fuzz-corpus)\n",
+			       path);
+			return 1;
+		}
+		return 0;
+	}
+	fp = fopen(path, "wb");
+	if (!fp || fwrite(b, 1, len, fp) != len || fclose(fp)) {
+		fprintf(stderr, "mkcorpus: %s: %s\n", path, strerror(errno));
+		exit(1);
+	}
+	return 0;
+}
+
 int main(int argc, char **argv)
 {
 	static struct frame_buf fb;
@@ -105,7 +193,6 @@ int main(int argc, char **argv)
 			struct camera_frame f;
 			char why[256];
 			int len;
-			FILE *fp;
 
 			frame(&f, s->w, s->h, s->layout, s->convention);
 			len = camera_msg_encode_packed(&f, s->flags, scratch,
@@ -121,29 +208,22 @@ int main(int argc, char **argv)
 			snprintf(path, sizeof(path), "%s/%s/%s", top, dirs[d],
 				 s->name);
 			n++;
-			if (check) {
-				size_t got = 0;
+			bad += seed_file(path, buf, (size_t)len, check);
+		}
+	}
+	{
+		char path[1024];
 
-				fp = fopen(path, "rb");
-				if (fp) {
-					got = fread(old, 1, sizeof(old), fp);
-					fclose(fp);
-				}
-				if (!fp || got != (size_t)len ||
-				    memcmp(old, buf, got)) {
-					printf("%s: stale or missing (make "
-					       "fuzz-corpus)\n", path);
-					bad++;
-				}
-				continue;
-			}
-			fp = fopen(path, "wb");
-			if (!fp || fwrite(buf, 1, (size_t)len, fp) !=
-					   (size_t)len || fclose(fp)) {
-				fprintf(stderr, "mkcorpus: %s: %s\n", path,
-					strerror(errno));
-				return 1;
-			}
+		snprintf(path, sizeof(path), "%s/tracker", top);
+		if (!check)
+			mkdir(path, 0755);
+		for (size_t i = 0; i < sizeof(tseeds) / sizeof(*tseeds); i++) {
+			size_t len = tseed_bytes(&tseeds[i], buf);
+
+			snprintf(path, sizeof(path), "%s/tracker/%s", top,
+				 tseeds[i].name);
+			n++;
+			bad += seed_file(path, buf, len, check);
 		}
 	}
 	printf("%d seeds %s, %d stale\n", n, check ? "checked" : "written",

@@ -10,7 +10,10 @@ check "the camera-frame seed corpora are current: $(echo "$out" | tail -n 1)" [ 
 for f in "$BUILD"/fuzz/fuzz_*; do
 	[ -x "$f" ] || continue
 	name=$(basename "$f"); corpus=tests/fuzz/corpus/${name#fuzz_}
-	out=$(FUZZ_RUNS=${FUZZ_RUNS:-3000} "$f" "$corpus" "$SHARED_BAD" 2>&1); rc=$?
+	runs=${FUZZ_RUNS:-3000}
+	# the tracker's inputs are whole images (about 10 ms each)
+	[ "$name" = fuzz_tracker ] && runs=${FUZZ_RUNS:-1000}
+	out=$(FUZZ_RUNS=$runs "$f" "$corpus" "$SHARED_BAD" 2>&1); rc=$?
 	check "$name: $(echo "$out" | tail -n 1) (exit $rc)" [ "$rc" -eq 0 ]
 done
 done_testing
