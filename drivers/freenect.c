@@ -124,12 +124,10 @@ static struct {
 
 const char *kinect_no_skeleton_reason(void)
 {
-	return "Kinect v1 through libfreenect gives depth and colour only: no "
-	       "skeleton tracker for Kinect v1 exists on Linux (the Kinect SDK "
-	       "is Windows-only, NiTE2 is not packaged and this build has no "
-	       "NiTE2 support). Skeletons come from the simulator, or from a "
-	       "capture node publishing MOCAP_CAMERA (source lcm); see "
-	       "docs/sensors.md";
+	return "Kinect v1 through libfreenect gives depth and colour only: "
+	       "its frames bring no skeleton (the Kinect SDK's tracker is "
+	       "Windows-only, NiTE2 is not packaged and this build has no "
+	       "NiTE2 support)";
 }
 
 uint16_t kinect_raw_to_mm(uint16_t raw)
@@ -897,7 +895,7 @@ static int give(struct kinect_src *k, struct sensor *s, struct frame_buf *out)
 	out->f.sequence = s->seq++;
 	out->f.camera = s->camera;
 	out->f.k = kinect_v1_intrinsics(W, H);
-	out->f.skel.layout = SKELETON_LAYOUT_V1;	/* all NOT_TRACKED */
+	/* no skeleton (layout 0, memset above): the tracker fits one */
 	out->f.face = FACE_UNKNOWN;
 	if (k->want_images && out->depth_buf && out->depth_cap >= pixels) {
 		if (k->registered) {
