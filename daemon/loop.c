@@ -56,6 +56,9 @@ struct loop {
 	struct skeleton truth;
 	struct loop_stats stats;
 	char fusion_error[FUSION_ERROR_LEN];	/* as last logged */
+	/* the first frameset of the current run of framesets in which no
+	 * calibrated camera tracks anyone, -1 when someone is tracked */
+	int64_t unfused_since;
 };
 
 /* Give fusion the extrinsics the source knows (the simulator's truth, a
@@ -85,6 +88,8 @@ static void status_input(const struct loop *l, struct status_input *in)
 	in->framesets = l->stats.framesets;
 	in->published = l->stats.published;
 	in->fusion_errors = l->stats.fusion_errors;
+	in->unfused = l->stats.unfused;
+	in->unfused_now = l->unfused_since >= 0;
 	in->ended = l->ended;
 }
 
@@ -110,6 +115,7 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 		return NULL;
 	}
 	l->conf = *c;
+	l->unfused_since = -1;
 	so.sim = &l->conf.sim;
 	so.realtime = c->realtime;
 	so.speed = c->replay_speed;
@@ -261,6 +267,26 @@ static void process(struct loop *l, const struct frameset *fs)
 	rc = fusion_step(l->fusion, fs, &l->unified);
 	if (rc == -EAGAIN)	/* look-ahead filling: no skeleton yet */
 		return;
+	if (rc == -ENODATA) {
+		/* Nobody tracked by a calibrated camera: a skeleton of
+		 * nothing but NOT_TRACKED joints is not published (a client
+		 * would draw a frozen or collapsed body). Said once per run,
+		 * counted in status. */
+		l->stats.unfused++;
+		if (l->unfused_since < 0) {
+			l->unfused_since = fs->frame;
+			log_info("frameset %lld: no calibrated camera tracks "
+				 "anyone; nothing published until one does",
+				 (long long)fs->frame);
+		}
+		return;
+	}
+	if (l->unfused_since >= 0) {
+		log_info("frameset %lld: fused again after %lld framesets "
+			 "with nobody tracked", (long long)fs->frame,
+			 (long long)(fs->frame - l->unfused_since));
+		l->unfused_since = -1;
+	}
 	if (rc < 0) {
 		/* An exception inside fusion is logged when it first appears
 		 * and when its text changes, not every frameset; status counts

@@ -28,6 +28,9 @@ struct loop_stats {
 	int64_t framesets;	/* framesets completed */
 	int64_t published;	/* unified skeletons published */
 	int64_t fusion_errors;
+	/* framesets in which no calibrated camera tracked anyone: nothing
+	 * was published for them (fusion_step() -ENODATA) */
+	int64_t unfused;
 	int64_t malformed;	/* input frames dropped as malformed */
 	/* the tracker stage, over every camera (0 with enable = no) */
 	int64_t tracked_frames;	/* frames the tracker wrote a skeleton in */

@@ -23,9 +23,10 @@ struct status {
 	int64_t last_frames[MOCAP_MAX_CAMERAS];	/* for fps */
 	int64_t last_mono;			/* of the last status */
 	int cam_state[MOCAP_MAX_CAMERAS];	/* as last published */
+	int calib_state[MOCAP_MAX_CAMERAS];	/* as last logged, -1 never */
 	/* status strings live here: status_t points into them */
 	char cam_error[MOCAP_MAX_CAMERAS][128];
-	char message[128];
+	char message[192];
 	char take_file[RECORDER_PATH_MAX];
 	char node[32];
 	mocap_status_t msg;
@@ -48,6 +49,8 @@ struct status *status_create(const struct status_deps *d)
 	s->ncameras = source_ncameras(d->src);
 	s->period_us = source_period_us(d->src);
 	s->caps = source_caps(d->src);
+	for (int i = 0; i < MOCAP_MAX_CAMERAS; i++)
+		s->calib_state[i] = -1;
 	for (int i = 0; i < 8; i++)
 		s->msg.cameras[i].last_error =
 			s->cam_error[i < MOCAP_MAX_CAMERAS ? i : 0];
@@ -100,6 +103,34 @@ static void latency_percentiles(const struct status *s, float *p50,
 	*p99 = (float)v[(n * 99) / 100 < n ? (n * 99) / 100 : n - 1] / 1000.0f;
 }
 
+/* A camera's calibration state is logged when it changes. */
+static void log_calibration_state(struct status *s, int c,
+				  const struct fusion_calib_report *cr)
+{
+	static const char *const name[] = { "uncalibrated", "converging",
+					    "calibrated", "drifted" };
+
+	if (cr->state == s->calib_state[c] || cr->state < 0 || cr->state > 3)
+		return;
+	if (cr->state == FUSION_CALIB_CALIBRATED && !cr->joints_used)
+		log_info("camera %d calibrated: %s", c,
+			 c == s->d.conf->fusion.reference_camera
+				 ? "the reference camera" : "pose given");
+	else if (cr->state == FUSION_CALIB_CALIBRATED)
+		log_info("camera %d calibrated: %.1f cm RMS over %d joints, "
+			 "%d agreeing framesets; its joints are used", c,
+			 (double)cr->residual_m * 100.0, cr->joints_used,
+			 cr->frames);
+	else if (cr->state == FUSION_CALIB_DRIFTED)
+		log_warnx("camera %d drifted: its skeletons no longer agree "
+			  "with its pose (moved?); solving again, its joints "
+			  "not used meanwhile", c);
+	else if (s->calib_state[c] >= 0)
+		log_info("camera %d %s (was %s): its joints are not used", c,
+			 name[cr->state], name[s->calib_state[c]]);
+	s->calib_state[c] = cr->state;
+}
+
 static void publish_calibration(struct status *s, int64_t now_real)
 {
 	mocap_calibration_t *m = &s->calib;
@@ -134,7 +165,14 @@ static void publish_calibration(struct status *s, int64_t now_real)
 		float res = 0.0f;
 		int used = 0;
 
+		struct fusion_calib_report cr;
+
 		m->cameras[c].valid = 0;
+		if (fusion_calibration_report(s->d.fusion, c, &cr) == 0) {
+			m->cameras[c].state = (int8_t)cr.state;
+			m->cameras[c].frames = cr.frames;
+			log_calibration_state(s, c, &cr);
+		}
 		if (fusion_get_extrinsics(s->d.fusion, c, &p, &res, &used) < 0)
 			continue;
 		m->cameras[c].valid = 1;
@@ -174,6 +212,33 @@ void status_log_sender_drops(struct status *s)
 	}
 }
 
+/* "streaming 4 of 4 cameras; calibrated 2 of 4; tracker on 4, tracking a
+ * person on 3; nobody tracked: nothing published" */
+static void status_message(struct status *s, const struct status_input *in,
+			   int streaming, int tracked, int tracking)
+{
+	struct fusion_calib_report cr;
+	int calibrated = 0, n = 0, len;
+
+	for (int c = 0; c < s->ncameras; c++)
+		if (fusion_calibration_report(s->d.fusion, c, &cr) == 0) {
+			n++;
+			calibrated += cr.state == FUSION_CALIB_CALIBRATED;
+		}
+	len = snprintf(s->message, sizeof(s->message), "streaming %d of %d "
+		       "cameras", streaming, s->ncameras);
+	if (n && calibrated < n && s->d.conf->role != ROLE_CAPTURE)
+		len += snprintf(s->message + len, sizeof(s->message) - len,
+				"; calibrated %d of %d", calibrated, n);
+	if (tracked && len < (int)sizeof(s->message))
+		len += snprintf(s->message + len, sizeof(s->message) - len,
+				"; tracker on %d, tracking a person on %d",
+				tracked, tracking);
+	if (in->unfused_now && len < (int)sizeof(s->message))
+		snprintf(s->message + len, sizeof(s->message) - len,
+			 "; nobody tracked: nothing published");
+}
+
 static void publish_status(struct status *s, const struct status_input *in,
 			   int64_t now_mono)
 {
@@ -189,6 +254,7 @@ static void publish_status(struct status *s, const struct status_input *in,
 	m->framesets = in->framesets;
 	m->published = in->published;
 	m->dropped = in->fusion_errors;
+	m->unfused = in->unfused;
 	m->malformed = source_malformed(s->d.src);
 	latency_percentiles(s, &m->fusion_p50_ms, &m->fusion_p99_ms);
 	m->ncameras = (int8_t)s->ncameras;
@@ -250,13 +316,7 @@ static void publish_status(struct status *s, const struct status_input *in,
 	}
 	status_log_sender_drops(s);
 	s->last_mono = now_mono;
-	if (tracked)
-		snprintf(s->message, sizeof(s->message), "streaming %d of %d "
-			 "cameras; tracker on %d, tracking a person on %d",
-			 streaming, s->ncameras, tracked, tracking);
-	else
-		snprintf(s->message, sizeof(s->message), "streaming %d of %d "
-			 "cameras", streaming, s->ncameras);
+	status_message(s, in, streaming, tracked, tracking);
 	lcm_out_status(s->d.out, m);
 	notify_status(s->d.notify, s->message);
 }

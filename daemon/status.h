@@ -54,6 +54,8 @@ struct status_input {
 	int64_t framesets;	/* framesets completed */
 	int64_t published;	/* unified skeletons published */
 	int64_t fusion_errors;
+	int64_t unfused;	/* framesets with nobody tracked: not published */
+	int unfused_now;	/* the last frameset was one of them */
 	int ended;		/* the source has no more frames */
 };
 

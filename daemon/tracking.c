@@ -207,11 +207,12 @@ int tracking_frame(struct tracking *t, struct camera_frame *f,
 	k->confidence = f->skel.confidence;
 	k->acquisitions = k->acq_base + rep.acquisitions;
 	k->losses = k->loss_base + rep.losses;
-	if ((was < 0 || was == TRACKER_SEARCHING) &&
-	    rep.state != TRACKER_SEARCHING) {
+	/* news when a skeleton starts (the acquisition's fits spread over
+	 * a few frames are done) and when one that was there ends */
+	if (was != TRACKER_TRACKING && rep.state == TRACKER_TRACKING) {
 		k->since_mono = now_mono;
 		news(k, f->camera, 1, &rep, &f->skel, now_mono);
-	} else if (was > TRACKER_SEARCHING &&
+	} else if (was == TRACKER_TRACKING &&
 		   rep.state == TRACKER_SEARCHING) {
 		news(k, f->camera, 0, &rep, &f->skel, now_mono);
 	}

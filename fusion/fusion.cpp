@@ -120,6 +120,10 @@ struct fusion {
   WorldFrame world;
   int world_how;          // WorldFrame::k* bits of the last estimate
   int world_settled;      // framesets with every present camera calibrated
+  // The cameras used as front in the last frameset that had one, and how
+  // many framesets since then have carried them over (Process()).
+  uint8_t last_front[MOCAP_MAX_CAMERAS];
+  int front_carried;
   bool world_frozen;
   int no_body;            // framesets in a row with no tracked joint
   int rotate_next;
@@ -167,6 +171,8 @@ int Init(fusion *f, const fusion_config *c, char *err, size_t errlen) {
   f->world.Reset();
   f->world_how = 0;
   f->world_settled = 0;
+  std::memset(f->last_front, 0, sizeof(f->last_front));
+  f->front_carried = 0;
   f->world_frozen = false;
   for (int j = 0; j < SKELETON_MAX_JOINTS; j++) f->parent_of[j] = -1;
   for (int b = 0; b < f->lay->nbones; b++)
@@ -720,7 +726,9 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
       nfront += front[c];
     }
   }
-  if (nfront == 0 && !face_evidence) {
+  // Nor at start-up, before any root normal (the face too small or cut
+  // off by the image's edge while the skeletons are tracked: issue 12).
+  if (nfront == 0 && (!face_evidence || !f->root_ok)) {
     for (int c = 0; c < n; c++)
       if (posed[c])
         has_fwd[c] = SkeletonForward(lay, f->cam[c].world, fs->cam[c].skel,
@@ -728,6 +736,24 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
     CrossViewFront(fwd, has_fwd, n, f->fwd_ok ? &f->fwd : nullptr, xfront,
                    &agreed);
     for (int c = 0; c < n; c++) front[c] = posed[c] && has_fwd[c] && xfront[c];
+    for (int c = 0; c < n; c++) nfront += front[c];
+  }
+  // Still none, while the cameras track the body (the face test between
+  // two cameras' views, a turn faster than the root normal follows): the
+  // last frameset's front cameras stand for up to kFrontCarry framesets,
+  // rather than a gap in the stream ("unlikely that the actor was rotated
+  // by 90 degrees in a single frame").
+  constexpr int kFrontCarry = 6;
+  if (nfront == 0 && f->front_carried < kFrontCarry) {
+    for (int c = 0; c < n; c++) {
+      front[c] = posed[c] && f->last_front[c] && !flipped[c] &&
+                 Tracks(fs->cam[c].skel);
+      nfront += front[c];
+    }
+    if (nfront) f->front_carried++;
+  } else if (nfront) {
+    for (int c = 0; c < n; c++) f->last_front[c] = front[c] && posed[c];
+    f->front_carried = 0;
   }
 
   // Step 8: normals from the unified cloud of the front cameras.

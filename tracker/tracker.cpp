@@ -80,7 +80,7 @@ struct tracker {
   int ch_next = 0;           // the challengers' rota
   int challenges_won = 0;
   int bad_fit = 0;           // frames in a row the model explained too little
-  FitParams base;            // the fit's weights (DEVTUNE: from the env)
+  FitParams base;            // the fit's weights
   tk::Extremities ends;
   tk::Extremity ext[tk::kMaxExtremities];
   int next = 0;
@@ -94,6 +94,12 @@ struct tracker {
   float colour_cue = 0;      // +1 face seen, -1 back of the head seen
   bool have_colour_cue = false;
   int region_px = 0, others = 0;
+  // acquisition under way (AcquireStage): its stage, the two best poses so
+  // far with their energies, and the hip centre they were fitted at
+  int acq_stage = 0, acq_n = 0;
+  Pose acq_pose[2];
+  float acq_e[2] = {};
+  Vec3 acq_hip = Vec3::Zero();
 };
 
 namespace {
@@ -311,26 +317,22 @@ Pose Predict(const tracker *t) {
   return p;
 }
 
-// Acquisition: the body model placed on the region's silhouette under a few
-// hypotheses of facing and arm pose; the best fit wins.
-void Acquire(tracker *t, const tk::Region &g, bool new_person) {
+// Acquisition: the body model placed on the region's silhouette under
+// kHypotheses hypotheses of facing (8 yaws) and arm pose (3), coarse fits
+// of kPerStage of them per frame while the two best so far are followed
+// (2 iterations each on every new frame), then a fine fit of those two; the
+// better wins. Spread over frames so that no frame costs more than about a
+// tracking frame (issue 11: 5 ms p99 per camera frame); the person is
+// acquired kStages + 1 frames after the search found them (0.43 s).
+constexpr int kHypotheses = 24, kPerStage = 2,
+              kStages = kHypotheses / kPerStage;
+
+// The hip centre: the points at hip height, pushed back from the surface
+// the camera sees toward the body's axis, at the rest pose's hip height.
+Vec3 AcquireHip(tracker *t, const tk::Region &g) {
   const Scene &sc = t->scene;
   const Vec3 up = sc.up();
   const float top = g.top_m > 0.5f ? g.top_m : 1.7f;
-  if (new_person) {
-    // A stature from the top of the head, generic proportions for it; the
-    // lengths and radii are then learned from the depth. A person cut by
-    // the image's edge may not show their head: a provisional stature,
-    // measured again once they are wholly in view (Stature()).
-    const float st = g.border ? std::max(1.70f, top / t->top_ratio)
-                              : top / t->top_ratio;
-    tk::DefaultShape(t->lay, std::min(2.3f, std::max(1.0f, st)), &t->shape);
-    t->frames_learned = 0;
-    t->girth = 1.0f;
-    t->stature_final = !g.border;
-  }
-  // The hip centre: the points at hip height, pushed back from the
-  // surface the camera sees toward the body's axis.
   Vec3 hip = Vec3::Zero();
   int n = 0;
   const float h0 = 0.45f * top, h1 = 0.62f * top;
@@ -346,78 +348,138 @@ void Acquire(tracker *t, const tk::Region &g, bool new_person) {
   away -= away.dot(up) * up;
   away.normalize();
   hip += 0.08f * away;
-  // the hip centre's height in the rest pose of this shape
-  {
-    Pose rest;
-    t->body.Forward(rest, t->shape, &t->kin);
-    float lo = 1e9f;
-    for (int sd = 0; sd < 2; sd++)
-      lo = std::min(lo, t->kin.p[t->body.leg(sd, 2)].y() - 0.045f);
-    hip += (-lo - sc.Height(hip)) * up;
+  Pose rest;
+  t->body.Forward(rest, t->shape, &t->kin);
+  float lo = 1e9f;
+  for (int sd = 0; sd < 2; sd++)
+    lo = std::min(lo, t->kin.p[t->body.leg(sd, 2)].y() - 0.045f);
+  return hip + (-lo - sc.Height(hip)) * up;
+}
+
+// Hypothesis h: arms h / 8 (down, guard, out), facing h % 8 eighths of a
+// turn from the camera.
+Pose AcquireHypothesis(const tracker *t, int h, const Vec3 &hip) {
+  const Vec3 up = t->scene.up();
+  const int arms = h / 8;
+  const float a = (h % 8) * static_cast<float>(M_PI) / 4;
+  const Vec3 fw = Eigen::AngleAxisf(a, up) * Vec3(-hip);
+  Pose p;
+  p.t = hip;
+  p.R = YawFrame(up, fw);
+  for (int sd = 0; sd < 2; sd++) {
+    const int a0 = tk::kArmL + 8 * sd;
+    if (arms == 0) {
+      p.q[a0 + tk::kShAbd] = 0.15f;
+      p.q[a0 + tk::kElbow] = 0.2f;
+    } else if (arms == 1) {
+      p.q[a0 + tk::kShFlex] = 0.7f;
+      p.q[a0 + tk::kShAbd] = 0.25f;
+      p.q[a0 + tk::kElbow] = 1.9f;
+    } else {
+      p.q[a0 + tk::kShAbd] = 1.2f;
+      p.q[a0 + tk::kElbow] = 0.3f;
+    }
   }
-  struct Hyp {
-    Pose p;
-    float e;
-  };
-  Hyp hyp[24];
-  int nh = 0;
+  return p;
+}
+
+void AcquireBegin(tracker *t, const tk::Region &g, bool new_person) {
+  if (new_person) {
+    // A stature from the top of the head, generic proportions for it; the
+    // lengths and radii are then learned from the depth. A person cut by
+    // the image's edge may not show their head: a provisional stature,
+    // measured again once they are wholly in view (Stature()).
+    const float top = g.top_m > 0.5f ? g.top_m : 1.7f;
+    const float st = g.border ? std::max(1.70f, top / t->top_ratio)
+                              : top / t->top_ratio;
+    tk::DefaultShape(t->lay, std::min(2.3f, std::max(1.0f, st)), &t->shape);
+    t->frames_learned = 0;
+    t->girth = 1.0f;
+    t->stature_final = !g.border;
+  }
+  t->acq_stage = 0;
+  t->acq_n = 0;
+  t->state = TRACKER_ACQUIRING;
+}
+
+// One frame of acquisition; true when it is done (t->pose then holds the
+// winner and the state is TRACKING).
+bool AcquireStage(tracker *t, const tk::Region &g) {
+  const Scene &sc = t->scene;
+  const Vec3 hip = AcquireHip(t, g);
   FitParams coarse = t->base;
   coarse.iterations = 4;
   coarse.w_temporal = 0;
   coarse.gate0 = 0.4f;
   coarse.gate1 = 0.2f;
   coarse.scale0 = coarse.scale1 = 0.06f;
-  const Vec3 to_cam = -hip;
-  for (int yaw = 0; yaw < 8; yaw++) {
-    const float a = yaw * static_cast<float>(M_PI) / 4;
-    const Vec3 fw = Eigen::AngleAxisf(a, up) * to_cam;
-    for (int arms = 0; arms < 3; arms++) {
-      Pose p;
-      p.t = hip;
-      p.R = YawFrame(up, fw);
-      for (int sd = 0; sd < 2; sd++) {
-        const int a0 = tk::kArmL + 8 * sd;
-        if (arms == 0) {
-          p.q[a0 + tk::kShAbd] = 0.15f;
-          p.q[a0 + tk::kElbow] = 0.2f;
-        } else if (arms == 1) {
-          p.q[a0 + tk::kShFlex] = 0.7f;
-          p.q[a0 + tk::kShAbd] = 0.25f;
-          p.q[a0 + tk::kElbow] = 1.9f;
-        } else {
-          p.q[a0 + tk::kShAbd] = 1.2f;
-          p.q[a0 + tk::kElbow] = 0.3f;
-        }
-      }
-      t->fitter.Fit(sc, t->pts, t->npts, p, coarse, &p, &t->shape, nullptr);
-      hyp[nh].p = p;
-      hyp[nh].e = t->fitter.Energy(sc, t->pts, t->npts, p, t->shape, coarse,
-                                   nullptr) + CueEnergy(t, p);
-      nh++;
+  auto energy = [&](const Pose &p, const FitParams &fp) {
+    return t->fitter.Energy(sc, t->pts, t->npts, p, t->shape, fp, nullptr) +
+           CueEnergy(t, p);
+  };
+  if (t->acq_stage < kStages) {
+    // the two best so far follow the person onto this frame
+    FitParams follow = coarse;
+    follow.iterations = 2;
+    for (int k = 0; k < t->acq_n; k++) {
+      Pose p = t->acq_pose[k];
+      p.t += hip - t->acq_hip;
+      t->fitter.Fit(sc, t->pts, t->npts, p, follow, &p, &t->shape, nullptr);
+      t->acq_pose[k] = p;
+      t->acq_e[k] = energy(p, coarse);
     }
+    t->acq_hip = hip;
+    t->pose.t = hip;  // where ChooseRegion looks for the person next frame
+    for (int h = t->acq_stage * kPerStage;
+         h < (t->acq_stage + 1) * kPerStage; h++) {
+      Pose p = AcquireHypothesis(t, h, hip);
+      t->fitter.Fit(sc, t->pts, t->npts, p, coarse, &p, &t->shape, nullptr);
+      const float e = energy(p, coarse);
+      // keep the two lowest energies, in order
+      int at = t->acq_n;
+      while (at > 0 && t->acq_e[at - 1] > e) at--;
+      if (at >= 2) continue;
+      if (t->acq_n < 2) t->acq_n++;
+      for (int k = t->acq_n - 1; k > at; k--) {
+        t->acq_pose[k] = t->acq_pose[k - 1];
+        t->acq_e[k] = t->acq_e[k - 1];
+      }
+      t->acq_pose[at] = p;
+      t->acq_e[at] = e;
+    }
+    t->acq_stage++;
+    return false;
   }
-  std::sort(hyp, hyp + nh,
-            [](const Hyp &a, const Hyp &b) { return a.e < b.e; });
+  // The fine fit of the two, on this frame.
   FitParams fine = t->base;
-  fine.iterations = 10;
+  fine.iterations = 5;
   fine.w_temporal = 0;
   int bi = 0;
   float be = 1e9f;
-  for (int h = 0; h < 3 && h < nh; h++) {
-    t->fitter.Fit(sc, t->pts, t->npts, hyp[h].p, fine, &hyp[h].p, &t->shape,
-                  nullptr);
-    const float e = t->fitter.Energy(sc, t->pts, t->npts, hyp[h].p, t->shape,
-                                     fine, nullptr) + CueEnergy(t, hyp[h].p);
+  for (int k = 0; k < t->acq_n; k++) {
+    Pose p = t->acq_pose[k];
+    p.t += hip - t->acq_hip;
+    t->fitter.Fit(sc, t->pts, t->npts, p, fine, &p, &t->shape, nullptr);
+    t->acq_pose[k] = p;
+    const float e = energy(p, fine);
     if (e < be) {
       be = e;
-      bi = h;
+      bi = k;
     }
   }
-  t->pose = hyp[bi].p;
+  t->pose = t->acq_pose[bi];
   t->have_prev = false;
   t->state = TRACKER_TRACKING;
   t->acquisitions++;
   t->frames_tracked = 0;
+  return true;
+}
+
+// All of it on one frame (a fit gone astray while tracking: rare).
+void Acquire(tracker *t, const tk::Region &g, bool new_person) {
+  AcquireBegin(t, g, new_person);
+  while (!AcquireStage(t, g)) {
+  }
 }
 
 // Half the width of a limb in the full-resolution depth at pixel (u, v)
@@ -516,8 +578,6 @@ void LearnGirth(tracker *t, const camera_frame &f, float rate) {
   t->shape.torso_r = ref.torso_r * t->girth;
   t->shape.torso_half_w = ref.torso_half_w * t->girth;
   t->shape.head_r = ref.head_r * (0.5f + 0.5f * t->girth);
-  if (std::getenv("TRK_DBGRAD"))
-    std::fprintf(stderr, "girth %.3f (meas %.3f n %d)\n", t->girth, meas, cnt);
 }
 
 // A stature measured while the head was out of view is replaced by one
@@ -802,20 +862,6 @@ TRACKER_API struct tracker *tracker_create(const struct tracker_config *c,
     return nullptr;
   }
   t->top_ratio = TopRatio(t);
-  // DEVTUNE
-  {
-    struct { const char *n; float *v; } kv[] = {
-        {"TRK_SIL", &t->base.w_sil}, {"TRK_DEPTH", &t->base.w_depth},
-{"TRK_TEMP", &t->base.w_temporal},
-        {"TRK_REST", &t->base.w_rest}, {"TRK_GATE1", &t->base.gate1},
-        {"TRK_GATE0", &t->base.gate0}, {"TRK_SCALE1", &t->base.scale1},
-        {"TRK_SCALE0", &t->base.scale0}, {"TRK_DAMP", &t->base.damping},
-        {"TRK_TIP", &t->base.w_tip}, {"TRK_FAR", &t->base.w_far},
-        {"TRK_FARGATE", &t->base.far_gate}, {"TRK_CUE", &t->base.w_cue},
-        {"TRK_WLEN", &t->base.w_length}};
-    for (auto &e : kv)
-      if (const char *v = std::getenv(e.n)) *e.v = static_cast<float>(std::atof(v));
-  }
   tk::DefaultShape(t->lay, 1.75f, &t->shape);
   return t;
 }
@@ -879,16 +925,6 @@ TRACKER_API int tracker_debug_energy(struct tracker *t,
   t->fitter.Fit(t->scene, t->pts, 0, p2, q, &p2, &t->shape, nullptr);
   *theirs = t->fitter.Energy(t->scene, t->pts, t->npts, p2, t->shape, p,
                              nullptr);
-  if (std::getenv("TRK_DBGPOSE")) {
-    t->body.Forward(p2, t->shape, &t->kin);
-    double e = 0;
-    for (int j = 0; j < nj; j++) e += (t->kin.p[j] - tt[j].target).norm();
-    FitStats a, b;
-    t->fitter.Energy(t->scene, t->pts, t->npts, t->pose, t->shape, p, &a);
-    t->fitter.Energy(t->scene, t->pts, t->npts, p2, t->shape, p, &b);
-    std::fprintf(stderr, "truth-pose fit %.3f m; mine in %d res %.3f sil %d; truth in %d res %.3f sil %d\n",
-                 e / nj, a.inliers, a.residual_m, a.sil_violations, b.inliers, b.residual_m, b.sil_violations);
-  }
   return 0;
 }
 
@@ -921,8 +957,8 @@ TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
       CollectPoints(t);
       if (r < 0 || t->npts < 30) {
         if (t->state != TRACKER_SEARCHING && ++t->lost >= kLostFrames) {
+          t->losses += t->state == TRACKER_TRACKING;
           t->state = TRACKER_SEARCHING;
-          t->losses++;
         }
         t->seen_candidate = 0;
         NotTracked(t, out);
@@ -932,8 +968,14 @@ TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
         // will be wholly in view by then, and the first fit is better)
         if (++t->seen_candidate >= (t->scene.region(r).border ? 10 : 2)) {
           t->have_colour_cue = false;
-          Acquire(t, t->scene.region(r), true);
+          AcquireBegin(t, t->scene.region(r), true);
+          AcquireStage(t, t->scene.region(r));
           t->lost = 0;
+        }
+        NotTracked(t, out);
+      } else if (t->state == TRACKER_ACQUIRING) {
+        t->lost = 0;
+        if (AcquireStage(t, t->scene.region(r))) {
           t->fitter.Energy(t->scene, t->pts, t->npts, t->pose, t->shape,
                            FitParams(), &t->st);
           Report(t, out);
@@ -949,8 +991,8 @@ TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
         const int64_t learn_frames =
             static_cast<int64_t>(t->cfg.learn_s * 30.0f);
         const bool learning = t->frames_learned < learn_frames;
-        if ((learning || t->frames_tracked % 10 == 0) && !std::getenv("TRK_NOLEARN")) {
-          p.learn_lengths = !std::getenv("TRK_NOLEN");
+        if (learning || t->frames_tracked % 10 == 0) {
+          p.learn_lengths = true;
           if (!learning) p.w_length *= 4.0f;
         }
         const Pose pred = Predict(t);
@@ -966,7 +1008,7 @@ TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
         t->have_prev = true;
         t->pose = cur;
         t->frames_tracked++;
-        if (p.learn_lengths && !std::getenv("TRK_NORAD"))
+        if (p.learn_lengths)
           LearnGirth(t, *in, learning ? 0.05f : 0.01f);
         if (learning && t->st.inliers > kMinInlierFrac * t->npts)
           t->frames_learned++;

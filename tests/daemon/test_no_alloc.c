@@ -309,12 +309,18 @@ static void test_tracker(arm_fn arm, get_fn get)
 	after = get();
 	log_set_level(LOG_LEVEL_WARNING);
 	loop_get_stats(l, &s1);
+	/* the actor leaves: framesets with nobody tracked publish nothing
+	 * (counted as unfused), the others one skeleton each */
 	CHECK(n == 600 && s1.tracked_frames - s0.tracked_frames >= 4 * 590 &&
-	      s1.published - s0.published >= 600, "%lld framesets, %lld "
-	      "camera frames through the tracker stage, %lld skeletons "
-	      "published", (long long)n,
+	      s1.published - s0.published >= 300 &&
+	      s1.unfused > s0.unfused &&
+	      (s1.published - s0.published) + (s1.unfused - s0.unfused) ==
+		      600, "%lld framesets, %lld camera frames through the "
+	      "tracker stage, %lld skeletons published, %lld framesets with "
+	      "nobody tracked", (long long)n,
 	      (long long)(s1.tracked_frames - s0.tracked_frames),
-	      (long long)(s1.published - s0.published));
+	      (long long)(s1.published - s0.published),
+	      (long long)(s1.unfused - s0.unfused));
 	CHECK(s1.tracker_losses > s0.tracker_losses &&
 	      s1.tracker_acquisitions > s0.tracker_acquisitions,
 	      "... in which the trackers lost the actor (%lld) and acquired "

@@ -114,7 +114,8 @@ int main(void)
 	/* auto: depth-only frames of a person are tracked in place */
 	ok = 1;
 	any = 0;
-	for (int i = 0; i < 20; i++) {
+	/* (an acquisition spreads its fits over 15 frames: tracker.cpp) */
+	for (int i = 0; i < 30; i++) {
 		f = person();
 		ok &= f.skel.layout == 0;
 		ok &= tracking_frame(t, &f, now += 33333) == 1;
@@ -123,19 +124,20 @@ int main(void)
 		      f.skel.confidence >= 0 && f.skel.confidence <= 1;
 		any += tracked_joints(&f.skel) >= 10;
 	}
-	CHECK(ok, "auto: 20 depth-only frames (layout 0) each get the "
+	CHECK(ok, "auto: 30 depth-only frames (layout 0) each get the "
 	      "tracker's skeleton in place: layout 20, the body's "
 	      "convention, a confidence 0..1");
-	CHECK(any >= 15, "... %d of them with 10 or more joints tracked", any);
+	CHECK(any >= 14, "... %d of them with 10 or more joints tracked (from "
+	      "the acquisition's end, at most 16 frames in)", any);
 	tracking_get_camera(t, 0, &tc, 0);
-	CHECK(tc.state == TRACKER_TRACKING && tc.frames == 20 &&
+	CHECK(tc.state == TRACKER_TRACKING && tc.frames == 30 &&
 	      tc.acquisitions == 1 && tc.cost_ms > 0 &&
-	      tc.cost_max_ms >= tc.cost_ms, "status: tracking, 20 frames, 1 "
+	      tc.cost_max_ms >= tc.cost_ms, "status: tracking, 30 frames, 1 "
 	      "acquisition, %.2f ms mean, %.2f ms max", (double)tc.cost_ms,
 	      (double)tc.cost_max_ms);
 	tracking_get_camera(t, 0, &tc, 1);
 	tracking_get_camera(t, 0, &tc, 0);
-	CHECK(tc.cost_ms == 0 && tc.frames == 20, "a read with reset starts "
+	CHECK(tc.cost_ms == 0 && tc.frames == 30, "a read with reset starts "
 	      "the cost statistics over, not the counters");
 	CHECK(log_count("camera 0: its frames bring no skeleton") == 1 &&
 	      log_count("camera 0: tracker acquired a person") == 1,
@@ -174,12 +176,12 @@ int main(void)
 	CHECK(log_count("camera 0: tracker now searching (nobody in view) "
 			"(and 1 loss before it, not logged") == 1,
 	      "... but 5 s on: the camera's state and what was held back");
-	for (int i = 0; i < 10; i++) {
+	for (int i = 0; i < 20; i++) {
 		f = person();
 		tracking_frame(t, &f, now + 5100000 + i * 33333);
 	}
 	CHECK(log_count("camera 0: tracker acquired a person") == 1,
-	      "acquired again 0.1 s after that line: held back too");
+	      "acquired again 0.1-0.7 s after that line: held back too");
 	now += 11000000;
 	for (int i = 0; i < 8; i++) {
 		f = person();
@@ -213,7 +215,7 @@ int main(void)
 		rc = tracking_prepare(t, &nc, why, sizeof(why));
 		tracking_commit(t);
 		any = 0;
-		for (int i = 0; i < 10; i++) {
+		for (int i = 0; i < 25; i++) {
 			f = person();
 			tracking_frame(t, &f, now += 33333);
 			any += tracked_joints(&f.skel) >= 10;

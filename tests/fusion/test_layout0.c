@@ -42,7 +42,7 @@ int main(void)
 	struct fusion *f;
 	struct sim *s;
 	char err[256];
-	int ok_rc = 1, from_none = 0, tracked = 0, all_rc = 1, all_tracked = 0;
+	int ok_rc = 1, from_none = 0, tracked = 0, all_rc = 1, all_tracked = 0, nodata = 0, rc;
 
 	sim_options_default(&o);
 	o.render_depth = 0;
@@ -67,8 +67,6 @@ int main(void)
 	}
 	/* camera 1 depth-only for 60 framesets */
 	for (int i = 0; i < 60; i++) {
-		int rc;
-
 		sim_next(s, &fs, &truth);
 		fs.present[1] = 1;
 		junk(&fs.cam[1].skel);
@@ -91,11 +89,16 @@ int main(void)
 			fs.present[c] = 1;
 			junk(&fs.cam[c].skel);
 		}
-		all_rc &= fusion_step(f, &fs, &u) == 0;
+		rc = fusion_step(f, &fs, &u);
+		all_rc &= rc == 0 || rc == -ENODATA;
+		nodata += rc == -ENODATA;
 		for (int j = 0; j < u.layout; j++)
 			all_tracked += u.joint[j].state == JOINT_TRACKED;
 	}
-	CHECK(all_rc, "every camera at layout 0: fusion_step returns 0");
+	/* (the smoother may carry the body a few framesets as INFERRED) */
+	CHECK(all_rc && nodata >= 20, "every camera at layout 0: fusion_step "
+	      "returns 0 or -ENODATA, and -ENODATA (nothing to publish) once "
+	      "nothing is left to carry (%d of 30)", nodata);
 	CHECK(all_tracked == 0, "... and no joint comes out TRACKED (%d)",
 	      all_tracked);
 	/* what is still malformed */

@@ -45,6 +45,7 @@ got=$(echo "$line" | tr ' ' '\n' | sed -n 's/^received=//p')
 check "replay of the lcm-logger log exits 0 (got $rc)" [ "$rc" -eq 0 ]
 check "replay publishes one unified skeleton per frameset (~$((ncam / 4)), got $got)" \
 	[ "${got:-0}" -ge $((ncam / 4 - 5)) ]
+grep -v "<7>" "$tmp/replay.log" | sed "s/^/# /" | head -20
 check "replay says how many framesets it read" grep -q 'ended after' "$tmp/replay.log"
 
 # Real-time replay paces at the recorded speed (~3 s of take).

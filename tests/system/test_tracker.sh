@@ -15,8 +15,8 @@
 #     replay:FILE into a take: the take's camera frames carry tracker
 #     skeletons and its fused skeletons are tracked and near the truth.
 #  3. [tracker] enable = no on the same recording: frames stay layout 0,
-#     fusion takes them without complaint (no dropped framesets) and
-#     publishes skeletons with nothing tracked.
+#     fusion takes them without complaint (no dropped framesets) and,
+#     with nobody tracked, publishes nothing, and the log says so.
 #  4. Reload (SIGHUP): the per-frame keys (iterations, learn_s) are applied
 #     and named, each camera's tracker starts over and acquires its person
 #     again (status: 2 acquisitions each); work_width and enable need a
@@ -93,8 +93,9 @@ check "the take's camera frames carry tracker skeletons: $(get "$out" cam_conv1)
 	sh -c "[ $(get "$out" cam_frames) -ge $((n - 4)) ] && [ $(get "$out" cam_conv1) -eq $(get "$out" cam_frames) ]"
 check "... $(get "$out" cam_tracked) with 10 or more joints TRACKED, $(get "$out" cam_err_cm) cm from the truth" \
 	sh -c "[ $(get "$out" cam_tracked) -ge $((n * 8 / 10)) ] && [ $(get "$out" cam_err_n) -ge 8000 ] && awk 'BEGIN { exit !($(get "$out" cam_err_cm) <= 6) }'"
+# (nothing is published until a tracker has acquired the actor: within 1 s)
 check "fused skeletons from the replay: $(get "$out" fused) ($(get "$out" fused_tracked) tracked), $(get "$out" fused_err_cm) cm from the truth" \
-	sh -c "[ $(get "$out" fused) -ge 145 ] && [ $(get "$out" fused_tracked) -ge 130 ] && awk 'BEGIN { exit !($(get "$out" fused_err_cm) <= 6) }'"
+	sh -c "[ $(get "$out" fused) -ge 120 ] && [ $(get "$out" fused_tracked) -eq $(get "$out" fused) ] && awk 'BEGIN { exit !($(get "$out" fused_err_cm) <= 6) }'"
 
 # 3. the tracker off: layout-0 frames reach fusion, which takes them
 printf '[mocapd]\nlcm_url = %s\n[tracker]\nenable = no\n' "$URL" >"$tmp/off.conf"
@@ -107,8 +108,8 @@ check "enable = no: the replay exits 0 ($rc), no tracker line in the log" \
 	sh -c "[ $rc -eq 0 ] && ! grep -q 'tracker' '$tmp/off.log'"
 check "... its frames stay without a skeleton ($(get "$out" cam_layout0) of $(get "$out" cam_frames) layout 0)" \
 	sh -c "[ $(get "$out" cam_frames) -ge $((n - 4)) ] && [ $(get "$out" cam_layout0) -eq $(get "$out" cam_frames) ]"
-check "... fusion takes them without complaint: $(get "$out" fused) skeletons, none tracked ($(get "$out" fused_tracked)), no frameset dropped" \
-	sh -c "[ $(get "$out" fused) -ge 145 ] && [ $(get "$out" fused_tracked) -eq 0 ] && ! grep -q 'frameset .* dropped' '$tmp/off.log'"
+check "... fusion takes them without complaint, and publishes no skeleton of nothing: $(get "$out" fused) skeletons, no frameset dropped, the log says why" \
+	sh -c "[ $(get "$out" fused) -eq 0 ] && ! grep -q 'frameset .* dropped' '$tmp/off.log' && grep -q 'no calibrated camera tracks anyone; nothing published' '$tmp/off.log'"
 
 # 4. reload
 wait_log() {	# wait_log PATTERN N: until the log holds N matching lines

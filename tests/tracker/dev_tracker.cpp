@@ -19,10 +19,10 @@ int main(int argc, char **argv) {
   }
   for (int c = 0; c < r.ncams; c++)
     std::printf("cam %d: tracker %.3f m (kinect %.3f) faced %d tracked %d "
-                "swapped %d present %d/%d height %.2f\n", c, r.mpjpe(c),
+                "swapped %d present %d/%d height %.2f zbias %.3f\n", c, r.mpjpe(c),
                 r.kinect(c), r.faced_frames[c], r.faced_tracked[c],
                 r.swapped[c], r.present_tracked[c], r.present_frames[c],
-                r.height_est[c]);
+                r.height_est[c], r.zbias(c));
   const skeleton_layout *l = skeleton_layout_get(20);
   for (int j = 0; j < 20; j++)
     std::printf("  %-16s %.3f\n", l->joint_names[j],

@@ -32,6 +32,9 @@ struct TrackerRun {
   int present_frames[MOCAP_MAX_CAMERAS] = {};
   int present_tracked[MOCAP_MAX_CAMERAS] = {};
   int ghost_frames = 0;                       // skeleton while nobody there
+  // Framesets with the actor in some camera's view once acquired (since
+  // they last came in), and those in which some camera gave a skeleton.
+  int covered_sets = 0, covered_with = 0;
   // Acquisition: frames from the actor coming into a camera's view (after
   // being out of it) until that camera's tracker reports a skeleton.
   std::vector<int> acquire_frames;
@@ -40,6 +43,8 @@ struct TrackerRun {
   std::vector<double> frame_err;              // per faced camera frame, m
   int acquisitions = 0, losses = 0;
   double height_est[MOCAP_MAX_CAMERAS] = {};
+  double zbias_sum[MOCAP_MAX_CAMERAS] = {};     // signed depth error, m
+  double zbias(int c) const { return err_n[c] ? zbias_sum[c] / err_n[c] : NAN; }
   double joint_sum[SKELETON_MAX_JOINTS] = {};
   int joint_n[SKELETON_MAX_JOINTS] = {};
   double mpjpe(int c) const { return err_n[c] ? err_sum[c] / err_n[c] : NAN; }
@@ -141,11 +146,13 @@ static inline bool RunTracker(const char *scenario, int ncams, int frames,
   skeleton truth;
   int since_entry[MOCAP_MAX_CAMERAS];
   bool was_inview[MOCAP_MAX_CAMERAS] = {};
+  bool acquired = false;
   for (int c = 0; c < MOCAP_MAX_CAMERAS; c++) since_entry[c] = -1;
   for (int i = 0; i < frames; i++) {
     if (sim_next(sm, fs, &truth) < 0) break;
     bool actor_there = sim_actor_present(sm) &&
                        truth.joint[0].state != JOINT_NOT_TRACKED;
+    bool set_inview = false, set_has = false;
     for (int c = 0; c < ncams; c++) {
       if (!fs->present[c]) continue;
       camera_frame f = fs->cam[c];
@@ -189,6 +196,8 @@ static inline bool RunTracker(const char *scenario, int ncams, int frames,
           since_entry[c]++;
         }
       }
+      set_inview |= inview;
+      set_has |= has && inview;
       if (inview) {
         res->present_frames[c]++;
         res->present_tracked[c] += has;
@@ -205,12 +214,12 @@ static inline bool RunTracker(const char *scenario, int ncams, int frames,
         res->err_sum[c] += e;
         res->err_n[c] += n;
         res->swapped[c] += sw;
-        const bool far_ok = !std::getenv("TR_MIND") || tc_cam.joint[0].pos[2] > std::atof(std::getenv("TR_MIND"));
-        for (int j = 0; j < out.layout && far_ok; j++) {
+        for (int j = 0; j < out.layout; j++) {
           if (out.joint[j].state == JOINT_NOT_TRACKED ||
               tc_cam.joint[j].state == JOINT_NOT_TRACKED)
             continue;
           const float *p = out.joint[j].pos, *q = tc_cam.joint[j].pos;
+          res->zbias_sum[c] += p[2] - q[2];
           res->joint_sum[j] += std::sqrt((p[0] - q[0]) * (p[0] - q[0]) +
                                          (p[1] - q[1]) * (p[1] - q[1]) +
                                          (p[2] - q[2]) * (p[2] - q[2]));
@@ -232,6 +241,13 @@ static inline bool RunTracker(const char *scenario, int ncams, int frames,
                     rep.height_m, rep.inliers, rep.silhouette_misses, em, et, rep.colour_cue);
       }
     }
+    // (acquired: some camera gave a skeleton since the actor last came in)
+    if (!actor_there) acquired = false;
+    if (set_inview && acquired) {
+      res->covered_sets++;
+      res->covered_with += set_has;
+    }
+    acquired |= set_has;
     res->frames++;
   }
   for (int c = 0; c < ncams; c++) {

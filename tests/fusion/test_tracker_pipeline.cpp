@@ -1,0 +1,129 @@
+// test_tracker_pipeline.cpp - the whole pipeline on a Kinect-on-Linux rig:
+// the simulator delivers depth and colour only ([sim] sensor_skeleton = no,
+// surface_detail = yes, 640x480), one of mocapd's trackers per camera makes
+// each camera's skeleton, and fusion runs with the shipped [fusion] keys
+// (face test on, the real cascades) and NO extrinsics given, not even the
+// reference camera's: it calibrates itself from the tracker skeletons and
+// places the world frame from the floor, as on a new rig (scenario.h,
+// given_poses = -1).
+//
+// After the first 300 framesets (10 s: a new rig calibrating itself), over
+// the next 600: the unified skeleton's MPJPE against the ground truth is
+// <= 4 cm, no unified frame has left and right swapped, and every camera's
+// pose (in the world frame, against the simulator's truth) is within 3 cm /
+// 2 deg. Two runs, on bodies and seeds the tracker was not tuned on, side by
+// side on the machine's two cores.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <thread>
+
+#include "tests/fusion/scenario.h"
+#include "tests/harness.h"
+
+namespace {
+
+constexpr int kFrames = 900, kSettle = 300, kCams = 4;
+
+struct Run {
+  const char *scenario;
+  const char *body;
+  uint64_t seed;
+  mocap::Evaluator ev;
+  ScenarioResult res;
+  fusion *fu = nullptr;
+  bool ok = false;
+};
+
+double AngleDeg(const pose &a, const pose &b) {
+  double tr = 0;
+  for (int i = 0; i < 3; i++)
+    for (int k = 0; k < 3; k++) tr += a.r[3 * k + i] * b.r[3 * k + i];
+  double c = (tr - 1.0) / 2.0;
+  c = c > 1 ? 1 : c < -1 ? -1 : c;
+  return std::acos(c) * 180.0 / M_PI;
+}
+
+void Go(Run *r) {
+  const std::string opts = std::string("render_colour=1 sensor_skeleton=no "
+                                       "surface_detail=yes body=") + r->body;
+  r->ok = RunScenario(r->scenario, kCams, kFrames, r->seed, opts.c_str(), "",
+                      -1, &r->ev, &r->res, &r->fu, 0, 640, kSettle);
+}
+
+void Check(Run *r) {
+  char name[64];
+  std::snprintf(name, sizeof(name), "%s/%s seed %llu", r->scenario, r->body,
+                static_cast<unsigned long long>(r->seed));
+  if (!CHECK(r->ok && r->fu, "%s: %d framesets through trackers and fusion "
+             "(%s)", name, kFrames, r->res.err))
+    return;
+  r->ev.Report(stdout);
+  const double u = r->ev.Mpjpe(r->ev.unified(), -1, false);
+  CHECK(u <= 0.04, "%s: unified MPJPE over framesets %d..%d <= 4 cm, no "
+        "extrinsics given (%.2f cm)", name, kSettle, kFrames, 100 * u);
+  std::string frames;
+  for (size_t i = 0; i < r->res.swapped_frames.size() && i < 8; i++)
+    frames += " " + std::to_string(r->res.swapped_frames[i]);
+  CHECK(r->res.swapped_frames.empty(),
+        "%s: no unified frame with left and right swapped (%zu:%s)", name,
+        r->res.swapped_frames.size(), frames.c_str());
+  // The truth's rig, from the same options (the cameras look at the
+  // actor's chest: their tilt depends on the body)
+  sim_options so;
+  sim_options_default(&so);
+  std::snprintf(so.scenario, sizeof(so.scenario), "%s", r->scenario);
+  so.ncameras = kCams;
+  so.seed = r->seed;
+  char err[256];
+  CHECK(sim_options_set(&so, "body", r->body, err, sizeof(err)) == 0,
+        "%s: body %s", name, r->body);
+  so.render_colour = so.render_depth = 0;
+  sim *sm = sim_create(&so, err, sizeof(err));
+  for (int c = 0; c < kCams && sm; c++) {
+    pose truth, got;
+    float res = 0;
+    int used = 0;
+    fusion_calib_report cr;
+    sim_extrinsics(sm, c, &truth);
+    const int rc = fusion_get_extrinsics(r->fu, c, &got, &res, &used);
+    fusion_calibration_report(r->fu, c, &cr);
+    double dt = 0;
+    for (int k = 0; k < 3; k++)
+      dt += (truth.t[k] - got.t[k]) * (truth.t[k] - got.t[k]);
+    dt = std::sqrt(dt);
+    const double da = rc == 0 ? AngleDeg(truth, got) : 999;
+    // of which tilt: the angle between the world's up seen from the
+    // camera, truth against solved (row 1 of world-from-camera)
+    double dot = 0;
+    for (int k = 0; k < 3; k++) dot += truth.r[3 + k] * got.r[3 + k];
+    const double tilt = std::acos(std::min(1.0, std::max(-1.0, dot))) * 180 / M_PI;
+    CHECK(rc == 0 && cr.state == FUSION_CALIB_CALIBRATED && dt < 0.03 &&
+              da < 2.0,
+          "%s: camera %d calibrated in the world frame within 3 cm / 2 deg "
+          "(state %d, %.2f cm, %.2f deg of which %.2f deg tilt, residual %.2f cm "
+          "over %d joints, world bits 0x%x)", name, c, cr.state,
+          100 * (rc == 0 ? dt : 9.99), da, tilt, 100 * res, used, cr.world);
+  }
+  sim_destroy(sm);
+  fusion_destroy(r->fu);
+}
+
+}  // namespace
+
+int main() {
+  Run a, b;
+  a.scenario = "walk";
+  a.body = "petite";
+  a.seed = 11;
+  b.scenario = "turn";
+  b.body = "broad";
+  b.seed = 12;
+  std::thread ta(Go, &a), tb(Go, &b);
+  ta.join();
+  tb.join();
+  Check(&a);
+  Check(&b);
+  return test_done();
+}
