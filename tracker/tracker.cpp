@@ -94,6 +94,13 @@ struct tracker {
   float colour_cue = 0;      // +1 face seen, -1 back of the head seen
   bool have_colour_cue = false;
   int region_px = 0, others = 0;
+  // The actor's appearance: the chromaticity (r, g of r+g+b) of their
+  // clothes at the torso, learned while they are tracked alone in view;
+  // used only when another person is in view (AppearanceGate).
+  float app[2] = {};
+  int app_n = 0;
+  int app_mismatch = 0;  // frames in a row the tracked body looked other
+  float flip_evidence = 0;  // Challengers(): for the mirror hypothesis
   // acquisition under way (AcquireStage): its stage, the two best poses so
   // far with their energies, and the hip centre they were fitted at
   int acq_stage = 0, acq_n = 0;
@@ -202,18 +209,100 @@ void CollectPoints(tracker *t) {
   t->npts = m;
 }
 
+// Mean chromaticity of the colour image in a disc of radius_m around the
+// camera-frame point `at`, over pixels whose depth is within 0.2 m of it.
+bool TorsoChroma(const tracker *t, const camera_frame &f, const Vec3 &at,
+                 float radius_m, float out[2]) {
+  if (!f.colour || !t->cfg.use_colour || at.z() < 0.3f) return false;
+  float p[3] = {at.x(), at.y(), at.z()}, u, v;
+  if (camera_project(&f.k, p, &u, &v) < 0) return false;
+  const int r = std::max(2, static_cast<int>(radius_m * f.k.fx / at.z()));
+  const int step = std::max(1, r / 4);
+  double sr = 0, sg = 0;
+  int n = 0;
+  for (int dy = -r; dy <= r; dy += step)
+    for (int dx = -r; dx <= r; dx += step) {
+      if (dx * dx + dy * dy > r * r) continue;
+      const int x = static_cast<int>(u) + dx, y = static_cast<int>(v) + dy;
+      if (x < 0 || y < 0 || x >= f.k.width || y >= f.k.height) continue;
+      const size_t i = static_cast<size_t>(y) * f.k.width + x;
+      if (f.depth) {
+        const float z = f.depth[i] * 0.001f;
+        if (z <= 0 || std::fabs(z - at.z()) > 0.2f) continue;
+      }
+      const int R = f.colour[3 * i], G = f.colour[3 * i + 1],
+                B = f.colour[3 * i + 2];
+      const int sum = R + G + B;
+      if (sum < 30) continue;  // too dark for a colour
+      sr += static_cast<double>(R) / sum;
+      sg += static_cast<double>(G) / sum;
+      n++;
+    }
+  if (n < 8) return false;
+  out[0] = static_cast<float>(sr / n);
+  out[1] = static_cast<float>(sg / n);
+  return true;
+}
+
+// How far a chromaticity is from the actor's (0 when nothing is known).
+float AppearanceDistance(const tracker *t, const float c[2]) {
+  if (t->app_n < 30) return 0;
+  return std::hypot(c[0] - t->app[0], c[1] - t->app[1]);
+}
+
+// Clothes of another colour than the actor's (chromaticity distance): a
+// bystander, not them.
+constexpr float kOtherClothes = 0.06f;
+
+// Is region g's torso of another colour than the actor's?
+bool LooksOther(const tracker *t, const camera_frame &f, const tk::Region &g) {
+  float c[2];
+  return t->app_n >= 30 && TorsoChroma(t, f, g.centroid, 0.1f, c) &&
+         AppearanceDistance(t, c) > kOtherClothes;
+}
+
+// The actor's appearance, learned from their torso while they are alone in
+// view and well fitted; with someone else in view, true when the tracked
+// body's torso has looked of another colour for 4 frames running (a fit
+// that went over to a bystander crossing in front of the actor).
+bool AppearanceGate(tracker *t, const camera_frame &f) {
+  t->body.Forward(t->pose, t->shape, &t->kin);
+  float c[2];
+  if (!TorsoChroma(t, f, t->kin.p[t->lay->spine], 0.08f, c)) return false;
+  if (t->others == 0) {
+    t->app_mismatch = 0;
+    if (t->st.inliers < 0.8f * t->npts) return false;
+    const float rate = t->app_n < 30 ? 1.0f / (t->app_n + 1) : 0.02f;
+    t->app[0] += rate * (c[0] - t->app[0]);
+    t->app[1] += rate * (c[1] - t->app[1]);
+    t->app_n++;
+    return false;
+  }
+  if (AppearanceDistance(t, c) > kOtherClothes)
+    t->app_mismatch++;
+  else
+    t->app_mismatch = 0;
+  return t->app_mismatch >= 4;
+}
+
 // Choose the actor's region: the one nearest the predicted root while
-// tracking; when searching, the person nearest the optical axis.
-int ChooseRegion(tracker *t) {
+// tracking; when searching, the person nearest the optical axis. With
+// more than one person in view, a region whose clothes are of another
+// colour than the actor's is passed over.
+int ChooseRegion(tracker *t, const camera_frame &f) {
   const Scene &sc = t->scene;
   int best = -1;
   float bd = 1e9f;
   t->others = 0;
+  int persons = 0;
+  for (int r = 0; r < sc.nregions(); r++) persons += sc.region(r).person;
+  const bool crowd = persons >= 2;
   if (t->state != TRACKER_SEARCHING) {
     const Vec3 root = t->pose.t;
     for (int r = 0; r < sc.nregions(); r++) {
       const tk::Region &g = sc.region(r);
       if (g.npix < t->cfg.min_region_px / 2) continue;
+      if (crowd && LooksOther(t, f, g)) continue;
       const Vec3 d = g.centroid - root;
       const float dh = (d - d.dot(sc.up()) * sc.up()).norm();
       if (dh < 0.8f && dh < bd) {
@@ -227,6 +316,7 @@ int ChooseRegion(tracker *t) {
       // A person within the sensor's working range; one cut by the image's
       // edge is taken only if nobody is wholly in view.
       if (!g.person || g.plan[1] > t->cfg.max_body_range_m) continue;
+      if (crowd && LooksOther(t, f, g)) continue;
       const float lateral = std::fabs(g.plan[0]) + 0.1f * g.plan[1] +
                             (g.border ? 10.0f : 0.0f);
       if (lateral < bd) {
@@ -398,6 +488,7 @@ void AcquireBegin(tracker *t, const tk::Region &g, bool new_person) {
     t->stature_final = !g.border;
   }
   t->acq_stage = 0;
+  t->flip_evidence = 0;
   t->acq_n = 0;
   t->state = TRACKER_ACQUIRING;
 }
@@ -473,13 +564,6 @@ bool AcquireStage(tracker *t, const tk::Region &g) {
   t->acquisitions++;
   t->frames_tracked = 0;
   return true;
-}
-
-// All of it on one frame (a fit gone astray while tracking: rare).
-void Acquire(tracker *t, const tk::Region &g, bool new_person) {
-  AcquireBegin(t, g, new_person);
-  while (!AcquireStage(t, g)) {
-  }
 }
 
 // Half the width of a limb in the full-resolution depth at pixel (u, v)
@@ -605,12 +689,21 @@ void Stature(tracker *t, const tk::Region &g) {
 
 // Challengers: the fit can settle in a wrong minimum (turned by a few tens
 // of degrees with the legs crossed, an arm lost to the torso, front for
-// back). Each frame a few alternatives to the tracked pose are fitted to the
-// same frame, from a rota (the mirror hypothesis, the body turned either
-// way, limbs back to neutral), and the best replaces the tracked pose if it
-// explains the frame clearly better. The mirror hypothesis explains the
+// back, drawn toward the camera). Each frame two alternatives to the
+// tracked pose (four when it fits badly) are fitted to the same frame, from
+// a rota of 16 (the mirror hypothesis, the body turned 15/30/60 degrees
+// either way, moved 6 cm back along the line of sight, limbs back to
+// neutral), and the best replaces the tracked pose if it explains the frame
+// clearly better (0.85 x the energy). The mirror hypothesis explains the
 // silhouette about as well: the joints' limits (knees and elbows bend one
-// way, feet point forward) and the colour cue tell front from back.
+// way, feet point forward) and the colour cue tell front from back, and it
+// wins only on evidence gathered over its trials (below log(kFlipWin)).
+// Measured (test_tracker, reach): an actor seen 45 degrees from the side
+// held a pose 20 degrees turned and 5 cm toward the camera with twice the
+// truth's energy until the 15-degree and line-of-sight challengers were
+// added (10.0 -> 1.7 cm); one flip win either way swapped left and right
+// for 4-8 frames at a time until the evidence was summed.
+constexpr float kFlipWin = 0.6f;
 void Challengers(tracker *t, int n, const FitParams &base) {
   const Scene &sc = t->scene;
   FitParams p = base;
@@ -619,10 +712,10 @@ void Challengers(tracker *t, int n, const FitParams &base) {
   const float em = t->fitter.Energy(sc, t->pts, t->npts, t->pose, t->shape,
                                     p, nullptr) + CueEnergy(t, t->pose);
   Pose best;
-  float be = 1e9f;
+  float be = 1e9f, need = 0.85f;
   for (int k = 0; k < n; k++) {
     Pose h = t->pose;
-    const int which = t->ch_next++ % 12;
+    const int which = t->ch_next++ % 16;
     const Vec3 up = sc.up();
     auto yaw = [&](float deg) {
       h.R = Eigen::AngleAxisf(deg / 57.2957795f, up).toRotationMatrix() *
@@ -636,14 +729,19 @@ void Challengers(tracker *t, int n, const FitParams &base) {
       h.q[a0 + tk::kElbow] = elbow;
     };
     switch (which) {
-      case 0: case 4: case 8: tk::FlipPose(t->pose, up, &h); break;
+      case 0: case 4: case 8: case 12: tk::FlipPose(t->pose, up, &h); break;
       case 1: yaw(30); break;
       case 2: yaw(-30); break;
       case 5: yaw(60); break;
       case 6: yaw(-60); break;
-      case 3: case 9: arm(which == 9, 0.1f, 0.15f, 0.3f); break;  // down
-      case 7: case 11: arm(which == 11, 0.7f, 0.25f, 1.9f); break;  // guard
-      case 10:  // legs straight
+      case 9: yaw(15); break;
+      case 10: yaw(-15); break;
+      case 3: case 11: arm(which == 11, 0.1f, 0.15f, 0.3f); break;  // down
+      case 7: case 15: arm(which == 15, 0.7f, 0.25f, 1.9f); break;  // guard
+      case 13:  // farther along the line of sight (a fit drawn toward it)
+        h.t += 0.06f * t->pose.t.normalized();
+        break;
+      case 14:  // legs straight
         for (int sd = 0; sd < 2; sd++)
           for (int d = 0; d < 6; d++) h.q[tk::kLegL + 6 * sd + d] = 0;
         break;
@@ -656,12 +754,28 @@ void Challengers(tracker *t, int n, const FitParams &base) {
     t->fitter.Fit(sc, t->pts, t->npts, h, q, &h, &t->shape, nullptr);
     const float e = t->fitter.Energy(sc, t->pts, t->npts, h, t->shape, p,
                                      nullptr) + CueEnergy(t, h);
-    if (e < be) {
+    if (which % 4 == 0) {
+      // A flip (front for back) must win clearly and over several of its
+      // trials (every 4th frame): where the depth cannot tell front from
+      // back, single wins either way would swap left and right now and
+      // then. The evidence is the decaying sum of log energy ratios.
+      t->flip_evidence = 0.7f * t->flip_evidence +
+                         std::log(std::max(1e-6f, e) / std::max(1e-6f, em));
+      if (t->flip_evidence < std::log(kFlipWin)) {
+        be = 0;  // wins whatever else was tried
+        best = h;
+        need = 1;
+      }
+      continue;
+    }
+    if (e / 0.85f < be / need) {
       be = e;
       best = h;
+      need = 0.85f;
     }
   }
-  if (be < 0.85f * em) {
+  if (be == 0) t->flip_evidence = 0;
+  if (be < need * em) {
     t->pose = best;
     t->have_prev = false;
     t->challenges_won++;
@@ -933,6 +1047,8 @@ TRACKER_API void tracker_reset(struct tracker *t) {
   t->state = TRACKER_SEARCHING;
   t->have_prev = false;
   t->lost = 0;
+  t->app_n = 0;
+  t->app_mismatch = 0;
 }
 
 TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
@@ -947,7 +1063,7 @@ TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
       NotTracked(t, out);
       rc = -EINVAL;
     } else {
-      int r = ChooseRegion(t);
+      int r = ChooseRegion(t, *in);
       // Beyond the working range the depth is too coarse to fit a body
       // (Kinect v1: 4 cm noise at 5 m): the track ends there.
       if (r >= 0 && t->state != TRACKER_SEARCHING &&
@@ -1019,25 +1135,37 @@ TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
         t->have_colour_cue = ColourCue(t, *in, t->kin.p[tk::kHeadCentre],
                                        t->shape.head_r, &cue);
         if (t->have_colour_cue) t->colour_cue = cue;
-        {
-          FitParams q = t->base;
-          q.tips = nullptr;
-          q.ntips = 0;
-          Challengers(t, t->st.energy > kSuspectEnergy ? 3 : 1, q);
-        }
-        // Lost the body inside its region (a fit gone astray): start over
-        // from the silhouette.
-        if (t->st.inliers < kMinInlierFrac * t->npts) {
-          if (++t->bad_fit >= 3) {
-            Acquire(t, t->scene.region(r), false);
-            t->fitter.Energy(t->scene, t->pts, t->npts, t->pose, t->shape,
-                             FitParams(), &t->st);
+        if (AppearanceGate(t, *in)) {
+          // the body tracked is someone else's: start over (the search
+          // then passes over them)
+          t->state = TRACKER_SEARCHING;
+          t->losses++;
+          t->seen_candidate = 0;
+          t->app_mismatch = 0;
+          NotTracked(t, out);
+        } else {
+          {
+            FitParams q = t->base;
+            q.tips = nullptr;
+            q.ntips = 0;
+            Challengers(t, t->st.energy > kSuspectEnergy ? 4 : 2, q);
+          }
+          // Lost the body inside its region (a fit gone astray): start over
+          // from the silhouette.
+          if (t->st.inliers < kMinInlierFrac * t->npts) {
+            if (++t->bad_fit >= 3) {
+              AcquireBegin(t, t->scene.region(r), false);
+              AcquireStage(t, t->scene.region(r));
+              t->bad_fit = 0;
+            }
+          } else {
             t->bad_fit = 0;
           }
-        } else {
-          t->bad_fit = 0;
+          if (t->state == TRACKER_TRACKING)
+            Report(t, out);
+          else
+            NotTracked(t, out);
         }
-        Report(t, out);
       }
     }
   } catch (...) {

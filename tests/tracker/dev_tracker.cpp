@@ -13,7 +13,7 @@ int main(int argc, char **argv) {
   const char *topts = argc > 5 ? argv[5] : "";
   int verbose = getenv("V") ? atoi(getenv("V")) : 0;
   TrackerRun r;
-  if (!RunTracker(sc, 4, frames, seed, opts, topts, &r, 60.0f, verbose)) {
+  if (!RunTracker(sc, 4, frames, seed, opts, topts, &r, getenv("FACED") ? atof(getenv("FACED")) : 60.0f, verbose)) {
     std::printf("run failed: %s\n", r.err);
     return 1;
   }

@@ -1,0 +1,195 @@
+// test_rigs.cpp - calibration on rigs unlike the simulator's default one,
+// from nothing (no extrinsics given, not even the reference camera's: the
+// world frame from the floor and the cameras' axes, scenario.h given_poses
+// = -1), with the sensors' own skeletons (the Kinect SDK's, mirrored from
+// behind), each rig with and without images:
+//  - without: no colour and no face hints, every frame's face "not
+//    decided" (-1), as a skeleton-only recording (Kinect v2, Azure);
+//  - with: depth and colour at 640x480, the real face cascades.
+// The matrix: 3 cameras 120 deg apart; 4 unevenly spaced (gaps 40-150 deg)
+// at heights 0.8-2.2 m with tilts up to 20 deg; 5 in a ring; 6 at mixed
+// heights; actors walking, turning, squatting (crouch) and spinning, of
+// several shapes; seeds fixed. For every run, after 20 s (600 framesets):
+//  - every camera is calibrated within 3 cm / 2 deg of the truth, or
+//    reported not calibrated (and then its joints are not used); a camera
+//    reported calibrated that is wrong fails;
+//  - at least 3 of every 4 cameras are calibrated (a rig mostly unused
+//    fails too);
+//  - from 5 s on, >= 98 % of framesets give a unified skeleton with 10 or
+//    more joints tracked;
+//  - no unified frame has left and right swapped.
+// Runs go two at a time, on the machine's two cores.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "tests/fusion/scenario.h"
+#include "tests/harness.h"
+
+namespace {
+
+constexpr int kFrames = 600, kSettle = 150;
+
+struct Rig {
+  const char *name;
+  const char *scenario;
+  int ncams;
+  const char *sim;  // [sim] keys, space-separated
+  uint64_t seed;
+  bool images;
+  // results
+  mocap::Evaluator ev;
+  ScenarioResult res;
+  fusion *fu = nullptr;
+  bool ok = false;
+};
+
+double AngleDeg(const pose &a, const pose &b) {
+  double tr = 0;
+  for (int i = 0; i < 3; i++)
+    for (int k = 0; k < 3; k++) tr += a.r[3 * k + i] * b.r[3 * k + i];
+  double c = (tr - 1.0) / 2.0;
+  c = c > 1 ? 1 : c < -1 ? -1 : c;
+  return std::acos(c) * 180.0 / M_PI;
+}
+
+std::string SimOpts(const Rig &r) {
+  return std::string(r.sim) +
+         (r.images ? " render_colour=1" : " render_colour=0 render_depth=1");
+}
+
+void Go(Rig *r) {
+  r->ok = RunScenario(r->scenario, r->ncams, kFrames, r->seed,
+                      SimOpts(*r).c_str(), "", -1, &r->ev, &r->res, &r->fu, 0,
+                      r->images ? 640 : 320, kSettle);
+}
+
+void Check(Rig *r) {
+  char name[96];
+  std::snprintf(name, sizeof(name), "%s, %s, %s", r->name, r->scenario,
+                r->images ? "with images" : "skeletons only");
+  if (!CHECK(r->ok && r->fu, "%s: %d framesets fused (%s)", name, kFrames,
+             r->res.err))
+    return;
+  // The truth's rig from the same options.
+  sim_options so;
+  sim_options_default(&so);
+  std::snprintf(so.scenario, sizeof(so.scenario), "%s", r->scenario);
+  so.ncameras = r->ncams;
+  so.seed = r->seed;
+  char err[256];
+  const std::string opts = SimOpts(*r);
+  size_t p = 0;
+  bool set_ok = true;
+  while (p < opts.size()) {
+    size_t e = opts.find(' ', p);
+    if (e == std::string::npos) e = opts.size();
+    const std::string kv = opts.substr(p, e - p);
+    p = e + 1;
+    if (kv.empty()) continue;
+    const size_t eq = kv.find('=');
+    set_ok &= sim_options_set(&so, kv.substr(0, eq).c_str(),
+                              kv.substr(eq + 1).c_str(), err, sizeof(err)) == 0;
+  }
+  so.render_colour = so.render_depth = 0;
+  sim *sm = set_ok ? sim_create(&so, err, sizeof(err)) : nullptr;
+  if (!CHECK(sm, "%s: the truth's rig (%s)", name, err)) return;
+  int calibrated = 0;
+  std::string states;
+  for (int c = 0; c < r->ncams; c++) {
+    pose truth, got;
+    float res = 0;
+    int used = 0;
+    fusion_calib_report cr;
+    sim_extrinsics(sm, c, &truth);
+    fusion_calibration_report(r->fu, c, &cr);
+    const int rc = fusion_get_extrinsics(r->fu, c, &got, &res, &used);
+    char st[64];
+    if (cr.state != FUSION_CALIB_CALIBRATED || rc < 0) {
+      std::snprintf(st, sizeof(st), " %d:state %d", c, cr.state);
+      states += st;
+      continue;
+    }
+    calibrated++;
+    double dt = 0;
+    for (int k = 0; k < 3; k++)
+      dt += (truth.t[k] - got.t[k]) * (truth.t[k] - got.t[k]);
+    dt = std::sqrt(dt);
+    const double da = AngleDeg(truth, got);
+    std::snprintf(st, sizeof(st), " %d:%.1fcm/%.1fdeg", c, 100 * dt, da);
+    states += st;
+    CHECK(dt < 0.03 && da < 2.0,
+          "%s: camera %d, reported calibrated, is within 3 cm / 2 deg of the "
+          "truth (%.2f cm, %.2f deg, residual %.2f cm over %d joints)", name,
+          c, 100 * dt, da, 100 * res, used);
+  }
+  sim_destroy(sm);
+  CHECK(4 * calibrated >= 3 * r->ncams,
+        "%s: %d of %d cameras calibrated after 20 s (%s)", name, calibrated,
+        r->ncams, states.c_str());
+  const double cov =
+      r->res.evaluated ? double(r->res.covered) / r->res.evaluated : 0;
+  CHECK(r->res.evaluated > 0 && cov >= 0.98,
+        "%s: from 5 s on, %.1f %% of %d framesets give a unified skeleton "
+        "(>= 98 %%)", name, 100 * cov, r->res.evaluated);
+  std::string frames;
+  for (size_t i = 0; i < r->res.swapped_frames.size() && i < 8; i++)
+    frames += " " + std::to_string(r->res.swapped_frames[i]);
+  CHECK(r->res.swapped_frames.empty(),
+        "%s: no unified frame with left and right swapped (%zu:%s)", name,
+        r->res.swapped_frames.size(), frames.c_str());
+  const double u = r->ev.Mpjpe(r->ev.unified(), -1, false);
+  std::printf("# %s: unified MPJPE %.2f cm, cameras%s\n", name, 100 * u,
+              states.c_str());
+  fusion_destroy(r->fu);
+}
+
+}  // namespace
+
+int main() {
+  struct Spec {
+    const char *name, *scenario;
+    int ncams;
+    const char *sim;
+    uint64_t seed;
+  };
+  const Spec specs[] = {
+      {"3 cameras 120 deg apart", "walk", 3, "body=slim", 21},
+      {"4 uneven (0/40/190/260), heights 0.8-2.2 m, tilts to 20 deg",
+       "turn", 4,
+       "camera_azimuths=0,40,190,260 camera_heights=1.0,0.8,2.2,1.5 "
+       "camera_tilts=0,-10,20,8 body=broad",
+       22},
+      {"5 in a ring", "crouch", 5, "body=petite", 23},
+      {"6 at mixed heights", "spin", 6,
+       "camera_heights=0.9,1.4,2.0,1.1,1.7,2.2 body=average", 24},
+  };
+  std::vector<Rig *> rigs;
+  for (const Spec &s : specs)
+    for (int images = 0; images < 2; images++) {
+      Rig *r = new Rig;
+      r->name = s.name;
+      r->scenario = s.scenario;
+      r->ncams = s.ncams;
+      r->sim = s.sim;
+      r->seed = s.seed;
+      r->images = images != 0;
+      rigs.push_back(r);
+    }
+  for (size_t i = 0; i < rigs.size(); i += 2) {
+    std::thread a(Go, rigs[i]);
+    if (i + 1 < rigs.size()) {
+      std::thread b(Go, rigs[i + 1]);
+      b.join();
+    }
+    a.join();
+  }
+  for (Rig *r : rigs) {
+    Check(r);
+    delete r;
+  }
+  return test_done();
+}
