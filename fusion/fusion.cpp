@@ -676,17 +676,36 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   const JointTerms(*terms)[SKELETON_MAX_JOINTS] = nullptr;
   JointTerms all_terms[MOCAP_MAX_CAMERAS][SKELETON_MAX_JOINTS];
   uint8_t cal_ok[MOCAP_MAX_CAMERAS] = {};
+  // While some camera that tracks the body is not calibrated yet, every
+  // camera that tracks it may pair, face or no face: cameras 100 degrees or
+  // more apart never see the face together, and a camera calibrates
+  // through whichever neighbour it shares the person with.
+  bool pending = false;
+  for (int c = 0; c < n; c++)
+    pending |= fs->present[c] && Tracks(fs->cam[c].skel) &&
+               f->calib.State(c) != kCalCalibrated;
   for (int c = 0; c < n; c++) {
     skel[c] = &fs->cam[c].skel;
     // The paper's rule: front cameras. Beyond it (calib.h, any_pair): a
     // camera whose skeleton names the body's own left and right, or one
     // with no face evidence at all (no colour, no hint: a skeleton-only
-    // recording), pairs whenever it tracks the body; a mirrored frameset
-    // is then told apart by the skeletons themselves.
+    // recording), pairs whenever it tracks the body, and so does any while
+    // a camera is still uncalibrated; a mirrored frameset is then told
+    // apart by the skeletons themselves. Once every camera is calibrated,
+    // a sensor skeleton with face evidence refines only as front (a side
+    // view's noise would otherwise drag a good pose).
+    // A sensor skeleton seen side-on (its shoulders and hips turned more
+    // than 50 degrees from facing the camera, either way) is the noisiest
+    // view there is (a Kinect's joints jitter and fail there): it pairs
+    // only as front.
+    float fc = 0.0f;
+    const bool side_on =
+        fs->cam[c].skel.convention != SKELETON_BODY &&
+        !(BodyFacingCos(lay, fs->cam[c].skel, &fc) && std::fabs(fc) > 0.64f);
     cal_ok[c] = fs->present[c] &&
                 (front[c] ||
-                 (f->cp.any_pair && Tracks(fs->cam[c].skel) &&
-                  (fs->cam[c].skel.convention == SKELETON_BODY ||
+                 (f->cp.any_pair && Tracks(fs->cam[c].skel) && !side_on &&
+                  (pending || fs->cam[c].skel.convention == SKELETON_BODY ||
                    ev[c].value == -1)));
     std::memcpy(all_terms[c], f->cam[c].terms, sizeof(all_terms[c]));
   }
