@@ -835,7 +835,7 @@ TRACKER_API void tracker_config_default(struct tracker_config *c, int layout) {
   c->layout = layout == SKELETON_LAYOUT_V2 ? SKELETON_LAYOUT_V2
                                            : SKELETON_LAYOUT_V1;
   c->work_width = 160;
-  c->max_points = 500;
+  c->max_points = 400;
   c->iterations = 7;
   c->max_range_m = 5.5f;
   c->learn_s = 2.0f;

@@ -56,7 +56,7 @@ extern "C" {
 struct tracker_config {
 	int layout;		/* 20 or 25: the skeleton layout to report */
 	int work_width;		/* working image width, pixels (default 160) */
-	int max_points;		/* depth points in the fit (default 500) */
+	int max_points;		/* depth points in the fit (default 400) */
 	int iterations;		/* fit iterations per frame (default 7) */
 	float max_range_m;	/* farthest depth considered (default 5.5) */
 	float max_body_range_m;	/* farthest person tracked, m (default 4.5:

@@ -12,9 +12,9 @@
  *     of the recording: thread CPU time (the tracker's own report) and
  *     wall time, median and p99, over all frames and over the frames in
  *     which it tracks; as shipped ([tracker] defaults: a 160-pixel working
- *     image, 500 fit points) and, measured in the same run, a naive
+ *     image, 400 fit points) and, measured in the same run, a naive
  *     variant: the same tracker with work_width = 320 and max_points =
- *     4000 (a working image twice as wide, eight times the points: what
+ *     4000 (a working image twice as wide, ten times the points: what
  *     a straightforward fit at higher resolution costs). Ratios.
  *  2. Four cameras at 30 Hz through tracker + fusion (the loop's order, on
  *     one thread as in the daemon: each camera frame through the tracker,
@@ -329,7 +329,7 @@ int main(void)
 	if (bench_steps(&r, &tc, &s_ship) < 0 ||
 	    bench_steps(&r, &naive, &s_naive) < 0)
 		return 1;
-	print_steps("as shipped (160 px, 500 pts)", &s_ship);
+	print_steps("as shipped (160 px, 400 pts)", &s_ship);
 	print_steps("naive (320 px, 4000 pts)", &s_naive);
 	printf("  ratio naive/shipped: CPU median %.2f, CPU p99 %.2f, wall "
 	       "p99 %.2f\n", s_naive.cpu_med / s_ship.cpu_med,
