@@ -135,6 +135,26 @@ void NotTracked(const tracker *t, skeleton *out) {
   out->confidence = 0;
 }
 
+// fn(R, G, B) for the colour pixels on a grid of `step` in the disc of
+// radius r px around (u, v) whose depth (where there is depth) is within
+// tol_m of z_m.
+template <typename Fn>
+void ForDisc(const camera_frame &f, float u, float v, int r, int step,
+             float z_m, float tol_m, Fn fn) {
+  for (int dy = -r; dy <= r; dy += step)
+    for (int dx = -r; dx <= r; dx += step) {
+      if (dx * dx + dy * dy > r * r) continue;
+      const int x = static_cast<int>(u) + dx, y = static_cast<int>(v) + dy;
+      if (x < 0 || y < 0 || x >= f.k.width || y >= f.k.height) continue;
+      const size_t i = static_cast<size_t>(y) * f.k.width + x;
+      if (f.depth) {
+        const float z = f.depth[i] * 0.001f;
+        if (z <= 0 || std::fabs(z - z_m) > tol_m) continue;
+      }
+      fn(f.colour[3 * i], f.colour[3 * i + 1], f.colour[3 * i + 2]);
+    }
+}
+
 // Face (skin) against the back of the head (hair) in the colour image, in
 // a disc around the head's projection: +1 all skin, -1 all hair.
 bool ColourCue(tracker *t, const camera_frame &f, const Vec3 &head,
@@ -144,29 +164,18 @@ bool ColourCue(tracker *t, const camera_frame &f, const Vec3 &head,
   if (camera_project(&f.k, p, &u, &v) < 0) return false;
   const float rpx = 0.6f * head_r * f.k.fx / head.z();
   const int r = std::max(2, static_cast<int>(rpx));
-  const int step = std::max(1, r / 5);
   int skin = 0, hair = 0;
-  for (int dy = -r; dy <= r; dy += step)
-    for (int dx = -r; dx <= r; dx += step) {
-      if (dx * dx + dy * dy > r * r) continue;
-      const int x = static_cast<int>(u) + dx, y = static_cast<int>(v) + dy;
-      if (x < 0 || y < 0 || x >= f.k.width || y >= f.k.height) continue;
-      const size_t i = static_cast<size_t>(y) * f.k.width + x;
-      if (f.depth) {
-        const float z = f.depth[i] * 0.001f;
-        if (z <= 0 || std::fabs(z - head.z()) > 0.25f) continue;
-      }
-      const int R = f.colour[3 * i], G = f.colour[3 * i + 1],
-                B = f.colour[3 * i + 2];
-      const int mx = std::max(R, std::max(G, B)),
-                mn = std::min(R, std::min(G, B));
-      // Kovac et al.'s skin rule; dark and unsaturated is hair.
-      if (R > 95 && G > 40 && B > 20 && mx - mn > 15 && R > G && R > B &&
-          R - G > 15)
-        skin++;
-      else if (R + G + B < 220)
-        hair++;
-    }
+  ForDisc(f, u, v, r, std::max(1, r / 5), head.z(), 0.25f,
+          [&](int R, int G, int B) {
+            const int mx = std::max(R, std::max(G, B)),
+                      mn = std::min(R, std::min(G, B));
+            // Kovac et al.'s skin rule; dark and unsaturated is hair.
+            if (R > 95 && G > 40 && B > 20 && mx - mn > 15 && R > G &&
+                R > B && R - G > 15)
+              skin++;
+            else if (R + G + B < 220)
+              hair++;
+          });
   if (skin + hair < 6) return false;
   *cue = static_cast<float>(skin - hair) / static_cast<float>(skin + hair);
   return true;
@@ -217,27 +226,16 @@ bool TorsoChroma(const tracker *t, const camera_frame &f, const Vec3 &at,
   float p[3] = {at.x(), at.y(), at.z()}, u, v;
   if (camera_project(&f.k, p, &u, &v) < 0) return false;
   const int r = std::max(2, static_cast<int>(radius_m * f.k.fx / at.z()));
-  const int step = std::max(1, r / 4);
   double sr = 0, sg = 0;
   int n = 0;
-  for (int dy = -r; dy <= r; dy += step)
-    for (int dx = -r; dx <= r; dx += step) {
-      if (dx * dx + dy * dy > r * r) continue;
-      const int x = static_cast<int>(u) + dx, y = static_cast<int>(v) + dy;
-      if (x < 0 || y < 0 || x >= f.k.width || y >= f.k.height) continue;
-      const size_t i = static_cast<size_t>(y) * f.k.width + x;
-      if (f.depth) {
-        const float z = f.depth[i] * 0.001f;
-        if (z <= 0 || std::fabs(z - at.z()) > 0.2f) continue;
-      }
-      const int R = f.colour[3 * i], G = f.colour[3 * i + 1],
-                B = f.colour[3 * i + 2];
-      const int sum = R + G + B;
-      if (sum < 30) continue;  // too dark for a colour
-      sr += static_cast<double>(R) / sum;
-      sg += static_cast<double>(G) / sum;
-      n++;
-    }
+  ForDisc(f, u, v, r, std::max(1, r / 4), at.z(), 0.2f,
+          [&](int R, int G, int B) {
+            const int sum = R + G + B;
+            if (sum < 30) return;  // too dark for a colour
+            sr += static_cast<double>(R) / sum;
+            sg += static_cast<double>(G) / sum;
+            n++;
+          });
   if (n < 8) return false;
   out[0] = static_cast<float>(sr / n);
   out[1] = static_cast<float>(sg / n);

@@ -1,7 +1,8 @@
 // dev_rigs.cpp - the rig matrix of issue 12 (NOT a test: `make test` does
 // not run it; it does not pass yet, see the issue's note). Build by hand:
-//   g++ -std=c++17 -O2 -I. -Ibuild/gen -isystem /usr/include/eigen3 \
-//     tests/fusion/dev_rigs.cpp build/libmocap.a $(pkg-config --libs ...)
+// g++ -std=c++17 -O2 -I. -Ibuild/gen -isystem /usr/include/eigen3
+// tests/fusion/dev_rigs.cpp build/libmocap.a, with the libraries of
+// `pkg-config --libs` that the Makefile links.
 // Calibration on rigs unlike the simulator's default one,
 // from nothing (no extrinsics given, not even the reference camera's: the
 // world frame from the floor and the cameras' axes, scenario.h given_poses
@@ -50,15 +51,6 @@ struct Rig {
   fusion *fu = nullptr;
   bool ok = false;
 };
-
-double AngleDeg(const pose &a, const pose &b) {
-  double tr = 0;
-  for (int i = 0; i < 3; i++)
-    for (int k = 0; k < 3; k++) tr += a.r[3 * k + i] * b.r[3 * k + i];
-  double c = (tr - 1.0) / 2.0;
-  c = c > 1 ? 1 : c < -1 ? -1 : c;
-  return std::acos(c) * 180.0 / M_PI;
-}
 
 std::string SimOpts(const Rig &r) {
   return std::string(r.sim) +

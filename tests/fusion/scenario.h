@@ -17,6 +17,16 @@
 #include "fusion/fusion.h"
 #include "tracker/tracker.h"
 
+// The angle between two poses' rotations, degrees.
+static inline double AngleDeg(const pose &a, const pose &b) {
+  double tr = 0;
+  for (int i = 0; i < 3; i++)
+    for (int k = 0; k < 3; k++) tr += a.r[3 * k + i] * b.r[3 * k + i];
+  double c = (tr - 1.0) / 2.0;
+  c = c > 1 ? 1 : c < -1 ? -1 : c;
+  return std::acos(c) * 180.0 / M_PI;
+}
+
 struct ScenarioResult {
   bool ok = false;
   char err[256] = "";

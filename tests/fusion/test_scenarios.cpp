@@ -160,15 +160,6 @@ static void CheckScenario(const char *scenario, int ncams, uint64_t seed,
   }
 }
 
-static double AngleDeg(const pose &a, const pose &b) {
-  double tr = 0;
-  for (int i = 0; i < 3; i++)
-    for (int k = 0; k < 3; k++) tr += a.r[3 * k + i] * b.r[3 * k + i];
-  double c = (tr - 1.0) / 2.0;
-  c = c > 1 ? 1 : c < -1 ? -1 : c;
-  return std::acos(c) * 180.0 / M_PI;
-}
-
 // A static rig refines its calibration over the take: 40 s of walking.
 // With the simulator's side views noisier than faced ones, 600 framesets
 // leave the worst camera up to 2.7 cm off over 10 seeds, 1200 up to 1.9 cm

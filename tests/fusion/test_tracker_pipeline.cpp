@@ -45,15 +45,6 @@ struct Run {
   bool ok = false;
 };
 
-double AngleDeg(const pose &a, const pose &b) {
-  double tr = 0;
-  for (int i = 0; i < 3; i++)
-    for (int k = 0; k < 3; k++) tr += a.r[3 * k + i] * b.r[3 * k + i];
-  double c = (tr - 1.0) / 2.0;
-  c = c > 1 ? 1 : c < -1 ? -1 : c;
-  return std::acos(c) * 180.0 / M_PI;
-}
-
 void Go(Run *r) {
   const std::string opts = std::string("render_colour=1 sensor_skeleton=no "
                                        "surface_detail=yes body=") + r->body;
