@@ -477,6 +477,7 @@ static int run(struct parse *p, struct conf *c, size_t len)
 		return -EINVAL;
 	}
 	/* [mocapd] layout is the rig's; [sim] layout alone sets it too. */
+	c->layout_given = p->layout_set;
 	if (!p->layout_set)
 		c->layout = c->sim.layout;
 	if (c->sim.layout != c->layout) {

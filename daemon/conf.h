@@ -46,6 +46,7 @@ struct conf {
 	char node[32];			/* capture node name: frames go out on
 					   MOCAP_CAMERA/<node>; "" = plain */
 	int layout;			/* 20 or 25 */
+	int layout_given;		/* [mocapd] layout was set, not derived */
 	int realtime;			/* pace the source at capture rate */
 	double replay_speed;
 	int log_level;			/* enum log_level */

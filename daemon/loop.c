@@ -125,6 +125,27 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 	if (!l->src)
 		goto fail;
 	l->ncameras = source_ncameras(l->src);
+	/* A recording says its own layout: [sim] layout has nothing to do
+	 * with it, and [mocapd] layout, if given, must agree. */
+	{
+		int lay = source_layout(l->src);
+
+		if (lay && lay != l->conf.layout) {
+			if (c->layout_given) {
+				snprintf(err, errlen, "source %s: its skeletons "
+					 "have %d joints, but [mocapd] layout = "
+					 "%d: expected the same layout (or "
+					 "leave layout unset)", c->source, lay,
+					 l->conf.layout);
+				goto fail;
+			}
+			log_info("source %s: skeletons of %d joints (the "
+				 "recording's layout)", c->source, lay);
+			l->conf.layout = lay;
+			l->conf.fusion.layout = lay;
+			l->conf.tracker.layout = lay;
+		}
+	}
 	if (c->tracker_enable != CONF_TRACKER_NO) {
 		/* every camera's tracker now: fixed memory, none made later */
 		l->tracking = tracking_create(&l->conf, l->ncameras, err,
@@ -144,7 +165,7 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 			  "fusion no skeleton (docs/sensors.md)",
 			  source_notice(l->src));
 	l->period_us = source_period_us(l->src);
-	fc = c->fusion;
+	fc = l->conf.fusion;
 	fc.ncameras = l->ncameras;
 	l->fusion = fusion_create(&fc, err, errlen);
 	if (!l->fusion)

@@ -29,6 +29,7 @@
 struct replay {
 	struct lcmlog *log;
 	int ncameras;
+	int layout;		/* of the first skeleton in the log, 0 none */
 	int64_t period_us;
 	int realtime;
 	double speed;
@@ -109,6 +110,8 @@ static int scan(struct replay *r, struct frame_buf *scratch, char *err,
 		int c = scratch->f.camera;
 		if (c > maxcam)
 			maxcam = c;
+		if (!r->layout && scratch->f.skel.layout)
+			r->layout = scratch->f.skel.layout;
 		if (!first)
 			first = scratch->f.utime;
 		if (prev[c]) {
@@ -309,6 +312,11 @@ static const char *replay_error(void *impl)
 	return ((struct replay *)impl)->err;
 }
 
+static int replay_layout(void *impl)
+{
+	return ((struct replay *)impl)->layout;
+}
+
 const struct source_ops replay_source_ops = {
 	.scheme = "replay",
 	.open = replay_open,
@@ -322,4 +330,5 @@ const struct source_ops replay_source_ops = {
 	.extrinsics = replay_extrinsics,
 	.malformed = replay_malformed,
 	.error = replay_error,
+	.layout = replay_layout,
 };

@@ -175,6 +175,11 @@ unsigned source_caps(struct source *s)
 	return s->ops->caps ? s->ops->caps(s->impl) : 0;
 }
 
+int source_layout(struct source *s)
+{
+	return s->ops->layout ? s->ops->layout(s->impl) : 0;
+}
+
 const char *source_notice(struct source *s)
 {
 	const char *n = s->ops->notice ? s->ops->notice(s->impl) : NULL;

@@ -131,6 +131,9 @@ struct source_ops {
 	 * frames carry no skeleton): static text, or NULL / "" for nothing;
 	 * may be NULL. */
 	const char *(*notice)(void *impl);
+	/* The joint layout of the skeletons in its frames (20 or 25) when the
+	 * source knows it (a recording), 0 when not; may be NULL. */
+	int (*layout)(void *impl);
 	/* News for the log that came up since the last call (a device
 	 * plugged in or out, seen by a thread of the source's): 1 with one
 	 * line in buf, 0 for none; may be NULL. Never blocks. */
@@ -167,6 +170,8 @@ void source_device_arrived(struct source *s);
 unsigned source_caps(struct source *s);
 /* The start-up notice, "" for none. Never fails, never NULL. */
 const char *source_notice(struct source *s);
+/* The layout of the skeletons the source brings (20, 25), 0 unknown. */
+int source_layout(struct source *s);
 /* The next line of news for the log: 1 with it in buf, 0 none. */
 int source_next_event(struct source *s, char *buf, size_t len);
 /* Sender i: 0 with *out, -ENOENT past the last (or no senders). */

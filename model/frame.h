@@ -25,8 +25,12 @@ extern "C" {
 #endif
 
 #define MOCAP_MAX_CAMERAS 8
-#define MOCAP_MAX_WIDTH 640
-#define MOCAP_MAX_HEIGHT 480
+/* The largest depth and colour images: Kinect v1 640x480, Kinect v2 depth
+ * 512x424, Azure Kinect NFOV 640x576, WFOV binned 512x512, up to 1024x1024
+ * (Azure WFOV unbinned). Every frame buffer is allocated once, at start-up,
+ * at this size. */
+#define MOCAP_MAX_WIDTH 1024
+#define MOCAP_MAX_HEIGHT 1024
 
 /* Pinhole intrinsics of a depth image registered to its colour image. */
 struct intrinsics {

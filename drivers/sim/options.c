@@ -325,8 +325,9 @@ int sim_options_set(struct sim_options *o, const char *key,
 		    w < 32 || w > MOCAP_MAX_WIDTH || h < 24 ||
 		    h > MOCAP_MAX_HEIGHT) {
 			snprintf(why, whylen,
-				 "WIDTHxHEIGHT within 32x24 .. 640x480, "
-				 "e.g. 320x240");
+				 "WIDTHxHEIGHT within 32x24 .. %dx%d, "
+				 "e.g. 320x240", MOCAP_MAX_WIDTH,
+				 MOCAP_MAX_HEIGHT);
 			return -EINVAL;
 		}
 		o->width = w;

@@ -91,5 +91,22 @@ rc=$?
 msg=$(grep -m1 'byte offset' "$tmp/corrupt.log")
 check "a lying length field mid-log is an error naming file and offset (exit $rc): $msg" \
 	bash -c '[ "$0" -eq 1 ] && [[ "$1" == *corrupt.lcmlog*"byte offset"*"data length"* ]]' "$rc" "$msg"
+
+# The layout comes from the recording: a Kinect v2 (25-joint) log replays
+# with no [sim] or [mocapd] layout; a [mocapd] layout that disagrees is a
+# clear error.
+printf '[sim]\nlayout = 25\nframes = 60\n' >"$tmp/l25.conf"
+"$BIN/mocap-sim" --config "$tmp/l25.conf" -o "$tmp/l25.lcmlog" 2>/dev/null
+"$BIN/mocapd" --foreground --source "replay:$tmp/l25.lcmlog" --lcm-url "$URL" \
+	--as-fast-as-possible 2>"$tmp/l25.log"
+rc=$?
+check "a 25-joint recording replays without any layout key (exit $rc): $(grep -m1 'recording' "$tmp/l25.log")" \
+	sh -c "[ $rc -eq 0 ] && grep -q 'skeletons of 25 joints' '$tmp/l25.log' && grep -q 'stopped: 60 framesets, 60 skeletons published' '$tmp/l25.log'"
+printf '[mocapd]\nlayout = 20\n' >"$tmp/m20.conf"
+"$BIN/mocapd" --foreground --config "$tmp/m20.conf" --source "replay:$tmp/l25.lcmlog" \
+	--lcm-url "$URL" --as-fast-as-possible 2>"$tmp/m20.log"
+rc=$?
+check "... with [mocapd] layout = 20 it is refused, saying both layouts (exit $rc): $(head -c 200 "$tmp/m20.log")" \
+	sh -c "[ $rc -ne 0 ] && grep -q 'have 25 joints, but \[mocapd\] layout = 20' '$tmp/m20.log'"
 rm -rf "$tmp"
 done_testing
