@@ -23,6 +23,7 @@
 #include "../drivers/clock.h"
 #include "../drivers/source.h"
 #include "../fusion/fusion.h"
+#include "gate.h"
 #include "lcm_out.h"
 #include "log.h"
 #include "notify.h"
@@ -44,6 +45,7 @@ struct loop {
 	struct takes *takes;
 	struct status *status;
 	struct tracking *tracking;	/* NULL: [tracker] enable = no */
+	struct gate *gate;		/* plausibility at the door */
 	int ncameras;
 	int64_t period_us;
 	int ended;		/* the source has no more frames */
@@ -150,6 +152,11 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 	if (!l->fusion)
 		goto fail;
 	l->conf.fusion = fc;
+	l->gate = gate_create(l->ncameras, l->period_us);
+	if (!l->gate) {
+		snprintf(err, errlen, "gate: out of memory");
+		goto fail;
+	}
 	l->sync = sync_create(l->ncameras, l->period_us,
 			      (int64_t)(c->sync_deadline_ms * 1000.0), pixels,
 			      pixels * 3);
@@ -182,7 +189,8 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 	l->status = status_create(&(struct status_deps){
 		.out = l->out, .notify = l->notify, .src = l->src,
 		.sync = l->sync, .fusion = l->fusion, .takes = l->takes,
-		.tracking = l->tracking, .conf = &l->conf });
+		.tracking = l->tracking, .gate = l->gate,
+		.conf = &l->conf });
 	if (!l->status) {
 		snprintf(err, errlen, "status: out of memory");
 		goto fail;
@@ -223,6 +231,7 @@ void loop_destroy(struct loop *l)
 	takes_close(l->takes);	/* drains, syncs and closes a running take */
 	lcm_out_close(l->out);
 	sync_destroy(l->sync);
+	gate_destroy(l->gate);
 	tracking_destroy(l->tracking);
 	fusion_destroy(l->fusion);
 	source_close(l->src);
@@ -233,6 +242,7 @@ void loop_get_stats(const struct loop *l, struct loop_stats *out)
 {
 	*out = l->stats;
 	out->malformed = source_malformed(l->src);
+	out->refused = gate_refused(l->gate);
 	for (int c = 0; l->tracking && c < l->ncameras; c++) {
 		struct tracking_camera tc;
 
@@ -333,10 +343,16 @@ static int pump(struct loop *l, int64_t *budget)
 				why[0] ? why : strerror(-rc));
 			return -EIO;
 		}
+		/* a time far from the stream's is refused at the door, never
+		 * waited for (gate.h) */
+		if (gate_time(l->gate, &slot->f, mono_us()) < 0)
+			continue;
 		/* the tracker writes the skeleton into the frame in place:
 		 * publish, takes and fusion all see it */
 		if (l->tracking)
 			tracking_frame(l->tracking, &slot->f, mono_us());
+		/* implausible joints never reach sync, fusion or takes */
+		gate_joints(l->gate, &slot->f, mono_us());
 		sync_push(l->sync, mono_us());
 		while ((!budget || *budget > 0) &&
 		       sync_pop(l->sync, mono_us(), 0, &l->fs) == 1) {

@@ -32,6 +32,9 @@ struct loop_stats {
 	 * was published for them (fusion_step() -ENODATA) */
 	int64_t unfused;
 	int64_t malformed;	/* input frames dropped as malformed */
+	/* joints, skeletons and frames the plausibility gate refused
+	 * (daemon/gate.h) */
+	int64_t refused;
 	/* the tracker stage, over every camera (0 with enable = no) */
 	int64_t tracked_frames;	/* frames the tracker wrote a skeleton in */
 	int64_t tracker_acquisitions;

@@ -257,9 +257,10 @@ int main(int argc, char **argv)
 		struct loop_stats st;
 		loop_get_stats(loop, &st);
 		log_info("stopped: %lld framesets, %lld skeletons published, "
-			 "%lld malformed frames dropped",
+			 "%lld malformed frames dropped, %lld refused as "
+			 "implausible",
 			 (long long)st.framesets, (long long)st.published,
-			 (long long)st.malformed);
+			 (long long)st.malformed, (long long)st.refused);
 	}
 	loop_destroy(loop);
 	return rc < 0 ? 1 : 0;

@@ -10,6 +10,9 @@
 #include "../drivers/clock.h"
 #include "log.h"
 
+_Static_assert(GATE_NREASONS == 6, "camera_status_t.refused[] has one "
+	       "entry per gate reason");
+
 struct status {
 	struct status_deps d;
 	int ncameras;
@@ -35,6 +38,7 @@ struct status {
 	struct source_camera_status cst;
 	struct source_sender_status sst;
 	struct tracking_camera tcs;
+	struct gate_camera_stats gst;
 	int64_t sender_logged[SOURCE_MAX_SENDERS];	/* drops already logged */
 	long arena_logged;	/* face arena overflows already logged */
 };
@@ -285,6 +289,11 @@ static void publish_status(struct status *s, const struct status_input *in,
 		cs->dropped = st.late + st.overflow + st.missing +
 			      s->cst.dropped;
 		cs->state = (int8_t)camera_state(s, in, &st, now_mono);
+		memset(cs->refused, 0, sizeof(cs->refused));
+		if (s->d.gate &&
+		    gate_camera_stats(s->d.gate, c, &s->gst) == 0)
+			for (int r = 0; r < GATE_NREASONS; r++)
+				cs->refused[r] = s->gst.refused[r];
 		streaming += cs->state == 1;
 		cs->tracker_state = -1;
 		cs->tracker_confidence = 0.0f;

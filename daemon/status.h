@@ -27,6 +27,7 @@
 #include "../drivers/source.h"
 #include "../fusion/fusion.h"
 #include "conf.h"
+#include "gate.h"
 #include "lcm_out.h"
 #include "notify.h"
 #include "sync.h"
@@ -46,6 +47,7 @@ struct status_deps {
 	struct fusion *fusion;
 	struct takes *takes;
 	struct tracking *tracking;	/* NULL: [tracker] enable = no */
+	const struct gate *gate;	/* NULL: none */
 	const struct conf *conf;
 };
 

@@ -7,6 +7,15 @@
  * skipped. A malformed camera frame is dropped and counted; a corrupt
  * record ends the replay with an error naming the file and byte offset.
  * All buffers are allocated at open.
+ *
+ * Pacing trusts no single time stamp. When a frame's utime jumps more than
+ * REPLAY_JUMP_US (or 4 frame periods) from the last one paced, the next
+ * camera frame is read ahead to tell: if it goes back to the old times,
+ * the jump was one corrupt stamp, handed out at once, never waited for
+ * (the daemon's gate refuses it, gate.h); if it continues from the jump,
+ * the recording has a gap (forward, up to REPLAY_MAX_WAIT_US: waited for,
+ * as recorded) or its clock stepped (back, or further forward: pacing goes
+ * on from there at once).
  */
 #include <errno.h>
 #include <math.h>
@@ -16,6 +25,7 @@
 #include <time.h>
 
 #include "clock.h"
+#include "../util/sat.h"
 #include "camera_msg.h"
 #include "lcmlog.h"
 #include "source.h"
@@ -25,6 +35,10 @@
 #define TRUTH_RING 64
 /* Events scanned at open to learn the rig (cameras, calibration). */
 #define SCAN_EVENTS 4000
+/* A jump in utime that pacing looks twice at, µs. */
+#define REPLAY_JUMP_US 1000000
+/* The longest gap in a recording that real-time replay waits through. */
+#define REPLAY_MAX_WAIT_US 30000000
 
 struct replay {
 	struct lcmlog *log;
@@ -33,15 +47,23 @@ struct replay {
 	int realtime;
 	double speed;
 	int64_t t0_log, t0_mono;	/* pacing: first utime, its mono time */
+	int64_t jump;			/* a utime jump not waited for, µs */
+	int have_last;
+	int64_t last_utime;		/* of the last frame paced */
+	int ahead_jump;			/* the frame ahead is an outlier: at
+					   once, and not paced by */
 	int ended;
 	int64_t malformed;
 	struct pose extr[MOCAP_MAX_CAMERAS];
 	int have_extr[MOCAP_MAX_CAMERAS];
 	struct { int64_t utime; struct skeleton s; } truth[TRUTH_RING];
 	int ntruth, truth_head;
-	/* the next camera frame, decoded ahead so pacing knows its time */
-	struct frame_buf ahead;
-	int have_ahead;
+	/* the next camera frame, decoded ahead so pacing knows its time,
+	 * and the one after it when a jump needs a second look */
+	struct frame_buf ahead, peek;
+	int have_ahead, have_peek;
+	int peek_end;			/* reading the peek found the end */
+	int peek_rc;			/* ... and what lcmlog_next said */
 	char err[256];
 };
 
@@ -139,6 +161,8 @@ static void replay_close(void *impl)
 	lcmlog_close(r->log);
 	free(r->ahead.depth_buf);
 	free(r->ahead.colour_buf);
+	free(r->peek.depth_buf);
+	free(r->peek.colour_buf);
 	free(r);
 }
 
@@ -156,7 +180,12 @@ static int replay_open(void **impl, const char *arg,
 	r->ahead.colour_cap = r->ahead.depth_cap * 3;
 	r->ahead.depth_buf = malloc(r->ahead.depth_cap * 2);
 	r->ahead.colour_buf = malloc(r->ahead.colour_cap);
-	if (!r->ahead.depth_buf || !r->ahead.colour_buf) {
+	r->peek.depth_cap = r->ahead.depth_cap;
+	r->peek.colour_cap = r->ahead.colour_cap;
+	r->peek.depth_buf = malloc(r->peek.depth_cap * 2);
+	r->peek.colour_buf = malloc(r->peek.colour_cap);
+	if (!r->ahead.depth_buf || !r->ahead.colour_buf || !r->peek.depth_buf ||
+	    !r->peek.colour_buf) {
 		snprintf(err, errlen, "replay: out of memory");
 		replay_close(r);
 		return -ENOMEM;
@@ -178,6 +207,8 @@ static int replay_open(void **impl, const char *arg,
 		return rc;
 	}
 	r->realtime = opt ? opt->realtime : 0;
+	r->jump = 4 * r->period_us > REPLAY_JUMP_US ? 4 * r->period_us
+						   : REPLAY_JUMP_US;
 	r->speed = opt && opt->speed > 0 ? opt->speed : 1.0;
 	*impl = r;
 	return 0;
@@ -201,11 +232,77 @@ static int replay_fd(void *impl)
 static int64_t replay_next_due(void *impl)
 {
 	struct replay *r = impl;
+	double d;
 
-	if (!r->realtime || !r->have_ahead)
+	if (!r->realtime || !r->have_ahead || r->ahead_jump)
 		return 0;
-	return r->t0_mono +
-	       (int64_t)((double)(r->ahead.f.utime - r->t0_log) / r->speed);
+	/* saturating: a utime off by years is no overflow */
+	d = (double)sat_sub64(r->ahead.f.utime, r->t0_log) / r->speed;
+	if (d > 1e15)
+		d = 1e15;
+	if (d < -1e15)
+		d = -1e15;
+	return sat_add64(r->t0_mono, (int64_t)d);
+}
+
+/* The next valid camera frame of the log into fb (truth and calibration
+ * taken on the way): 1, or what lcmlog_next() said (0 the end, < 0). */
+static int next_camera(struct replay *r, struct frame_buf *fb)
+{
+	struct lcmlog_event ev;
+	int rc;
+
+	while ((rc = lcmlog_next(r->log, &ev, r->err, sizeof(r->err))) > 0) {
+		if (strcmp(ev.channel, "MOCAP_TRUTH") == 0) {
+			take_truth(r, &ev);
+			continue;
+		}
+		if (strcmp(ev.channel, "MOCAP_CALIBRATION") == 0) {
+			take_calibration(r, &ev);
+			continue;
+		}
+		if (strcmp(ev.channel, "MOCAP_CAMERA") != 0)
+			continue;
+		if (camera_msg_decode(ev.data, ev.len, fb, NULL, 0) < 0 ||
+		    fb->f.camera >= r->ncameras) {
+			r->malformed++;
+			continue;
+		}
+		return 1;
+	}
+	return rc;
+}
+
+/* The frame just decoded ahead: is it paced by, waited for? */
+static void pace_ahead(struct replay *r)
+{
+	int64_t u = r->ahead.f.utime, p;
+
+	r->ahead_jump = 0;
+	if (!r->have_last || sat_absdiff64(u, r->last_utime) <= r->jump)
+		return;
+	if (!r->have_peek && !r->peek_end) {
+		int rc = next_camera(r, &r->peek);
+
+		r->have_peek = rc > 0;
+		r->peek_end = rc <= 0;
+		r->peek_rc = rc;
+	}
+	p = r->peek.f.utime;
+	if (r->have_peek && sat_absdiff64(p, u) <= r->jump &&
+	    sat_absdiff64(p, r->last_utime) > r->jump) {
+		/* what follows continues from it: a gap in the recording,
+		 * waited through as recorded, or its clock stepped: paced
+		 * on from here at once */
+		int64_t gap = sat_sub64(u, r->last_utime);
+
+		if (gap > 0 && gap <= REPLAY_MAX_WAIT_US)
+			return;
+		r->t0_log = u;
+		r->t0_mono = mono_us();
+		return;
+	}
+	r->ahead_jump = 1;	/* one corrupt stamp: at once */
 }
 
 /* Hand the frame decoded ahead to the caller (images copied). */
@@ -227,40 +324,42 @@ static int give(struct replay *r, struct frame_buf *out)
 		out->f.colour = out->colour_buf;
 	}
 	r->have_ahead = 0;
+	if (!r->ahead_jump) {
+		r->have_last = 1;
+		r->last_utime = f->utime;
+	}
+	r->ahead_jump = 0;
 	return 1;
 }
 
 static int replay_read(void *impl, struct frame_buf *out)
 {
 	struct replay *r = impl;
-	struct lcmlog_event ev;
 	int rc;
 
 	if (r->have_ahead)
 		return replay_next_due(r) > mono_us() ? 0 : give(r, out);
 	if (r->ended)
 		return -ENODATA;
-	while ((rc = lcmlog_next(r->log, &ev, r->err, sizeof(r->err))) > 0) {
-		if (strcmp(ev.channel, "MOCAP_TRUTH") == 0) {
-			take_truth(r, &ev);
-			continue;
-		}
-		if (strcmp(ev.channel, "MOCAP_CALIBRATION") == 0) {
-			take_calibration(r, &ev);
-			continue;
-		}
-		if (strcmp(ev.channel, "MOCAP_CAMERA") != 0)
-			continue;
-		if (camera_msg_decode(ev.data, ev.len, &r->ahead, NULL, 0) < 0 ||
-		    r->ahead.f.camera >= r->ncameras) {
-			r->malformed++;
-			continue;
-		}
+	if (r->have_peek) {	/* read ahead already: no copy, a swap */
+		struct frame_buf tmp = r->ahead;
+
+		r->ahead = r->peek;
+		r->peek = tmp;
+		r->have_peek = 0;
+		rc = 1;
+	} else if (r->peek_end) {
+		rc = r->peek_rc;
+	} else {
+		rc = next_camera(r, &r->ahead);
+	}
+	if (rc > 0) {
 		r->have_ahead = 1;
 		if (!r->t0_log) {
 			r->t0_log = r->ahead.f.utime;
 			r->t0_mono = mono_us();
 		}
+		pace_ahead(r);
 		return replay_read(r, out);
 	}
 	r->ended = 1;
@@ -277,7 +376,7 @@ static int replay_truth(void *impl, int64_t utime, struct skeleton *out)
 	int64_t bestd = 0;
 
 	for (int i = 0; i < r->ntruth; i++) {
-		int64_t d = llabs(r->truth[i].utime - utime);
+		int64_t d = sat_absdiff64(r->truth[i].utime, utime);
 		if (best < 0 || d < bestd) {
 			best = i;
 			bestd = d;

@@ -134,8 +134,8 @@ static int status_valid(const void *buf, size_t len, const char **why)
 			return -1;
 		}
 		/* tracker_state, _confidence, _ms, _max_ms, _acquisitions,
-		 * _losses, _no_depth */
-		if (skip(&r, 1 + 4 + 4 + 4 + 4 + 4 + 8))
+		 * _losses, _no_depth; refused[6] (the gate, issue 13) */
+		if (skip(&r, 1 + 4 + 4 + 4 + 4 + 4 + 8 + 6 * 8))
 			return -1;
 	}
 	if (skip(&r, 1 + 4))
