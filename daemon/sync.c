@@ -7,6 +7,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../util/sat.h"
+
 #define RING 4	/* frames pending per camera */
 
 struct slot {
@@ -133,7 +135,8 @@ int sync_push(struct sync *s, int64_t now_mono)
 	release(s);
 	if (c < 0 || c >= s->ncameras)
 		return -EINVAL;
-	if (s->have_last && utime <= s->last_t + s->half) {
+	/* capture times come from outside: saturating arithmetic */
+	if (s->have_last && utime <= sat_add64(s->last_t, s->half)) {
 		s->stats[c].late++;
 		return -ESTALE;
 	}
@@ -173,7 +176,8 @@ static int pending(const struct sync *s, int64_t *t, int64_t *arrival)
 	/* first arrival among the frames that belong to T */
 	for (int c = 0; c < s->ncameras; c++) {
 		int i = oldest(s, c);
-		if (i >= 0 && s->ring[c][i].fb.f.utime <= *t + s->half &&
+		if (i >= 0 &&
+		    s->ring[c][i].fb.f.utime <= sat_add64(*t, s->half) &&
 		    s->ring[c][i].arrival < *arrival)
 			*arrival = s->ring[c][i].arrival;
 	}
@@ -206,12 +210,12 @@ int sync_pop(struct sync *s, int64_t now_mono, int flush,
 	if (!pending(s, &t, &arrival))
 		return 0;
 	timed_out = flush || now_mono - arrival >= s->deadline ||
-		    s->newest - t >= s->deadline;
+		    sat_sub64(s->newest, t) >= s->deadline;
 	for (int c = 0; c < s->ncameras; c++) {
 		int i = oldest(s, c);
 
 		member[c] = -1;
-		if (i >= 0 && s->ring[c][i].fb.f.utime <= t + s->half)
+		if (i >= 0 && s->ring[c][i].fb.f.utime <= sat_add64(t, s->half))
 			member[c] = i;
 		else if (i < 0 && !timed_out)
 			return 0;	/* camera c may still deliver T */

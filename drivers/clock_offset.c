@@ -70,6 +70,17 @@ static double order_statistic(const struct clock_offset *c, double slope,
 	return v[n / reject];
 }
 
+/* llround() of a value beyond int64 is undefined: times from outside are
+ * clamped first. */
+static int64_t to_int64(double x)
+{
+	if (!(x > -9.2e18))
+		return x != x ? 0 : INT64_MIN;
+	if (x > 9.2e18)
+		return INT64_MAX;
+	return (int64_t)llround(x);
+}
+
 int clock_offset_estimate(const struct clock_offset *c, double slope,
 			  int reject, int64_t *offset_us)
 {
@@ -81,9 +92,8 @@ int clock_offset_estimate(const struct clock_offset *c, double slope,
 	last = newest(c);
 	mx = (double)c->sender[last];
 	my = (double)c->host[last];
-	*offset_us = (int64_t)llround(my + order_statistic(c, slope, reject,
-							   mx, my) -
-				      slope * mx);
+	*offset_us = to_int64(my + order_statistic(c, slope, reject, mx, my) -
+			      slope * mx);
 	return 0;
 }
 
@@ -100,6 +110,6 @@ int64_t clock_offset_to_host(const struct clock_offset *c, double slope,
 	my = (double)c->host[last];
 	o = order_statistic(c, slope, reject, mx, my);
 	if (sender_us == c->sender[last])
-		return (int64_t)llround(my + o);
-	return (int64_t)llround(my + o + slope * ((double)sender_us - mx));
+		return to_int64(my + o);
+	return to_int64(my + o + slope * ((double)sender_us - mx));
 }

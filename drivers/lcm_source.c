@@ -17,6 +17,7 @@
 #include <lcm/lcm.h>
 
 #include "../util/num.h"
+#include "../util/sat.h"
 #include "camera_msg.h"
 #include "clock_offset.h"
 
@@ -277,20 +278,23 @@ void lcm_source_inject_channel(struct lcm_source *s, const char *channel,
 	/* The offset is estimated before the window check, so a sender whose
 	 * clock is off shows by how much even while all its frames drop. */
 	clock_offset_add(&s->off[c], fb->f.utime, recv_utime);
-	if (recv_utime - fb->f.utime > s->o.stale_us) {
+	/* saturating: a utime from the network may be anything */
+	if (sat_sub64(recv_utime, fb->f.utime) > s->o.stale_us) {
 		snprintf(why, sizeof(why), "utime %lld is %lld ms behind the "
 			 "host clock, expected at most %lld ms",
 			 (long long)fb->f.utime,
-			 (long long)((recv_utime - fb->f.utime) / 1000),
+			 (long long)(sat_sub64(recv_utime, fb->f.utime) /
+				     1000),
 			 (long long)(s->o.stale_us / 1000));
 		drop(s, who, c, LCM_DROP_STALE, why);
 		return;
 	}
-	if (fb->f.utime - recv_utime > s->o.future_us) {
+	if (sat_sub64(fb->f.utime, recv_utime) > s->o.future_us) {
 		snprintf(why, sizeof(why), "utime %lld is %lld ms ahead of the "
 			 "host clock, expected at most %lld ms",
 			 (long long)fb->f.utime,
-			 (long long)((fb->f.utime - recv_utime) / 1000),
+			 (long long)(sat_sub64(fb->f.utime, recv_utime) /
+				     1000),
 			 (long long)(s->o.future_us / 1000));
 		drop(s, who, c, LCM_DROP_FUTURE, why);
 		return;

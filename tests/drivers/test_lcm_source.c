@@ -263,6 +263,20 @@ static void test_validation(uint64_t seed)
 	      "drop as stale", (long long)off);
 	CHECK(lcm_source_clock_offset(s, 5, &off, NULL) == -ENOENT,
 	      "no frame from camera 5: -ENOENT");
+	/* utime at the ends of int64 (issue 13): no signed overflow (make
+	 * asan runs this under UBSan), and the right reason: before the fix
+	 * INT64_MIN wrapped round into "future" */
+	len = encode(0, INT64_MIN, 9, 20);
+	lcm_source_inject(s, msg, (size_t)len, now);
+	len = encode(0, INT64_MAX, 10, 20);
+	lcm_source_inject(s, msg, (size_t)len, now);
+	lcm_source_get_stats(s, &st);
+	CHECK(drops(&st, 0, LCM_DROP_STALE) == 2 + LCM_SOURCE_OFFSET_WINDOW &&
+	      drops(&st, 0, LCM_DROP_FUTURE) == 2,
+	      "utime INT64_MIN: stale, INT64_MAX: future (stale %lld, "
+	      "future %lld)", (long long)drops(&st, 0, LCM_DROP_STALE),
+	      (long long)drops(&st, 0, LCM_DROP_FUTURE));
+	CHECK(lcm_source_read(s, out) == 0, "neither reaches the reader");
 	lcm_source_close(s);
 	free(out->depth_buf);
 	free(out->colour_buf);
