@@ -68,11 +68,12 @@ TESTS := $(foreach t,$(TEST_SRC),$(BUILD)/tests/$(basename $(t:tests/%=%)))
 FUZZ := $(foreach t,$(FUZZ_SRC),$(BUILD)/fuzz/$(basename $(notdir $(t))))
 BENCH := $(foreach t,$(BENCH_SRC),$(BUILD)/bench/$(basename $(notdir $(t))))
 SHIM := $(BUILD)/lib/malloc_count.so
+NO_LCM_SELECT := $(BUILD)/lib/no_lcm_select.so
 FAKE_FREENECT := $(BUILD)/lib/fake_freenect.so
 FACE := $(BUILD)/share/face.ppm
 
 .PHONY: all deps test demo bench asan fuzz install clean check sweep
-all: $(BUILD)/bin/mocapd $(TOOLS) $(SHIM) $(FAKE_FREENECT) $(FACE) $(BUILD)/py/.stamp
+all: $(BUILD)/bin/mocapd $(TOOLS) $(SHIM) $(NO_LCM_SELECT) $(FAKE_FREENECT) $(FACE) $(BUILD)/py/.stamp
 
 deps:
 	@sh tools/deps.sh
@@ -161,6 +162,11 @@ fuzz-corpus: $(MKCORPUS)
 $(SHIM): tests/shim/malloc_count.c
 	@mkdir -p $(dir $@)
 	$(CC) -std=c11 -O2 -g -fPIC -shared -D_GNU_SOURCE $(WARN) $< -o $@ -ldl
+
+# liblcm's lcm_handle_timeout() made to exit 99 (test_lcm_tamed.sh).
+$(NO_LCM_SELECT): tests/shim/no_lcm_select.c
+	@mkdir -p $(dir $@)
+	$(CC) -std=c11 -O2 -g -fPIC -shared -D_GNU_SOURCE $(WARN) $< -o $@
 
 # A stand-in libfreenect with several Kinects (LD_PRELOAD), for the
 # supervisor test on a machine without USB.

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "../drivers/camera_msg.h"
+#include "../drivers/lcm_poll.h"
 
 #define SMALL_BUF 8192	/* status, trigger, calibration: bounded well below */
 
@@ -49,11 +50,14 @@ struct lcm_out *lcm_out_open(const char *url, int flags, char *err,
 	o->camera_buf = malloc(o->camera_cap);
 	if (o->camera_flags & (CAMERA_MSG_LZ4 | CAMERA_MSG_PATCHES))
 		o->scratch = malloc(CAMERA_MSG_SCRATCH);
-	o->lcm = lcm_create(url);
 	if (!o->camera_buf || (o->camera_flags && !images && !o->scratch) ||
-	    ((o->camera_flags & CAMERA_MSG_LZ4) && !o->scratch) || !o->lcm) {
-		snprintf(err, errlen, "lcm: cannot open '%s' (is multicast "
-			 "routed? see docs/operations.md)", url);
+	    ((o->camera_flags & CAMERA_MSG_LZ4) && !o->scratch)) {
+		snprintf(err, errlen, "lcm: out of memory");
+		lcm_out_close(o);
+		return NULL;
+	}
+	o->lcm = lcm_create(url);
+	if (lcm_poll_usable(o->lcm, url, err, errlen) < 0) {
 		lcm_out_close(o);
 		return NULL;
 	}

@@ -2,8 +2,12 @@
  * main.c - mocapd: fuse four Kinects into one 360° skeleton over LCM.
  *
  * Start-up order (and the reverse at exit), as chrony does it:
- *   1. parse flags, load and validate the configuration (exit 2 if bad);
- *   2. with --check-config: print "configuration OK" and exit 0;
+ *   1. close inherited descriptors; parse flags, load and validate the
+ *      configuration (exit 2 if bad);
+ *   2. with --check-config: create the LCM instances the configuration
+ *      names (lcm_url, and an lcm source's own URL) and refuse one that
+ *      liblcm cannot open or gives no fd for (exit 2), else print
+ *      "configuration OK" and exit 0;
  *   3. logging, signals (blocked; delivered only inside the loop's ppoll);
  *   4. the loop: source, fusion, sync buffers, LCM, notify - every
  *      allocation the frame loop will need; then mlockall(), so that
@@ -22,6 +26,8 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include "../drivers/lcm_poll.h"
+#include "../drivers/lcm_source.h"
 #include "../util/num.h"
 #include "../util/text.h"
 #include "conf.h"
@@ -152,6 +158,35 @@ static int load(const struct flags *fl, struct conf *c, char *err,
 	return apply_flags(fl, c, err, errlen);
 }
 
+/* One LCM URL, opened as the loop will open it: 0 or -EINVAL with err. */
+static int check_lcm_url(const char *url, char *err, size_t errlen)
+{
+	lcm_t *lcm = lcm_create(url);
+	int rc = lcm_poll_usable(lcm, url, err, errlen);
+
+	if (lcm)
+		lcm_destroy(lcm);
+	return rc;
+}
+
+/* --check-config: liblcm's own failures found now, not at run time (a
+ * tcpq:// URL that passed, then aborted the daemon in lcm_handle_timeout). */
+static int check_lcm(const struct conf *c, char *err, size_t errlen)
+{
+	struct lcm_source_options o;
+
+	if (check_lcm_url(c->lcm_url, err, errlen) < 0)
+		return -EINVAL;
+	if (strncmp(c->source, "lcm", 3) || (c->source[3] && c->source[3] != ':'
+					     && c->source[3] != '#'))
+		return 0;
+	if (lcm_source_options_parse(&o, c->source[3] == ':' ? c->source + 4
+							   : c->source + 3,
+				     err, errlen) < 0)
+		return -EINVAL;
+	return o.url[0] ? check_lcm_url(o.url, err, errlen) : 0;
+}
+
 int main(int argc, char **argv)
 {
 	enum { OPT_SOURCE = 256, OPT_URL, OPT_DURATION, OPT_RECORD, OPT_FAST };
@@ -177,6 +212,10 @@ int main(int argc, char **argv)
 	struct loop *loop;
 	int ch, rc;
 
+	/* Nothing inherited is kept open: liblcm's receive thread select()s
+	 * its sockets, which must stay below FD_SETSIZE (1024) however many
+	 * descriptors whoever started us left open (issue 13). */
+	close_range(3, ~0U, 0);
 	while ((ch = getopt_long(argc, argv, "f:ndvh", longopts, NULL)) != -1) {
 		switch (ch) {
 		case 'f': fl.config = optarg; fl.config_given = 1; break;
@@ -205,6 +244,11 @@ int main(int argc, char **argv)
 		return 2;
 	}
 	if (fl.check) {
+		if (check_lcm(&conf, err, sizeof(err)) < 0) {
+			fprintf(stderr, "mocapd: %s: %s\n",
+				conf.path[0] ? conf.path : "(defaults)", err);
+			return 2;
+		}
 		printf("configuration OK\n");
 		return 0;
 	}

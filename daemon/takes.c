@@ -9,8 +9,12 @@
 #include <string.h>
 
 #include "../drivers/clock.h"
+#include "../drivers/lcm_poll.h"
 #include "log.h"
 #include "trigger.h"
+
+/* LCM messages (commands) handled per turn of the loop at most */
+#define TAKES_HANDLE_PER_POLL 64
 
 struct takes {
 	struct lcm_out *out;		/* borrowed */
@@ -227,7 +231,8 @@ void takes_poll(struct takes *t, int64_t frame)
 	struct trigger_event ev[8];
 	int n;
 
-	lcm_handle_timeout(lcm_out_lcm(t->out), 0);
+	/* only what is readable now: poll(), never liblcm's select() */
+	lcm_poll_handle(lcm_out_lcm(t->out), TAKES_HANDLE_PER_POLL);
 	for (int i = 0; i < t->nreq; i++)
 		takes_action(t, t->req[i].action, t->req[i].source,
 			     t->req[i].utime, frame);

@@ -20,6 +20,7 @@
 #include "../util/sat.h"
 #include "camera_msg.h"
 #include "clock_offset.h"
+#include "lcm_poll.h"
 
 /* Messages dispatched per read() at most, so one read stays short. */
 #define HANDLE_PER_READ 32
@@ -351,6 +352,7 @@ struct lcm_source *lcm_source_open(const struct lcm_source_options *o,
 {
 	struct lcm_source *s = calloc(1, sizeof(*s));
 	size_t pixels = (size_t)MOCAP_MAX_WIDTH * MOCAP_MAX_HEIGHT;
+	char why[720];
 
 	if (!s) {
 		snprintf(err, errlen, "lcm source: out of memory");
@@ -372,11 +374,9 @@ struct lcm_source *lcm_source_open(const struct lcm_source_options *o,
 			goto nomem;
 	}
 	s->lcm = lcm_create(o->url[0] ? o->url : NULL);
-	if (!s->lcm) {
-		snprintf(err, errlen, "lcm source: cannot create LCM for URL "
-			 "'%s', expected a valid LCM provider URL "
-			 "(udpm://, memq://, file://)",
-			 o->url[0] ? o->url : "(default)");
+	if (lcm_poll_usable(s->lcm, o->url[0] ? o->url : "(default)", why,
+			    sizeof(why)) < 0) {
+		snprintf(err, errlen, "lcm source: %s", why);
 		lcm_source_close(s);
 		return NULL;
 	}
@@ -405,9 +405,8 @@ int lcm_source_read(struct lcm_source *s, struct frame_buf *out)
 	const struct frame_buf *in;
 	size_t pixels;
 
-	for (int i = 0; i < HANDLE_PER_READ; i++)
-		if (lcm_handle_timeout(s->lcm, 0) <= 0)
-			break;
+	/* only what is readable now: poll(), never liblcm's select() */
+	lcm_poll_handle(s->lcm, HANDLE_PER_READ);
 	if (!s->count)
 		return 0;
 	in = &s->slot[s->head];
