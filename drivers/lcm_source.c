@@ -25,6 +25,12 @@
 /* Messages dispatched per read() at most, so one read stays short. */
 #define HANDLE_PER_READ 32
 
+/* A token bucket per sender and claimed camera id. */
+struct bucket {
+	double tokens;
+	int64_t last;	/* recv_utime of the last refill, 0 never */
+};
+
 struct lcm_source {
 	struct lcm_source_options o;
 	lcm_t *lcm;
@@ -36,13 +42,18 @@ struct lcm_source {
 	int read_sender;	/* sender of the frame read() handed out last */
 	struct clock_offset off[MOCAP_MAX_CAMERAS];
 	int64_t last_arrival[MOCAP_MAX_CAMERAS];
+	struct bucket rate[LCM_SOURCE_MAX_SENDERS + 1][MOCAP_MAX_CAMERAS + 1];
+	double rate_per_s;		/* fps x LCM_SOURCE_RATE_SLACK */
+	int owner[MOCAP_MAX_CAMERAS];	/* sender bound to the camera, -1 */
+	int64_t owner_last[MOCAP_MAX_CAMERAS];	/* its last accepted frame */
 	char err[256];
 };
 
 static const char *const reason_names[LCM_DROP_NREASONS] = {
 	"malformed", "non-finite", "unknown camera", "stale", "future",
-	"wrong layout", "ring overflow",
+	"wrong layout", "ring overflow", "rate", "impostor",
 };
+
 
 const char *lcm_drop_reason_name(int reason)
 {
@@ -61,6 +72,7 @@ void lcm_source_options_default(struct lcm_source_options *o)
 	o->future_us = 100000;
 	o->layout = 0;
 	o->ring = 16;
+	o->rate = -1.0;
 }
 
 static int bad(char *why, size_t whylen, const char *key, const char *value,
@@ -114,6 +126,13 @@ int lcm_source_options_set(struct lcm_source_options *o, const char *key,
 		if (to_long(value, 2, LCM_SOURCE_MAX_RING, &v) < 0)
 			return bad(why, whylen, key, value, "an integer 2..64");
 		o->ring = (int)v;
+	} else if (!strcmp(key, "rate")) {
+		double d;
+
+		if (num_double(value, 0.0, 10000.0, &d) < 0)
+			return bad(why, whylen, key, value, "frames a second "
+				   "0..10000 (0: no limit)");
+		o->rate = d;
 	} else if (!strcmp(key, "channel")) {
 		if (!value[0] || strlen(value) >= sizeof(o->channel))
 			return bad(why, whylen, key, value,
@@ -128,7 +147,7 @@ int lcm_source_options_set(struct lcm_source_options *o, const char *key,
 	} else {
 		snprintf(why, whylen, "lcm source: unknown key '%s', expected "
 			 "cameras, fps, stale_ms, future_ms, layout, ring, "
-			 "channel or url", key);
+			 "rate, channel or url", key);
 		return -ENOENT;
 	}
 	return 0;
@@ -226,6 +245,27 @@ static int sender_of(struct lcm_source *s, const char *channel)
 	return LCM_SOURCE_MAX_SENDERS;
 }
 
+/* One frame's worth from the bucket: 1 if there was one. */
+static int take_token(const struct lcm_source *s, struct bucket *k,
+		      int64_t now)
+{
+	int64_t dt = k->last ? sat_sub64(now, k->last) : 0;
+
+	if (!k->last || dt < 0) {	/* first message, or the clock stepped */
+		k->tokens = k->last ? k->tokens : LCM_SOURCE_RATE_BURST;
+		k->last = now;
+	} else if (dt > 0) {
+		k->tokens += (double)dt * 1e-6 * s->rate_per_s;
+		if (k->tokens > LCM_SOURCE_RATE_BURST)
+			k->tokens = LCM_SOURCE_RATE_BURST;
+		k->last = now;
+	}
+	if (k->tokens < 1.0)
+		return 0;
+	k->tokens -= 1.0;
+	return 1;
+}
+
 static void drop(struct lcm_source *s, int sender, int camera, int reason,
 		 const char *why)
 {
@@ -261,6 +301,21 @@ void lcm_source_inject_channel(struct lcm_source *s, const char *channel,
 	s->st.received++;
 	s->st.sender[who].received++;
 	why[0] = '\0';
+	/* floods and impersonation, before the cost of decoding */
+	c = claimed_camera(b, len);
+	if (s->rate_per_s > 0 && !take_token(s, &s->rate[who][c], recv_utime)) {
+		snprintf(why, sizeof(why), "more than %.0f frames a second "
+			 "of one camera", s->rate_per_s);
+		drop(s, who, c, LCM_DROP_RATE, why);
+		return;
+	}
+	if (c < MOCAP_MAX_CAMERAS && s->owner[c] >= 0 && s->owner[c] != who &&
+	    sat_sub64(recv_utime, s->owner_last[c]) < LCM_SOURCE_REBIND_US) {
+		snprintf(why, sizeof(why), "camera %d belongs to %s", c,
+			 s->st.sender[s->owner[c]].channel);
+		drop(s, who, c, LCM_DROP_IMPOSTOR, why);
+		return;
+	}
 	rc = camera_msg_decode(b, len, fb, why, sizeof(why));
 	if (rc < 0) {
 		c = claimed_camera(b, len);
@@ -321,6 +376,21 @@ void lcm_source_inject_channel(struct lcm_source *s, const char *channel,
 	s->st.accepted++;
 	s->st.sender[who].accepted++;
 	s->last_arrival[c] = recv_utime;
+	/* the first named sender accepted for a camera owns it (again, after
+	 * its owner's silence); "(other)" never does */
+	if (who < LCM_SOURCE_MAX_SENDERS &&
+	    (s->owner[c] < 0 || s->owner[c] == who ||
+	     sat_sub64(recv_utime, s->owner_last[c]) >= LCM_SOURCE_REBIND_US))
+		s->owner[c] = who;
+	if (s->owner[c] == who)
+		s->owner_last[c] = recv_utime;
+}
+
+int lcm_source_camera_owner(const struct lcm_source *s, int camera)
+{
+	if (camera < 0 || camera >= MOCAP_MAX_CAMERAS)
+		return -1;
+	return s->owner[camera];
 }
 
 static void handler(const lcm_recv_buf_t *rbuf, const char *channel,
@@ -361,6 +431,9 @@ struct lcm_source *lcm_source_open(const struct lcm_source_options *o,
 	snprintf(s->st.sender[LCM_SOURCE_MAX_SENDERS].channel,
 		 LCM_SOURCE_CHANNEL_LEN, "(other)");
 	s->o = *o;
+	s->rate_per_s = o->rate < 0 ? o->fps * LCM_SOURCE_RATE_SLACK : o->rate;
+	for (int c = 0; c < MOCAP_MAX_CAMERAS; c++)
+		s->owner[c] = -1;
 	s->nslots = o->ring + 1;
 	s->slot = calloc((size_t)s->nslots, sizeof(*s->slot));
 	if (!s->slot)

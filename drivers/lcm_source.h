@@ -22,6 +22,18 @@
  * MOCAP_MAX_CAMERAS = no usable id) and per reason. A ring overflow is
  * counted against the sender of the frame it pushed out.
  *
+ * Floods and impersonation (issue 13), checked on the camera id a message
+ * claims, before it is decoded: each sender may send each camera id at
+ * most LCM_SOURCE_RATE_SLACK times `fps` frames a second, with a burst of
+ * LCM_SOURCE_RATE_BURST (a token bucket; more is dropped as "rate"), and
+ * each camera id is bound to the first named sender (channel) whose frame
+ * of it is accepted: frames of that id from any other channel are dropped
+ * as "impostor" while the owner keeps sending, until it has been silent
+ * for LCM_SOURCE_REBIND_US (a capture node moved or renamed). The shared
+ * "(other)" bucket never owns a camera. The channel name is all that
+ * tells senders apart: a sender that forges the owner's channel is only
+ * held to the rate (authenticated frames: docs/operations.md).
+ *
  * URL form:  lcm[:LCM_URL][#KEY=VALUE,...]
  *   "lcm" listens on the URL the caller's source_options.lcm_url names
  *   (mocapd: its own [mocapd] lcm_url), else on LCM's default URL
@@ -29,7 +41,9 @@
  *   Keys: cameras (1..8, default 4), fps (default 30), stale_ms (default
  *   500), future_ms (default 100), layout (0 = any, 20 or 25; default 0;
  *   a frame without a skeleton, layout 0, passes either),
- *   ring (frames buffered, 2..64, default 16), channel (an LCM
+ *   ring (frames buffered, 2..64, default 16), rate (frames a second
+ *   each sender may send of each camera, 0 = no limit, default fps x
+ *   LCM_SOURCE_RATE_SLACK), channel (an LCM
  *   channel regex, default MOCAP_CAMERA(/.+)?: the plain channel and every
  *   node's).
  *
@@ -68,6 +82,9 @@ extern "C" {
 #define LCM_SOURCE_OFFSET_WINDOW CLOCK_OFFSET_WINDOW
 #define LCM_SOURCE_OFFSET_REJECT 16	/* skip the lowest n/16 samples */
 #define LCM_SOURCE_MAX_SENDERS 16	/* channels with their own counters */
+#define LCM_SOURCE_RATE_SLACK 1.25	/* frames per camera: fps x this */
+#define LCM_SOURCE_RATE_BURST 8.0	/* frames of one camera at once */
+#define LCM_SOURCE_REBIND_US 2000000	/* owner silent this long: rebind */
 
 struct lcm_source_options {
 	char url[LCM_SOURCE_URL_LEN];	/* "" = LCM's default */
@@ -77,6 +94,9 @@ struct lcm_source_options {
 	int64_t stale_us, future_us;	/* accepted window vs host clock */
 	int layout;			/* 0 any, 20, 25 */
 	int ring;			/* frames buffered */
+	double rate;			/* frames a second per sender and
+					   camera; 0 no limit, < 0 (default)
+					   fps x LCM_SOURCE_RATE_SLACK */
 };
 
 /* Why a frame was dropped. */
@@ -88,6 +108,8 @@ enum lcm_drop_reason {
 	LCM_DROP_FUTURE,	/* capture time more than future_us ahead */
 	LCM_DROP_LAYOUT,	/* layout differs from the configured one */
 	LCM_DROP_OVERFLOW,	/* ring full: reader too slow */
+	LCM_DROP_RATE,		/* the sender sends this camera too often */
+	LCM_DROP_IMPOSTOR,	/* the camera is bound to another sender */
 	LCM_DROP_NREASONS
 };
 
@@ -171,6 +193,10 @@ void lcm_source_get_stats(const struct lcm_source *s,
  */
 int lcm_source_clock_offset(const struct lcm_source *s, int camera,
 			    int64_t *offset_us, int *samples);
+
+/* The sender (index into lcm_source_stats.sender) a camera is bound to,
+ * or -1 (none yet, or camera out of range). */
+int lcm_source_camera_owner(const struct lcm_source *s, int camera);
 
 /* CLOCK_REALTIME µs of the last accepted frame of a camera, 0 if none. */
 int64_t lcm_source_last_arrival(const struct lcm_source *s, int camera);

@@ -112,7 +112,9 @@ static void test_validation(uint64_t seed)
 	int64_t now = real_us(), off;
 	int len, n, rc;
 
-	lcm_source_options_parse(&o, "memq://#cameras=2,layout=20,ring=4", why,
+	/* rate=0: these frames come faster than a camera's; the rate limit
+	 * has its own test (test_floods) */
+	lcm_source_options_parse(&o, "memq://#cameras=2,layout=20,ring=4,rate=0", why,
 				 sizeof(why));
 	s = lcm_source_open(&o, 1, err, sizeof(err));
 	CHECK(s != NULL, "open on memq:// (%s)", s ? "ok" : err);
@@ -325,7 +327,8 @@ static void test_udpm(void)
 	int got = 0, inorder = 1, len;
 	int64_t last[2] = { -1, -1 }, t_end;
 
-	src = source_open("lcm:" URL "#cameras=2", &so, err, sizeof(err));
+	/* rate=0: 60 frames in 120 ms, faster than any camera */
+	src = source_open("lcm:" URL "#cameras=2,rate=0", &so, err, sizeof(err));
 	CHECK(src != NULL, "source_open(\"lcm:udpm://...#cameras=2\") (%s)",
 	      src ? "ok" : err);
 	if (!src)
@@ -401,7 +404,7 @@ static void test_senders(void)
 	int len, n_named = 0;
 	static const uint8_t junk[9] = {1, 2, 3, 4, 5, 6, 7, 8, 9};
 
-	lcm_source_options_parse(&o, "memq://#cameras=2,ring=2", why,
+	lcm_source_options_parse(&o, "memq://#cameras=3,ring=2", why,
 				 sizeof(why));
 	CHECK(!strcmp(o.channel, "MOCAP_CAMERA(/.+)?"), "default subscription "
 	      "hears every node: %s", o.channel);
@@ -414,8 +417,9 @@ static void test_senders(void)
 	lcm_source_inject_channel(s, "MOCAP_CAMERA/b", junk, sizeof(junk), now);
 	len = encode(1, now, 2, 20);
 	lcm_source_inject_channel(s, "MOCAP_CAMERA/b", msg, (size_t)len, now);
-	/* ring = 2: a's frame is the oldest and goes */
-	len = encode(1, now, 3, 20);
+	/* ring = 2: a's frame is the oldest and goes (c sends camera 2:
+	 * camera 1 is b's) */
+	len = encode(2, now, 3, 20);
 	lcm_source_inject_channel(s, "MOCAP_CAMERA/c", msg, (size_t)len, now);
 	lcm_source_get_stats(s, &st);
 	CHECK(st.nsenders == 3 && !strcmp(st.sender[0].channel, "MOCAP_CAMERA/a")
@@ -467,6 +471,88 @@ static void test_senders(void)
 	lcm_source_close(s);
 }
 
+/* Issue 13: a flood of one camera's frames is held to its frame rate per
+ * sender; a camera belongs to the first channel that sent it; an
+ * impostor's frames are dropped and said, until the owner is silent. */
+static void test_floods(void)
+{
+	struct lcm_source_options o;
+	struct lcm_source *s;
+	struct lcm_source_stats st;
+	struct frame_buf *out = calloc(1, sizeof(*out));
+	char err[256], why[256];
+	int64_t t0 = real_us(), t;
+	int len, got = 0, got_a = 0;
+
+	lcm_source_options_parse(&o, "memq://#cameras=2,fps=30,ring=64", why,
+				 sizeof(why));
+	s = lcm_source_open(&o, 0, err, sizeof(err));
+	if (!CHECK(s != NULL, "open (%s)", s ? "ok" : err)) {
+		free(out);
+		return;
+	}
+	/* 50 000 frames claiming camera 0 within 1 s from one channel, and
+	 * the real camera 0 on its own channel at 30 fps meanwhile */
+	for (int i = 0; i < 50000; i++) {
+		t = t0 + i * 20;	/* 1 s */
+		if (i % 1667 == 0) {
+			len = encode(0, t, i, 20);
+			lcm_source_inject_channel(s, "MOCAP_CAMERA/a", msg,
+						  (size_t)len, t);
+		}
+		len = encode(0, t, 1000000 + i, 20);
+		lcm_source_inject_channel(s, "MOCAP_CAMERA/evil", msg,
+					  (size_t)len, t);
+		while (lcm_source_read(s, out) == 1) {
+			got++;
+			got_a += out->f.sequence < 1000000;
+		}
+	}
+	lcm_source_get_stats(s, &st);
+	CHECK(got_a == 30, "the real camera 0 (channel a, 30 fps): all 30 of "
+	      "its frames through the flood (%d)", got_a);
+	CHECK(got == got_a, "none of the 50 000 impostor frames reaches the "
+	      "reader (%d)", got - got_a);
+	CHECK(lcm_source_camera_owner(s, 0) == 0 &&
+	      !strcmp(st.sender[0].channel, "MOCAP_CAMERA/a"),
+	      "camera 0 belongs to the first channel that sent it (a)");
+	CHECK(st.sender[1].drops[LCM_DROP_RATE] + 
+	      st.sender[1].drops[LCM_DROP_IMPOSTOR] == 50000 &&
+	      st.sender[1].drops[LCM_DROP_RATE] > 49000,
+	      "the flood: held to the rate first (rate %lld, impostor %lld)",
+	      (long long)st.sender[1].drops[LCM_DROP_RATE],
+	      (long long)st.sender[1].drops[LCM_DROP_IMPOSTOR]);
+	CHECK(strstr(st.last_why, "MOCAP_CAMERA/evil") != NULL,
+	      "the refusal names the sender: %s", st.last_why);
+
+	/* a second node sending camera 1 at 30 fps, slowly: impostor
+	 * frames of camera 0 from it are said as such */
+	t = t0 + 1000000;
+	len = encode(0, t, 5, 20);
+	lcm_source_inject_channel(s, "MOCAP_CAMERA/b", msg, (size_t)len, t);
+	lcm_source_get_stats(s, &st);
+	CHECK(st.sender[2].drops[LCM_DROP_IMPOSTOR] == 1 &&
+	      strstr(st.last_why, "camera 0 belongs to MOCAP_CAMERA/a"),
+	      "camera 0 from channel b while a sends it: impostor (%s)",
+	      st.last_why);
+	/* a silent for longer than LCM_SOURCE_REBIND_US: b may take over */
+	t += LCM_SOURCE_REBIND_US + 1000;
+	len = encode(0, t, 6, 20);
+	lcm_source_inject_channel(s, "MOCAP_CAMERA/b", msg, (size_t)len, t);
+	CHECK(lcm_source_read(s, out) == 1 && out->f.sequence == 6 &&
+	      lcm_source_camera_owner(s, 0) == 2,
+	      "once a has been silent %d s, camera 0 moves to b",
+	      LCM_SOURCE_REBIND_US / 1000000);
+	t += 33333;
+	len = encode(0, t, 7, 20);
+	lcm_source_inject_channel(s, "MOCAP_CAMERA/a", msg, (size_t)len, t);
+	lcm_source_get_stats(s, &st);
+	CHECK(st.sender[0].drops[LCM_DROP_IMPOSTOR] == 1,
+	      "and a, back, is now the impostor");
+	lcm_source_close(s);
+	free(out);
+}
+
 int main(int argc, char **argv)
 {
 	uint64_t seed;
@@ -482,6 +568,7 @@ int main(int argc, char **argv)
 	test_options();
 	test_validation(seed);
 	test_senders();
+	test_floods();
 	test_bad_inputs();
 	test_udpm();
 	return test_done();
