@@ -4,6 +4,7 @@
 #include "takes.h"
 
 #include <errno.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -27,7 +28,49 @@ struct takes {
 	int nreq;
 	int64_t malformed;
 	struct recorder_status rst;
+	/* requests from the network (issue 13): take starts at most one per
+	 * TAKES_MIN_START_US, their log lines at most one a second */
+	int from_net;		/* handling t->req[] now */
+	int64_t last_net_start;	/* mono µs, 0 never */
+	int64_t next_net_log;	/* mono µs */
+	int64_t net_suppressed;	/* lines not logged since the last */
 };
+
+/* A log line; caused by a network request, at most one a second, with
+ * how many were held back. */
+static void say(struct takes *t, int warn, const char *fmt, ...)
+	__attribute__((format(printf, 3, 4)));
+
+static void say(struct takes *t, int warn, const char *fmt, ...)
+{
+	char line[300];
+	va_list ap;
+	int64_t now = mono_us();
+
+	va_start(ap, fmt);
+	vsnprintf(line, sizeof(line), fmt, ap);
+	va_end(ap);
+	if (t->from_net) {
+		if (now < t->next_net_log) {
+			t->net_suppressed++;
+			return;
+		}
+		t->next_net_log = now + 1000000;
+		if (t->net_suppressed) {
+			size_t n = strlen(line);
+
+			snprintf(line + n, sizeof(line) - n, " (%lld lines "
+				 "caused by MOCAP_TRIGGER held back: at most "
+				 "one a second)",
+				 (long long)t->net_suppressed);
+			t->net_suppressed = 0;
+		}
+	}
+	if (warn)
+		log_warnx("%s", line);
+	else
+		log_info("%s", line);
+}
 
 /*
  * A message on MOCAP_TRIGGER: a request (from mocapctl or any client) is
@@ -173,40 +216,52 @@ void takes_action(struct takes *t, int action, int source, int64_t utime,
 
 	if (!t->rec) {
 		if (source != MOCAP_TRIGGER_T_SOURCE_SIGNAL)
-			log_warnx("trigger: no record_dir configured, %s "
-				  "ignored", action == TRIGGER_ACTION_STOP
-						     ? "stop" : "start");
+			say(t, 1, "trigger: no record_dir configured, %s "
+			    "ignored", action == TRIGGER_ACTION_STOP ? "stop"
+								  : "start");
 		return;
 	}
 	a = trigger_resolve(action, recorder_recording(t->rec));
+	if (a == TRIGGER_ACTION_START && t->from_net && t->last_net_start &&
+	    mono_us() - t->last_net_start < TAKES_MIN_START_US) {
+		/* a toggle flood makes no hundreds of takes */
+		t->malformed++;
+		say(t, 1, "take: start from MOCAP_TRIGGER refused: the last "
+		    "one began %lld ms ago, expected at most one start per "
+		    "%d ms", (long long)(mono_us() - t->last_net_start) / 1000,
+		    TAKES_MIN_START_US / 1000);
+		return;
+	}
 	if (a == TRIGGER_ACTION_START) {
 		if (recorder_start(t->rec, utime ? utime : real_us(), &take) < 0) {
-			log_warnx("take: cannot start (writer busy)");
+			say(t, 1, "take: cannot start (writer busy)");
 			return;
 		}
+		if (t->from_net)
+			t->last_net_start = mono_us();
 		t->active = 1;
 		lcm_out_set_tap(t->out, recorder_tap, t->rec);
 		event(t, a, source, utime, take, frame);
 		if (t->trig)
 			trigger_set_tally(t->trig, 1);
-		log_info("take %d started", take);
+		say(t, 0, "take %d started", take);
 	} else if (a == TRIGGER_ACTION_STOP) {
 		recorder_status(t->rec, &t->rst);
 		event(t, a, source, utime, t->rst.take, frame);
 		recorder_stop(t->rec);
 		ended(t);
-		log_info("take %d stopped", t->rst.take);
+		say(t, 0, "take %d stopped", t->rst.take);
 	} else if (source == MOCAP_TRIGGER_T_SOURCE_CLI ||
 		   source == MOCAP_TRIGGER_T_SOURCE_GPIO) {
 		/* asked for what already is: no event; say so (mocapctl
 		 * reads it from the next status) */
 		recorder_status(t->rec, &t->rst);
 		if (recorder_recording(t->rec))
-			log_info("take: start asked while take %d records: "
-				 "nothing to do", t->rst.take);
+			say(t, 0, "take: start asked while take %d records: "
+			    "nothing to do", t->rst.take);
 		else
-			log_info("take: stop asked with no take recording: "
-				 "nothing to do");
+			say(t, 0, "take: stop asked with no take recording: "
+			    "nothing to do");
 	}
 }
 
@@ -233,9 +288,11 @@ void takes_poll(struct takes *t, int64_t frame)
 
 	/* only what is readable now: poll(), never liblcm's select() */
 	lcm_poll_handle(lcm_out_lcm(t->out), TAKES_HANDLE_PER_POLL);
+	t->from_net = 1;
 	for (int i = 0; i < t->nreq; i++)
 		takes_action(t, t->req[i].action, t->req[i].source,
 			     t->req[i].utime, frame);
+	t->from_net = 0;
 	t->nreq = 0;
 	if (t->trig) {
 		n = trigger_read(t->trig, ev, 8);

@@ -15,7 +15,10 @@
  * Requests from the network are untrusted: trigger_t is fixed-size (its
  * generated decoder allocates nothing) and every field is checked; at most
  * TAKES_REQUESTS are kept per turn, the rest are dropped and counted with
- * the malformed ones.
+ * the malformed ones. A request that would start a take less than
+ * TAKES_MIN_START_US after the last one a request started is refused and
+ * counted with them too (a toggle flood made hundreds of takes), and the
+ * log lines requests cause are at most one a second (issue 13).
  *
  * Ownership: takes_open() opens the recorder (with record_dir) and the
  * trigger line (with [trigger]) and owns both; takes_close() frees them.
@@ -34,6 +37,8 @@
 #include "recorder.h"
 
 #define TAKES_REQUESTS 8	/* MOCAP_TRIGGER requests kept per turn */
+/* Takes started by MOCAP_TRIGGER requests: at most one per this, µs */
+#define TAKES_MIN_START_US 1000000
 
 struct takes;
 
