@@ -28,6 +28,7 @@
 #include "../drivers/source.h"
 #include "../util/num.h"
 #include "../util/text.h"
+#include "cmdauth.h"
 #include "log.h"
 #include "trigger.h"
 
@@ -205,6 +206,18 @@ static void main_key(struct parse *p, const char *k, const char *v)
 	} else if (!strcmp(k, "record_at_start")) {
 		if (parse_bool(v, &c->record_at_start) < 0)
 			set_err(p, "mocapd", k, v, "expected yes or no");
+	} else if (!strcmp(k, "command_key_file")) {
+		char why[CONF_PATH_LEN + 200];
+
+		if (copy_str(c->command_key_file, sizeof(c->command_key_file),
+			     v) < 0)
+			set_err(p, "mocapd", k, v, "expected a path shorter "
+				"than %d bytes", CONF_PATH_LEN);
+		else if (!v[0])
+			c->command_key.set = 0;
+		else if (cmdauth_key_load(v, &c->command_key, why,
+					  sizeof(why)) < 0)
+			set_err(p, "mocapd", k, v, "%s", why);
 	} else {
 		snprintf(msg, sizeof(msg), "unknown key in [mocapd]");
 		set_err(p, "mocapd", k, v, "%s", msg);
@@ -780,6 +793,7 @@ void conf_diff(const struct conf *a, const struct conf *b,
 	DIFF_STR("mocapd", "calibration_file", calibration_file, 1);
 	DIFF_STR("mocapd", "record_dir", record_dir, 0);
 	DIFF_NUM("mocapd", "record_at_start", record_at_start, 1);
+	DIFF_STR("mocapd", "command_key_file", command_key_file, 1);
 	if (a->trigger_enabled != b->trigger_enabled)
 		diff_add(d, 0, "trigger", "(the section)");
 	DIFF_STR("trigger", "chip", trigger_chip, 0);

@@ -20,6 +20,7 @@
 #include "../drivers/sim/sim.h"
 #include "../fusion/fusion.h"
 #include "../tracker/tracker.h"
+#include "cmdauth.h"
 
 #define CONF_PATH_LEN 512
 #define CONF_MAX_BYTES 65536	/* largest configuration file read */
@@ -57,6 +58,10 @@ struct conf {
 	char calibration_file[CONF_PATH_LEN];	/* stored extrinsics, "" */
 	char record_dir[CONF_PATH_LEN];	/* where takes go, "" = no recording */
 	int record_at_start;		/* start a take at launch */
+	/* MOCAP_TRIGGER requests must carry an HMAC under this key (issue
+	 * 13, daemon/cmdauth.h); "" / !command_key.set: not required */
+	char command_key_file[CONF_PATH_LEN];
+	struct cmdauth_key command_key;
 	/* [trigger]: a GPIO line (daemon/trigger.h); off unless configured */
 	int trigger_enabled;
 	char trigger_chip[CONF_PATH_LEN];
@@ -119,6 +124,7 @@ int conf_check(const struct conf *c, char *err, size_t errlen);
  * A restart (they size or open what was allocated at start):
  *   [mocapd] source lcm_url role layout realtime replay_speed
  *            camera_images calibration_file record_at_start
+ *            command_key_file
  *   [recorder] compress; [sim] every key (the source's settings);
  *   [tracker] enable (which cameras have a tracker), work_width and
  *            max_range (they size the tracker's buffers);

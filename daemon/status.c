@@ -315,6 +315,7 @@ static void publish_status(struct status *s, const struct status_input *in,
 	m->take_state = 0;
 	m->disk_free_bytes = -1;
 	m->malformed += takes_malformed(s->d.takes);
+	m->commands_refused = takes_refused(s->d.takes);
 	if (takes_status(s->d.takes, &s->rst) == 0) {
 		m->take_state = (int8_t)s->rst.state;
 		m->take_number = s->rst.take;

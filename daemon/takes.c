@@ -34,6 +34,9 @@ struct takes {
 	int64_t last_net_start;	/* mono µs, 0 never */
 	int64_t next_net_log;	/* mono µs */
 	int64_t net_suppressed;	/* lines not logged since the last */
+	struct cmdauth_key key;	/* requests must be signed when set */
+	struct cmdauth_replay replay;
+	int64_t refused;	/* requests refused: auth, start rate */
 };
 
 /* A log line; caused by a network request, at most one a second, with
@@ -91,6 +94,18 @@ static void on_request(const lcm_recv_buf_t *rbuf, const char *channel,
 	}
 	if (m.kind != MOCAP_TRIGGER_T_KIND_REQUEST)
 		return;
+	if (t->key.set) {
+		int a = cmdauth_verify(&t->key, &t->replay, &m, real_us());
+
+		if (a != CMDAUTH_OK) {
+			t->refused++;
+			say(t, 1, "trigger: request on %s refused: %s (a key "
+			    "is configured: requests must carry its HMAC, "
+			    "docs/operations.md)", CH_TRIGGER,
+			    cmdauth_result_name(a));
+			return;
+		}
+	}
 	if (m.action < MOCAP_TRIGGER_T_ACTION_START ||
 	    m.action > MOCAP_TRIGGER_T_ACTION_TOGGLE ||
 	    m.source < MOCAP_TRIGGER_T_SOURCE_GPIO ||
@@ -157,6 +172,7 @@ struct takes *takes_open(const struct conf *c, struct lcm_out *out, char *err,
 		return NULL;
 	}
 	t->out = out;
+	t->key = c->command_key;
 	if (c->record_dir[0] && !(t->rec = open_recorder(c, err, errlen)))
 		goto fail;
 	if (c->trigger_enabled && !(t->trig = open_trigger(c, err, errlen)))
@@ -225,7 +241,7 @@ void takes_action(struct takes *t, int action, int source, int64_t utime,
 	if (a == TRIGGER_ACTION_START && t->from_net && t->last_net_start &&
 	    mono_us() - t->last_net_start < TAKES_MIN_START_US) {
 		/* a toggle flood makes no hundreds of takes */
-		t->malformed++;
+		t->refused++;
 		say(t, 1, "take: start from MOCAP_TRIGGER refused: the last "
 		    "one began %lld ms ago, expected at most one start per "
 		    "%d ms", (long long)(mono_us() - t->last_net_start) / 1000,
@@ -287,8 +303,8 @@ void takes_poll(struct takes *t, int64_t frame)
 	int n;
 
 	/* only what is readable now: poll(), never liblcm's select() */
-	lcm_poll_handle(lcm_out_lcm(t->out), TAKES_HANDLE_PER_POLL);
 	t->from_net = 1;
+	lcm_poll_handle(lcm_out_lcm(t->out), TAKES_HANDLE_PER_POLL);
 	for (int i = 0; i < t->nreq; i++)
 		takes_action(t, t->req[i].action, t->req[i].source,
 			     t->req[i].utime, frame);
@@ -377,6 +393,11 @@ int takes_recording(const struct takes *t)
 int64_t takes_malformed(const struct takes *t)
 {
 	return t->malformed;
+}
+
+int64_t takes_refused(const struct takes *t)
+{
+	return t->refused;
 }
 
 int takes_status(struct takes *t, struct recorder_status *out)

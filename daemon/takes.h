@@ -18,7 +18,10 @@
  * the malformed ones. A request that would start a take less than
  * TAKES_MIN_START_US after the last one a request started is refused and
  * counted with them too (a toggle flood made hundreds of takes), and the
- * log lines requests cause are at most one a second (issue 13).
+ * log lines requests cause are at most one a second (issue 13). With a
+ * key configured ([mocapd] command_key_file), a request must carry its
+ * HMAC with a fresh counter (daemon/cmdauth.h), or it is refused and
+ * counted (takes_refused()).
  *
  * Ownership: takes_open() opens the recorder (with record_dir) and the
  * trigger line (with [trigger]) and owns both; takes_close() frees them.
@@ -84,6 +87,11 @@ int takes_recording(const struct takes *t);
 
 /* Requests on MOCAP_TRIGGER dropped as malformed or a flood. */
 int64_t takes_malformed(const struct takes *t);
+
+/* Requests on MOCAP_TRIGGER refused: not authenticated (with [mocapd]
+ * command_key_file: unsigned, bad mac, stale, replayed) or a take start
+ * too soon after the last (TAKES_MIN_START_US). */
+int64_t takes_refused(const struct takes *t);
 
 /* The recorder's status into *out: 0, or -ENOENT without a recorder. */
 int takes_status(struct takes *t, struct recorder_status *out);

@@ -9,7 +9,9 @@
  *   options: --lcm-url URL (default $LCM_DEFAULT_URL, else mocapd's
  *            default), --timeout SECONDS (default 3), --node NAME (only
  *            the status of the mocapd with [mocapd] node = NAME; "" for
- *            the unnamed one)
+ *            the unnamed one), --key-file FILE (sign take requests
+ *            with the key mocapd's [mocapd] command_key_file names:
+ *            HMAC-SHA256 and a growing counter, daemon/cmdauth.h)
  *
  * Exit status: 0 done, 1 no (valid) answer within the timeout, 2 usage,
  * 3 nothing to do: a take start while a take records, or a take stop with
@@ -357,6 +359,8 @@ static void usage(FILE *f)
 		"  take stop    ask mocapd to stop the take, wait for its event\n"
 		"--node NAME: only that mocapd's status ([mocapd] node; \"\" "
 		"for the unnamed one)\n"
+		"--key-file FILE: sign take requests with the key of mocapd's "
+		"[mocapd] command_key_file\n"
 		"Exit: 0 done, 1 no answer in time, 2 usage, 3 nothing to do "
 		"(the take is already as asked)\n"
 		"URL defaults to $LCM_DEFAULT_URL, else %s\n",
@@ -369,6 +373,7 @@ int main(int argc, char **argv)
 	const char *cmd = NULL, *sub = NULL;
 	double timeout = 3.0;
 	struct ctl c;
+	struct cmdauth_key key = { 0 };
 	lcm_t *lcm;
 	int i, rc;
 
@@ -386,6 +391,15 @@ int main(int argc, char **argv)
 			}
 		} else if (!strcmp(argv[i], "--node") && i + 1 < argc) {
 			c.node = argv[++i];
+		} else if (!strcmp(argv[i], "--key-file") && i + 1 < argc) {
+			char why[600];
+
+			if (cmdauth_key_load(argv[++i], &key, why,
+					     sizeof(why)) < 0) {
+				fprintf(stderr, "mocapctl: --key-file: %s\n",
+					why);
+				return 2;
+			}
 		} else if (!strcmp(argv[i], "-h") || !strcmp(argv[i], "--help")) {
 			usage(stdout);
 			return 0;
@@ -427,7 +441,7 @@ int main(int argc, char **argv)
 
 	if (c.want == 't') {
 		mocap_trigger_t req;
-		uint8_t buf[64];
+		uint8_t buf[128];
 		int n;
 
 		memset(&req, 0, sizeof(req));
@@ -435,6 +449,15 @@ int main(int argc, char **argv)
 		req.kind = MOCAP_TRIGGER_T_KIND_REQUEST;
 		req.source = MOCAP_TRIGGER_T_SOURCE_CLI;
 		req.action = (int8_t)c.action;
+		/* signed when a key is given: a counter that only grows
+		 * (this clock, µs) against replay (daemon/cmdauth.h) */
+		req.counter = req.utime;
+		if (key.set && cmdauth_sign(&key, &req) < 0) {
+			fprintf(stderr, "mocapctl: cannot sign the request "
+				"(libsodium)\n");
+			lcm_destroy(lcm);
+			return 1;
+		}
 		n = mocap_trigger_t_encode(buf, 0, (int)sizeof(buf), &req);
 		c.asked = now_us(CLOCK_MONOTONIC);
 		if (n < 0 || lcm_publish(lcm, CH_TRIGGER, buf, (unsigned)n) < 0) {

@@ -50,7 +50,7 @@ static void write_event(struct recorder *r, int action, int source, int take,
 			int64_t utime, int64_t frame)
 {
 	mocap_trigger_t ev;
-	uint8_t buf[64];
+	uint8_t buf[128];	/* trigger_t: 87 bytes with its mac */
 	int n;
 
 	memset(&ev, 0, sizeof(ev));

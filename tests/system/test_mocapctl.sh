@@ -34,6 +34,7 @@ def on_trigger(channel, data):
     e = trigger_t()
     e.utime, e.kind, e.source = t.utime, trigger_t.KIND_EVENT, t.source
     e.action, e.take, e.frame = t.action, 7, 4242
+    e.counter, e.mac = 0, bytes(32)  # as mocapd sends its events
     lc.publish("MOCAP_TRIGGER", e.encode())
 lc.subscribe("MOCAP_TRIGGER", on_trigger)
 s = status_t()

@@ -33,6 +33,7 @@ for i in range(n):
     m = trigger_t()
     m.utime = int(time.time() * 1e6)
     m.kind, m.source, m.action = trigger_t.KIND_REQUEST, trigger_t.SOURCE_LCM, action
+    m.counter, m.mac = i + 1, bytes(32)  # unsigned: no key configured
     lc.publish("MOCAP_TRIGGER", m.encode())
     if secs:
         while time.monotonic() < t0 + secs * (i + 1) / n:
