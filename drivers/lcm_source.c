@@ -23,7 +23,11 @@
 #include "lcm_poll.h"
 
 /* Messages dispatched per read() at most, so one read stays short. */
-#define HANDLE_PER_READ 32
+#define HANDLE_PER_READ 256
+/* liblcm's queue of messages heard and not yet handled (its default, 30,
+ * overflows within a millisecond of a flood, and then drops good frames
+ * with the bad: bench_flood) */
+#define LCM_QUEUE 256
 
 /* A token bucket per sender and claimed camera id. */
 struct bucket {
@@ -460,6 +464,7 @@ struct lcm_source *lcm_source_open(const struct lcm_source_options *o,
 		lcm_source_close(s);
 		return NULL;
 	}
+	lcm_subscription_set_queue_capacity(s->sub, LCM_QUEUE);
 	return s;
 nomem:
 	snprintf(err, errlen, "lcm source: out of memory for %d frame buffers",
