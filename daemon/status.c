@@ -39,6 +39,8 @@ struct status {
 	struct source_sender_status sst;
 	struct tracking_camera tcs;
 	struct gate_camera_stats gst;
+	int64_t gate_seen[MOCAP_MAX_CAMERAS];	/* refusals at the last status */
+	unsigned gate_now;	/* cameras with refusals since the last status */
 	int64_t sender_logged[SOURCE_MAX_SENDERS];	/* drops already logged */
 	long arena_logged;	/* face arena overflows already logged */
 };
@@ -239,8 +241,20 @@ static void status_message(struct status *s, const struct status_input *in,
 				"; tracker on %d, tracking a person on %d",
 				tracked, tracking);
 	if (in->unfused_now && len < (int)sizeof(s->message))
-		snprintf(s->message + len, sizeof(s->message) - len,
-			 "; nobody tracked: nothing published");
+		len += snprintf(s->message + len, sizeof(s->message) - len,
+				"; nobody tracked: nothing published");
+	/* "streaming 4 of 4" alone hid a camera whose every skeleton was
+	 * refused (issue 13) */
+	for (int c = 0; c < s->ncameras && len < (int)sizeof(s->message); c++)
+		if (s->gate_now & (1u << c))
+			len += snprintf(s->message + len,
+					sizeof(s->message) - len, "%s %d",
+					(s->gate_now & ((1u << c) - 1))
+						? ","
+						: "; implausible input refused "
+						  "from camera",
+					c);
+	s->gate_now = 0;
 }
 
 static void publish_status(struct status *s, const struct status_input *in,
@@ -291,9 +305,15 @@ static void publish_status(struct status *s, const struct status_input *in,
 		cs->state = (int8_t)camera_state(s, in, &st, now_mono);
 		memset(cs->refused, 0, sizeof(cs->refused));
 		if (s->d.gate &&
-		    gate_camera_stats(s->d.gate, c, &s->gst) == 0)
+		    gate_camera_stats(s->d.gate, c, &s->gst) == 0) {
+			int64_t n = 0;
+
 			for (int r = 0; r < GATE_NREASONS; r++)
-				cs->refused[r] = s->gst.refused[r];
+				n += cs->refused[r] = s->gst.refused[r];
+			if (n > s->gate_seen[c])
+				s->gate_now |= 1u << c;
+			s->gate_seen[c] = n;
+		}
 		streaming += cs->state == 1;
 		cs->tracker_state = -1;
 		cs->tracker_confidence = 0.0f;
