@@ -17,11 +17,23 @@
 #include <lcm/lcm.h>
 
 #include "../util/num.h"
+#include "../util/sat.h"
 #include "camera_msg.h"
 #include "clock_offset.h"
+#include "lcm_poll.h"
 
 /* Messages dispatched per read() at most, so one read stays short. */
-#define HANDLE_PER_READ 32
+#define HANDLE_PER_READ 256
+/* liblcm's queue of messages heard and not yet handled (its default, 30,
+ * overflows within a millisecond of a flood, and then drops good frames
+ * with the bad: bench_flood) */
+#define LCM_QUEUE 256
+
+/* A token bucket per sender and claimed camera id. */
+struct bucket {
+	double tokens;
+	int64_t last;	/* recv_utime of the last refill, 0 never */
+};
 
 struct lcm_source {
 	struct lcm_source_options o;
@@ -34,13 +46,18 @@ struct lcm_source {
 	int read_sender;	/* sender of the frame read() handed out last */
 	struct clock_offset off[MOCAP_MAX_CAMERAS];
 	int64_t last_arrival[MOCAP_MAX_CAMERAS];
+	struct bucket rate[LCM_SOURCE_MAX_SENDERS + 1][MOCAP_MAX_CAMERAS + 1];
+	double rate_per_s;		/* fps x LCM_SOURCE_RATE_SLACK */
+	int owner[MOCAP_MAX_CAMERAS];	/* sender bound to the camera, -1 */
+	int64_t owner_last[MOCAP_MAX_CAMERAS];	/* its last accepted frame */
 	char err[256];
 };
 
 static const char *const reason_names[LCM_DROP_NREASONS] = {
 	"malformed", "non-finite", "unknown camera", "stale", "future",
-	"wrong layout", "ring overflow",
+	"wrong layout", "ring overflow", "rate", "impostor",
 };
+
 
 const char *lcm_drop_reason_name(int reason)
 {
@@ -59,6 +76,7 @@ void lcm_source_options_default(struct lcm_source_options *o)
 	o->future_us = 100000;
 	o->layout = 0;
 	o->ring = 16;
+	o->rate = -1.0;
 }
 
 static int bad(char *why, size_t whylen, const char *key, const char *value,
@@ -112,6 +130,13 @@ int lcm_source_options_set(struct lcm_source_options *o, const char *key,
 		if (to_long(value, 2, LCM_SOURCE_MAX_RING, &v) < 0)
 			return bad(why, whylen, key, value, "an integer 2..64");
 		o->ring = (int)v;
+	} else if (!strcmp(key, "rate")) {
+		double d;
+
+		if (num_double(value, 0.0, 10000.0, &d) < 0)
+			return bad(why, whylen, key, value, "frames a second "
+				   "0..10000 (0: no limit)");
+		o->rate = d;
 	} else if (!strcmp(key, "channel")) {
 		if (!value[0] || strlen(value) >= sizeof(o->channel))
 			return bad(why, whylen, key, value,
@@ -126,7 +151,7 @@ int lcm_source_options_set(struct lcm_source_options *o, const char *key,
 	} else {
 		snprintf(why, whylen, "lcm source: unknown key '%s', expected "
 			 "cameras, fps, stale_ms, future_ms, layout, ring, "
-			 "channel or url", key);
+			 "rate, channel or url", key);
 		return -ENOENT;
 	}
 	return 0;
@@ -224,6 +249,27 @@ static int sender_of(struct lcm_source *s, const char *channel)
 	return LCM_SOURCE_MAX_SENDERS;
 }
 
+/* One frame's worth from the bucket: 1 if there was one. */
+static int take_token(const struct lcm_source *s, struct bucket *k,
+		      int64_t now)
+{
+	int64_t dt = k->last ? sat_sub64(now, k->last) : 0;
+
+	if (!k->last || dt < 0) {	/* first message, or the clock stepped */
+		k->tokens = k->last ? k->tokens : LCM_SOURCE_RATE_BURST;
+		k->last = now;
+	} else if (dt > 0) {
+		k->tokens += (double)dt * 1e-6 * s->rate_per_s;
+		if (k->tokens > LCM_SOURCE_RATE_BURST)
+			k->tokens = LCM_SOURCE_RATE_BURST;
+		k->last = now;
+	}
+	if (k->tokens < 1.0)
+		return 0;
+	k->tokens -= 1.0;
+	return 1;
+}
+
 static void drop(struct lcm_source *s, int sender, int camera, int reason,
 		 const char *why)
 {
@@ -259,6 +305,21 @@ void lcm_source_inject_channel(struct lcm_source *s, const char *channel,
 	s->st.received++;
 	s->st.sender[who].received++;
 	why[0] = '\0';
+	/* floods and impersonation, before the cost of decoding */
+	c = claimed_camera(b, len);
+	if (s->rate_per_s > 0 && !take_token(s, &s->rate[who][c], recv_utime)) {
+		snprintf(why, sizeof(why), "more than %.0f frames a second "
+			 "of one camera", s->rate_per_s);
+		drop(s, who, c, LCM_DROP_RATE, why);
+		return;
+	}
+	if (c < MOCAP_MAX_CAMERAS && s->owner[c] >= 0 && s->owner[c] != who &&
+	    sat_sub64(recv_utime, s->owner_last[c]) < LCM_SOURCE_REBIND_US) {
+		snprintf(why, sizeof(why), "camera %d belongs to %s", c,
+			 s->st.sender[s->owner[c]].channel);
+		drop(s, who, c, LCM_DROP_IMPOSTOR, why);
+		return;
+	}
 	rc = camera_msg_decode(b, len, fb, why, sizeof(why));
 	if (rc < 0) {
 		c = claimed_camera(b, len);
@@ -277,20 +338,23 @@ void lcm_source_inject_channel(struct lcm_source *s, const char *channel,
 	/* The offset is estimated before the window check, so a sender whose
 	 * clock is off shows by how much even while all its frames drop. */
 	clock_offset_add(&s->off[c], fb->f.utime, recv_utime);
-	if (recv_utime - fb->f.utime > s->o.stale_us) {
+	/* saturating: a utime from the network may be anything */
+	if (sat_sub64(recv_utime, fb->f.utime) > s->o.stale_us) {
 		snprintf(why, sizeof(why), "utime %lld is %lld ms behind the "
 			 "host clock, expected at most %lld ms",
 			 (long long)fb->f.utime,
-			 (long long)((recv_utime - fb->f.utime) / 1000),
+			 (long long)(sat_sub64(recv_utime, fb->f.utime) /
+				     1000),
 			 (long long)(s->o.stale_us / 1000));
 		drop(s, who, c, LCM_DROP_STALE, why);
 		return;
 	}
-	if (fb->f.utime - recv_utime > s->o.future_us) {
+	if (sat_sub64(fb->f.utime, recv_utime) > s->o.future_us) {
 		snprintf(why, sizeof(why), "utime %lld is %lld ms ahead of the "
 			 "host clock, expected at most %lld ms",
 			 (long long)fb->f.utime,
-			 (long long)((fb->f.utime - recv_utime) / 1000),
+			 (long long)(sat_sub64(fb->f.utime, recv_utime) /
+				     1000),
 			 (long long)(s->o.future_us / 1000));
 		drop(s, who, c, LCM_DROP_FUTURE, why);
 		return;
@@ -316,6 +380,21 @@ void lcm_source_inject_channel(struct lcm_source *s, const char *channel,
 	s->st.accepted++;
 	s->st.sender[who].accepted++;
 	s->last_arrival[c] = recv_utime;
+	/* the first named sender accepted for a camera owns it (again, after
+	 * its owner's silence); "(other)" never does */
+	if (who < LCM_SOURCE_MAX_SENDERS &&
+	    (s->owner[c] < 0 || s->owner[c] == who ||
+	     sat_sub64(recv_utime, s->owner_last[c]) >= LCM_SOURCE_REBIND_US))
+		s->owner[c] = who;
+	if (s->owner[c] == who)
+		s->owner_last[c] = recv_utime;
+}
+
+int lcm_source_camera_owner(const struct lcm_source *s, int camera)
+{
+	if (camera < 0 || camera >= MOCAP_MAX_CAMERAS)
+		return -1;
+	return s->owner[camera];
 }
 
 static void handler(const lcm_recv_buf_t *rbuf, const char *channel,
@@ -347,6 +426,7 @@ struct lcm_source *lcm_source_open(const struct lcm_source_options *o,
 {
 	struct lcm_source *s = calloc(1, sizeof(*s));
 	size_t pixels = (size_t)MOCAP_MAX_WIDTH * MOCAP_MAX_HEIGHT;
+	char why[720];
 
 	if (!s) {
 		snprintf(err, errlen, "lcm source: out of memory");
@@ -355,6 +435,9 @@ struct lcm_source *lcm_source_open(const struct lcm_source_options *o,
 	snprintf(s->st.sender[LCM_SOURCE_MAX_SENDERS].channel,
 		 LCM_SOURCE_CHANNEL_LEN, "(other)");
 	s->o = *o;
+	s->rate_per_s = o->rate < 0 ? o->fps * LCM_SOURCE_RATE_SLACK : o->rate;
+	for (int c = 0; c < MOCAP_MAX_CAMERAS; c++)
+		s->owner[c] = -1;
 	s->nslots = o->ring + 1;
 	s->slot = calloc((size_t)s->nslots, sizeof(*s->slot));
 	if (!s->slot)
@@ -368,11 +451,9 @@ struct lcm_source *lcm_source_open(const struct lcm_source_options *o,
 			goto nomem;
 	}
 	s->lcm = lcm_create(o->url[0] ? o->url : NULL);
-	if (!s->lcm) {
-		snprintf(err, errlen, "lcm source: cannot create LCM for URL "
-			 "'%s', expected a valid LCM provider URL "
-			 "(udpm://, memq://, file://)",
-			 o->url[0] ? o->url : "(default)");
+	if (lcm_poll_usable(s->lcm, o->url[0] ? o->url : "(default)", why,
+			    sizeof(why)) < 0) {
+		snprintf(err, errlen, "lcm source: %s", why);
 		lcm_source_close(s);
 		return NULL;
 	}
@@ -383,6 +464,7 @@ struct lcm_source *lcm_source_open(const struct lcm_source_options *o,
 		lcm_source_close(s);
 		return NULL;
 	}
+	lcm_subscription_set_queue_capacity(s->sub, LCM_QUEUE);
 	return s;
 nomem:
 	snprintf(err, errlen, "lcm source: out of memory for %d frame buffers",
@@ -401,9 +483,8 @@ int lcm_source_read(struct lcm_source *s, struct frame_buf *out)
 	const struct frame_buf *in;
 	size_t pixels;
 
-	for (int i = 0; i < HANDLE_PER_READ; i++)
-		if (lcm_handle_timeout(s->lcm, 0) <= 0)
-			break;
+	/* only what is readable now: poll(), never liblcm's select() */
+	lcm_poll_handle(s->lcm, HANDLE_PER_READ);
 	if (!s->count)
 		return 0;
 	in = &s->slot[s->head];
