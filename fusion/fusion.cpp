@@ -690,14 +690,12 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
     // camera whose skeleton names the body's own left and right, or one
     // with no face evidence at all (no colour, no hint: a skeleton-only
     // recording), pairs whenever it tracks the body, and so does any while
-    // a camera is still uncalibrated; a mirrored frameset is then told
-    // apart by the skeletons themselves. Once every camera is calibrated,
-    // a sensor skeleton with face evidence refines only as front (a side
-    // view's noise would otherwise drag a good pose).
-    // A sensor skeleton seen side-on (its shoulders and hips turned more
-    // than 50 degrees from facing the camera, either way) is the noisiest
-    // view there is (a Kinect's joints jitter and fail there): it pairs
-    // only as front.
+    // a camera is still uncalibrated; a mirrored frameset is told apart by
+    // the skeletons themselves. Once every camera is calibrated, a sensor
+    // skeleton with face evidence refines only as front (a side view's
+    // noise would drag a good pose), and one seen side-on (shoulders and
+    // hips turned more than 50 degrees from the camera, either way: where
+    // a Kinect's joints jitter and fail) pairs only as front at any time.
     float fc = 0.0f;
     const bool side_on =
         fs->cam[c].skel.convention != SKELETON_BODY &&
@@ -745,9 +743,13 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
       nfront += front[c];
     }
   }
-  // Nor at start-up, before any root normal (the face too small or cut
-  // off by the image's edge while the skeletons are tracked: issue 12).
-  if (nfront == 0 && (!face_evidence || !f->root_ok)) {
+  // (Not at start-up with face evidence and no root normal yet either:
+  // sensor skeletons seen from behind are mirrored the same way, so the
+  // cameras behind the actor agree with each other as well as those in
+  // front; measured: a 90-frameset log fused mirrored from its first frame
+  // to its last. The stream starts with the first face or the first
+  // skeleton that names the body's own left and right.)
+  if (nfront == 0 && !face_evidence) {
     for (int c = 0; c < n; c++)
       if (posed[c])
         has_fwd[c] = SkeletonForward(lay, f->cam[c].world, fs->cam[c].skel,
@@ -773,6 +775,19 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   } else if (nfront) {
     for (int c = 0; c < n; c++) f->last_front[c] = front[c] && posed[c];
     f->front_carried = 0;
+  }
+  // And when those lost the body this frameset (a sensor's tracking
+  // failure): the cameras that see it from the side, within 100 degrees
+  // of the root normal (a Kinect mirrors only past about 110 degrees).
+  if (nfront == 0 && f->root_ok) {
+    for (int c = 0; c < n; c++) {
+      if (!posed[c] || flipped[c] || !Tracks(fs->cam[c].skel)) continue;
+      Vector3f v = f->calib.T(c).cast<float>() - f->root_pos;
+      v.y() = 0.0f;
+      const float vn = v.norm();
+      front[c] = vn > 1e-3f && f->root_n.dot(v / vn) > -0.17f;
+      nfront += front[c];
+    }
   }
 
   // Step 8: normals from the unified cloud of the front cameras.

@@ -43,8 +43,14 @@ line=$(grep '^summary' "$tmp/watch")
 echo "# replay: $line"
 got=$(echo "$line" | tr ' ' '\n' | sed -n 's/^received=//p')
 check "replay of the lcm-logger log exits 0 (got $rc)" [ "$rc" -eq 0 ]
-check "replay publishes one unified skeleton per frameset (~$((ncam / 4)), got $got)" \
-	[ "${got:-0}" -ge $((ncam / 4 - 5)) ]
+# (at 160x120 no face can be found, and sensor skeletons alone do not say
+# which cameras the actor faces: nothing is published until fusion decides,
+# under half a second in; the log says when it starts)
+first=$(echo "$line" | tr ' ' '\n' | sed -n 's/^first_frame=//p')
+check "replay publishes one unified skeleton per frameset from frameset $first on (~$((ncam / 4)), got $got, no gap)" \
+	sh -c "[ ${got:-0} -ge $((ncam / 4 - 20)) ] && [ ${first:-99} -le 15 ] && [ ${got:-0} -ge $((ncam / 4 - first - 5)) ] && echo '$line' | grep -q 'frame_gaps=0'"
+check "... and the log says when the stream started" \
+	sh -c "[ ${first:-99} -eq 0 ] || grep -q 'fused again after $first framesets with nobody tracked' '$tmp/replay.log'"
 grep -v "<7>" "$tmp/replay.log" | sed "s/^/# /" | head -20
 check "replay says how many framesets it read" grep -q 'ended after' "$tmp/replay.log"
 

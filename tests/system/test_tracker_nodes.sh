@@ -88,8 +88,10 @@ check "the fusion node received the capture nodes' tracker skeletons: $(get "$ou
 	sh -c "[ $n -ge 540 ] && [ $(get "$out" cam_conv1) -eq $n ]"
 check "... $(get "$out" cam_tracked) with 10 or more joints TRACKED, $(get "$out" cam_err_cm) cm from the truth (<= 6)" \
 	sh -c "[ $(get "$out" cam_tracked) -ge $((n * 8 / 10)) ] && awk 'BEGIN { exit !($(get "$out" cam_err_cm) <= 6) }'"
+# (nothing is published until the trackers have acquired the actor: the
+# acquisition takes 15 frames, half a second)
 check "it fused them: $(get "$out" fused) skeletons, $(get "$out" fused_tracked) with 15 or more joints TRACKED, $(get "$out" fused_err_cm) cm from the truth (<= 6)" \
-	sh -c "[ $(get "$out" fused) -ge 140 ] && [ $(get "$out" fused_tracked) -ge 120 ] && awk 'BEGIN { exit !($(get "$out" fused_err_cm) >= 0 && $(get "$out" fused_err_cm) <= 6) }'"
+	sh -c "[ $(get "$out" fused) -ge 125 ] && [ $(get "$out" fused_tracked) -ge 115 ] && awk 'BEGIN { exit !($(get "$out" fused_err_cm) >= 0 && $(get "$out" fused_err_cm) <= 6) }'"
 check "no camera frame was dropped as malformed at the fusion node" \
 	grep -q 'stopped: .* 0 malformed' "$tmp/fuse.log"
 done_testing

@@ -232,7 +232,8 @@ int main() {
     tracker_report rep;
     int tracked = 0;
     long before = g_allocs;
-    for (int i = 0; sm && t && i < 30; i++) {
+    // (the acquisition spreads its fits over the first 15 frames)
+    for (int i = 0; sm && t && i < 45; i++) {
       sim_next(sm, &fs, &truth);
       g_armed = 1;
       tracker_step(t, &fs.cam[0], &out, &rep);
@@ -243,7 +244,7 @@ int main() {
     }
     CHECK(tracked >= 25 && rep.state == TRACKER_TRACKING,
           "control: a person in the simulator's depth is tracked (%d of "
-          "30 frames)", tracked);
+          "45 frames)", tracked);
     CHECK(g_allocs == before, "... with no allocation either (%ld)",
           g_allocs - before);
     tracker_destroy(t);
