@@ -36,7 +36,7 @@ struct Run {
   // tracker's skeletons sit 1-1.5 cm nearer each camera than the truth
   // (clothing stands off the body: docs/tracker.md), and with every joint
   // on one spot, seen along nearly the same ray, that offset cannot be told
-  // from the cameras' translation; measured 3.0 and 4.1 cm there. The
+  // from the cameras' translation; measured 2.7-4.1 cm there. The
   // issue's 3 cm is NOT met on that run (said in the note).
   double max_dt_m;
   mocap::Evaluator ev;
