@@ -16,37 +16,7 @@
 #include "fusion/fusion.h"
 #include "tests/harness.h"
 
-extern "C" void *__libc_malloc(size_t);
-extern "C" void *__libc_calloc(size_t, size_t);
-extern "C" void *__libc_realloc(void *, size_t);
-extern "C" void *__libc_memalign(size_t, size_t);
-
-static std::atomic<long> g_allocs{0};
-static std::atomic<int> g_armed{0};
-
-// Under ASan the allocator is ASan's: interposing glibc's here would hand
-// it pointers it never made. The sanitizer build skips this test (and says
-// so); the normal build runs it.
-#if !defined(__SANITIZE_ADDRESS__)
-
-extern "C" void *malloc(size_t n) {
-  if (g_armed.load(std::memory_order_relaxed)) g_allocs++;
-  return __libc_malloc(n);
-}
-extern "C" void *calloc(size_t a, size_t b) {
-  if (g_armed.load(std::memory_order_relaxed)) g_allocs++;
-  return __libc_calloc(a, b);
-}
-extern "C" void *realloc(void *p, size_t n) {
-  if (g_armed.load(std::memory_order_relaxed)) g_allocs++;
-  return __libc_realloc(p, n);
-}
-extern "C" int posix_memalign(void **p, size_t a, size_t n) {
-  if (g_armed.load(std::memory_order_relaxed)) g_allocs++;
-  *p = __libc_memalign(a, n);
-  return *p ? 0 : 12;
-}
-#endif
+#include "tests/alloc_counter.h"
 
 // Camera-framesets used as side or back views while counting: the paths
 // all_views adds must run for the count to mean anything.
