@@ -297,14 +297,15 @@ void Calibrator::Consensus(int a, int b) {
 
 void Calibrator::Update(const uint8_t *cam_ok, const skeleton *const *skel,
                         const JointTerms (*s1)[SKELETON_MAX_JOINTS],
-                        int njoints) {
+                        int njoints, const uint8_t *anchor) {
   if (p_.mode == kCalibFixed) return;
   updates_++;
   for (int a = 0; a < n_; a++) {
     for (int b = a + 1; b < n_; b++) {
       PairAccum &f = frame_[a][b];
       f.Reset();
-      if (!cam_ok[a] || !cam_ok[b]) continue;
+      if (!cam_ok[a] || !cam_ok[b] || (anchor && !anchor[a] && !anchor[b]))
+        continue;
       double rms;
       PairAccum &acc = acc_[a][b];
       Ring &g = ring_[a][b];

@@ -69,7 +69,7 @@ struct CalibParams {
   bool any_pair = true;
   float consensus_gate_m = 0.03f;  // a frameset agrees: its RMS under the
                                    // consensus at most this above its own
-  int calibrated_frames = 45;      // agreeing framesets on a camera's link
+  int calibrated_frames = 25;      // agreeing framesets on a camera's link
   float stable_m = 0.02f;          // the pose moved less over kStableSpan
   float stable_deg = 1.0f;
 };
@@ -92,8 +92,11 @@ class Calibrator {
   // One frameset: cam_ok[c] = present and usable (front-facing, or with
   // any_pair any camera whose skeleton tracks the body); skel[c] in camera
   // c's frame; s1[c] the Eq. 1 terms. Updates the poses by the mode's rule.
+  // anchor[c] (null: every camera): known to see the actor's front; a pair
+  // is solved only when one of its cameras is.
   void Update(const uint8_t *cam_ok, const skeleton *const *skel,
-              const JointTerms (*s1)[SKELETON_MAX_JOINTS], int njoints);
+              const JointTerms (*s1)[SKELETON_MAX_JOINTS], int njoints,
+              const uint8_t *anchor = nullptr);
   // Where the rig's solved poses sit in the world: the reference camera's
   // pose (world from camera). Without given poses the reference camera's
   // own frame is the rig's; fusion.cpp estimates the world frame (floor,

@@ -303,22 +303,59 @@ bool SkeletonForward(const skeleton_layout *lay, const Eigen::Vector3f *world,
   return true;
 }
 
+bool FeetFacingCos(const skeleton_layout *lay, const int (*feet)[2],
+                   const skeleton &s, float *cosv) {
+  auto p = [&](int j) {
+    return Eigen::Vector3f(s.joint[j].pos[0], s.joint[j].pos[1],
+                           s.joint[j].pos[2]);
+  };
+  auto tracked = [&](int j) {
+    return j >= 0 && s.joint[j].state == JOINT_TRACKED;
+  };
+  const int top = tracked(lay->neck) ? lay->neck : lay->spine;
+  if (!tracked(lay->root) || !tracked(top)) return false;
+  Eigen::Vector3f up = p(top) - p(lay->root);
+  if (!(up.norm() > 0.05f)) return false;
+  up.normalize();
+  Eigen::Vector3f dir = Eigen::Vector3f::Zero();
+  int sides = 0;
+  for (int sd = 0; sd < 2; sd++) {
+    if (!tracked(feet[sd][0]) || !tracked(feet[sd][1])) continue;
+    Eigen::Vector3f d = p(feet[sd][1]) - p(feet[sd][0]);
+    d -= d.dot(up) * up;
+    // an ankle-foot bone is 5-25 cm; a tracking failure's jump is not
+    const float len = d.norm();
+    if (len < 0.03f || len > 0.35f) continue;
+    dir += d / len;
+    sides++;
+  }
+  if (!sides) return false;
+  Eigen::Vector3f to = -p(lay->root);
+  to -= to.dot(up) * up;
+  if (!(dir.norm() > 0.5f) || !(to.norm() > 1e-3f)) return false;  // feet disagree
+  *cosv = dir.normalized().dot(to.normalized());
+  return true;
+}
+
 void CrossViewFront(const Eigen::Vector3f *fwd, const uint8_t *has, int n,
-                    const Eigen::Vector3f *prev, uint8_t *front,
-                    Eigen::Vector3f *agreed) {
+                    const Eigen::Vector3f *prev, const Eigen::Vector3f *feet,
+                    uint8_t *front, Eigen::Vector3f *agreed) {
   const float agree_cos = 0.707f;  // within 45 degrees
-  int best = -1, best_count = 0;
-  float best_prev = -2.0f;
+  int best = -1;
+  float best_prev = -2.0f, best_score = -1e9f;
   for (int c = 0; c < n; c++) {
     if (!has[c]) continue;
     int count = 0;
     for (int k = 0; k < n; k++)
       if (has[k] && fwd[c].dot(fwd[k]) > agree_cos) count++;
     float pd = prev ? fwd[c].dot(*prev) : 0.0f;
-    if (count > best_count || (count == best_count && pd > best_prev)) {
+    // The feet outvote the group's size (a group outnumbers the other by
+    // at most a camera or two); without them, the larger group.
+    const float score = count + (feet ? 4.0f * fwd[c].dot(*feet) : 0.0f);
+    if (score > best_score || (score == best_score && pd > best_prev)) {
       best = c;
-      best_count = count;
       best_prev = pd;
+      best_score = score;
     }
   }
   Eigen::Vector3f mean = Eigen::Vector3f::Zero();

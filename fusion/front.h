@@ -139,15 +139,31 @@ int FrontDecide(FrontTrack *t, int evidence, bool root_ok, float root_dot,
 bool SkeletonForward(const skeleton_layout *lay, const Eigen::Vector3f *world,
                      const skeleton &s, Eigen::Vector3f *fwd);
 
+// Beyond the paper: which way the feet point, seen by one camera, as the
+// cosine between the feet's direction (ankle to foot, across the body's up
+// axis) and the direction from the body to the camera, in the camera's
+// frame. Feet point forward whatever labels a tracker gives them, so a
+// sensor skeleton fitted to the actor's back (mirrored, claiming to face
+// the camera like every Kinect skeleton) shows its feet pointing away:
+// > 0 faced, < 0 from behind, near 0 in profile. feet[side] = {ankle,
+// foot}. False without a tracked ankle-foot pair of plausible length.
+bool FeetFacingCos(const skeleton_layout *lay, const int (*feet)[2],
+                   const skeleton &s, float *cosv);
+
 // Beyond the paper: cross-view left/right consistency. A Kinect always
 // claims the actor faces it; the cameras actually faced agree on one forward
 // direction, the mirrored ones each claim a different reflection of it. The
 // largest group of agreeing cameras (ties: nearest the previous forward)
-// is front. fwd[c]/has[c]: each camera's claimed forward; prev may be null.
-// Writes front[c] for cameras with has[c], and the agreed forward.
+// is front -- unless the feet say otherwise: the cameras behind the actor
+// agree with each other as well as those in front, and a group of them can
+// be the larger one. feet (may be null): the feet's forward in the world,
+// from every posed camera (labels do not change where the feet point), a
+// unit vector; the group it agrees with is front. fwd[c]/has[c]: each
+// camera's claimed forward; prev may be null. Writes front[c] for cameras
+// with has[c], and the agreed forward.
 void CrossViewFront(const Eigen::Vector3f *fwd, const uint8_t *has, int n,
-                    const Eigen::Vector3f *prev, uint8_t *front,
-                    Eigen::Vector3f *agreed);
+                    const Eigen::Vector3f *prev, const Eigen::Vector3f *feet,
+                    uint8_t *front, Eigen::Vector3f *agreed);
 
 }  // namespace mocap
 

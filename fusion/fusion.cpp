@@ -79,6 +79,10 @@ struct Cam {
   int last_face_value;  // rotation: the last detection's result
   int last_face_kind;
   int64_t last_face_frame;
+  // FeetFacingCos over the last few framesets (front.h): > 0 the feet point
+  // at this camera, < 0 away (a sensor skeleton fitted to the back).
+  float feet_cos;
+  int feet_age;  // framesets since the feet were seen
 };
 
 double NowUs(clockid_t clk) {
@@ -114,6 +118,10 @@ struct fusion {
   int root_age;          // framesets since root_n was measured
   Vector3f fwd;
   bool fwd_ok;
+  // Where the feet point in the world (horizontal, smoothed; its length
+  // says how much the cameras agree), and the layout's {ankle, foot}.
+  Vector3f feet_fwd, feet_unit;
+  int feet[2][2];
   // all_views: side and back views (views.h).
   OtherViews views;
   // The world frame of a self-calibrated rig (world.h).
@@ -209,6 +217,8 @@ int Init(fusion *f, const fusion_config *c, char *err, size_t errlen) {
     k.last_face_value = -1;
     k.last_face_kind = FACE_UNKNOWN;
     k.last_face_frame = -1;
+    k.feet_cos = 0.0f;
+    k.feet_age = 1 << 20;
     std::memset(k.terms, 0, sizeof(k.terms));
     std::memset(k.s2, 0, sizeof(k.s2));
     for (auto &w : k.world) w.setZero();
@@ -220,6 +230,12 @@ int Init(fusion *f, const fusion_config *c, char *err, size_t errlen) {
   f->root_n.setZero();
   f->root_pos.setZero();
   f->fwd.setZero();
+  f->feet_fwd.setZero();
+  f->feet_unit.setZero();
+  f->feet[0][0] = skeleton_joint_index(f->lay, "ankle_left");
+  f->feet[0][1] = skeleton_joint_index(f->lay, "foot_left");
+  f->feet[1][0] = skeleton_joint_index(f->lay, "ankle_right");
+  f->feet[1][1] = skeleton_joint_index(f->lay, "foot_right");
   if (!bones_ok) {
     std::snprintf(err, errlen, "fusion: out of memory");
     return -ENOMEM;
@@ -396,13 +412,15 @@ bool BodyFacingCos(const skeleton_layout *lay, const skeleton &s, float *cosv) {
     return Vector3f(s.joint[j].pos[0], s.joint[j].pos[1], s.joint[j].pos[2]);
   };
   auto ok = [&](int j) { return s.joint[j].state != JOINT_NOT_TRACKED; };
-  if (!ok(lay->hip_left) || !ok(lay->hip_right) || !ok(lay->root) ||
-      !ok(lay->neck))
+  // the body's up: to the neck, or to the spine when the image cuts the
+  // neck off (a camera close above the actor)
+  const int top = ok(lay->neck) ? lay->neck : lay->spine;
+  if (!ok(lay->hip_left) || !ok(lay->hip_right) || !ok(lay->root) || !ok(top))
     return false;
   Vector3f left = p(lay->hip_left) - p(lay->hip_right);
   if (ok(lay->shoulder_left) && ok(lay->shoulder_right))
     left += p(lay->shoulder_left) - p(lay->shoulder_right);
-  const Vector3f up = p(lay->neck) - p(lay->root);
+  const Vector3f up = p(top) - p(lay->root);
   Vector3f fwd = left.cross(up);
   Vector3f to = -p(lay->root);
   fwd -= fwd.dot(up.normalized()) * up.normalized();
@@ -600,6 +618,58 @@ void PlaceRig(fusion *f, const frameset *fs) {
   if (f->world_settled >= 300) f->world_frozen = true;
 }
 
+// A camera's smoothed FeetFacingCos beyond which its feet point at it (or,
+// negated, away): cos 73 degrees, clear of profile views' noise.
+constexpr float kFeetFacing = 0.3f;
+// ... and the cosine above which they do not point away: 93 degrees, 17
+// short of where a Kinect's fit turns mirrored (about 110, sensor.c).
+constexpr float kFeetNotAway = -0.05f;
+// A camera's feet direction is known for this many framesets after it was
+// last seen.
+constexpr int kFeetAge = 5;
+// A sensor skeleton turned further than this from its camera (cosine) is
+// side-on, and pairs only as front.
+constexpr float kSideOnCos = 0.34f;
+
+// Where the feet point (front.h, FeetFacingCos): per camera in its own
+// frame, smoothed over about five framesets; and in the world from every
+// posed camera, smoothed alike. Returns the world direction when the
+// cameras agree on it (a unit vector), else null.
+const Vector3f *FeetForward(fusion *f, const frameset *fs,
+                            const uint8_t *posed) {
+  constexpr float kKeep = 0.8f;
+  Vector3f sum = Vector3f::Zero();
+  for (int c = 0; c < f->cfg.ncameras; c++) {
+    if (!fs->present[c]) continue;
+    const skeleton &s = fs->cam[c].skel;
+    float fc = 0.0f;
+    Cam &k = f->cam[c];
+    if (Tracks(s) && FeetFacingCos(f->lay, f->feet, s, &fc)) {
+      k.feet_cos = k.feet_age > kFeetAge ? fc : kKeep * k.feet_cos + (1 - kKeep) * fc;
+      k.feet_age = 0;
+    } else if (k.feet_age <= kFeetAge) {
+      k.feet_age++;  // a Kinect from behind infers the feet: soon unknown
+    }
+    if (!posed[c]) continue;
+    for (int sd = 0; sd < 2; sd++) {
+      const int a = f->feet[sd][0], b = f->feet[sd][1];
+      if (a < 0 || b < 0 || s.joint[a].state != JOINT_TRACKED ||
+          s.joint[b].state != JOINT_TRACKED)
+        continue;
+      Vector3f d = f->cam[c].world[b] - f->cam[c].world[a];
+      d.y() = 0.0f;
+      const float len = d.norm();
+      if (len > 0.03f && len < 0.35f) sum += d / len;
+    }
+  }
+  if (sum.norm() > 1e-3f) sum.normalize();
+  f->feet_fwd = kKeep * f->feet_fwd + (1 - kKeep) * sum;
+  const float agree = f->feet_fwd.norm();
+  if (!(agree > 0.5f)) return nullptr;
+  f->feet_unit = f->feet_fwd / agree;
+  return &f->feet_unit;
+}
+
 // Steps 5 (decision) to 10 on one frameset whose evidence is known.
 // ahead[c]: -1 live, else whether a face comes back within the look-ahead.
 void Process(fusion *f, const frameset *fs, const Evidence *ev,
@@ -617,6 +687,7 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
     posed[c] = fs->present[c] && f->calib.Known(c);
     if (posed[c]) WorldJoints(f, fs, c);
   }
+  const Vector3f *feet_fwd = FeetForward(f, fs, posed);
   Evidence e[MOCAP_MAX_CAMERAS];
   for (int c = 0; c < n; c++) e[c] = ev[c];
   // No colour and no hint: cross-view left/right consistency (beyond the
@@ -631,8 +702,8 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   }
   Vector3f agreed = f->fwd;
   if (need_cross) {
-    CrossViewFront(fwd, has_fwd, n, f->fwd_ok ? &f->fwd : nullptr, xfront,
-                   &agreed);
+    CrossViewFront(fwd, has_fwd, n, f->fwd_ok ? &f->fwd : nullptr, feet_fwd,
+                   xfront, &agreed);
     for (int c = 0; c < n; c++)
       if (fs->present[c] && e[c].value == -1 && has_fwd[c]) e[c].value = xfront[c];
   }
@@ -675,7 +746,7 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   const skeleton *skel[MOCAP_MAX_CAMERAS];
   const JointTerms(*terms)[SKELETON_MAX_JOINTS] = nullptr;
   JointTerms all_terms[MOCAP_MAX_CAMERAS][SKELETON_MAX_JOINTS];
-  uint8_t cal_ok[MOCAP_MAX_CAMERAS] = {};
+  uint8_t cal_ok[MOCAP_MAX_CAMERAS] = {}, anchor[MOCAP_MAX_CAMERAS] = {};
   // While some camera that tracks the body is not calibrated yet, every
   // camera that tracks it may pair, face or no face: cameras 100 degrees or
   // more apart never see the face together, and a camera calibrates
@@ -699,16 +770,31 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
     float fc = 0.0f;
     const bool side_on =
         fs->cam[c].skel.convention != SKELETON_BODY &&
-        !(BodyFacingCos(lay, fs->cam[c].skel, &fc) && std::fabs(fc) > 0.64f);
-    cal_ok[c] = fs->present[c] &&
+        !(BodyFacingCos(lay, fs->cam[c].skel, &fc) && std::fabs(fc) > kSideOnCos);
+    // And a sensor skeleton pairs only while its feet point at its camera
+    // (FeetForward): one fitted to the actor's back has its joints on the
+    // back surface, and two such cameras agree with each other, mirrored
+    // alike, on joints pushed 4-8 cm toward each: measured on a ring of five
+    // (no images), cameras 6-29 cm off with back views paired, under 1 cm
+    // without (docs/fusion.md). As front, its feet must not point away.
+    const bool body = fs->cam[c].skel.convention == SKELETON_BODY;
+    // A pair needs one camera known to see the front (an anchor: a face, a
+    // tracker that names the body's sides, or feet pointing at it); the
+    // other's skeleton then fits the anchor's as it is only if it was not
+    // fitted to the back either (the mirror test, calib.cpp), which covers
+    // cameras that do not see the feet.
+    const bool feet_known = f->cam[c].feet_age <= kFeetAge;
+    const float feet_cos = f->cam[c].feet_cos;
+    const bool away = !body && feet_known && feet_cos < kFeetNotAway;
+    cal_ok[c] = fs->present[c] && !away &&
                 (front[c] ||
                  (f->cp.any_pair && Tracks(fs->cam[c].skel) && !side_on &&
-                  (pending || fs->cam[c].skel.convention == SKELETON_BODY ||
-                   ev[c].value == -1)));
+                  (pending || body || ev[c].value == -1)));
+    anchor[c] = body || ev[c].value == 1 || (feet_known && feet_cos > kFeetFacing);
     std::memcpy(all_terms[c], f->cam[c].terms, sizeof(all_terms[c]));
   }
   terms = all_terms;
-  f->calib.Update(cal_ok, skel, terms, nj);
+  f->calib.Update(cal_ok, skel, terms, nj, anchor);
   PlaceRig(f, fs);
   for (int c = 0; c < n; c++) {
     // Only a calibrated camera's joints enter the unified skeleton: a
@@ -749,13 +835,15 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   // front; measured: a 90-frameset log fused mirrored from its first frame
   // to its last. The stream starts with the first face or the first
   // skeleton that names the body's own left and right.)
-  if (nfront == 0 && !face_evidence) {
+  // With the feet's direction known (FeetForward), the cameras behind the
+  // actor no longer pass for those in front, faces to be found or not.
+  if (nfront == 0 && (!face_evidence || feet_fwd)) {
     for (int c = 0; c < n; c++)
       if (posed[c])
         has_fwd[c] = SkeletonForward(lay, f->cam[c].world, fs->cam[c].skel,
                                      &fwd[c]);
-    CrossViewFront(fwd, has_fwd, n, f->fwd_ok ? &f->fwd : nullptr, xfront,
-                   &agreed);
+    CrossViewFront(fwd, has_fwd, n, f->fwd_ok ? &f->fwd : nullptr, feet_fwd,
+                   xfront, &agreed);
     for (int c = 0; c < n; c++) front[c] = posed[c] && has_fwd[c] && xfront[c];
     for (int c = 0; c < n; c++) nfront += front[c];
   }
@@ -788,6 +876,16 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
       front[c] = vn > 1e-3f && f->root_n.dot(v / vn) > -0.17f;
       nfront += front[c];
     }
+  }
+
+  // The sanity check beyond the paper's (its Discussion): a sensor skeleton
+  // whose feet point away from its camera was fitted to the actor's back,
+  // whatever the face test, the carry-over or the root normal said.
+  for (int c = 0; c < n; c++) {
+    const Cam &k = f->cam[c];
+    if (front[c] && fs->cam[c].skel.convention != SKELETON_BODY &&
+        k.feet_age <= kFeetAge && k.feet_cos < -kFeetFacing)
+      front[c] = 0;
   }
 
   // Step 8: normals from the unified cloud of the front cameras.

@@ -25,6 +25,7 @@
 //  - no unified frame has left and right swapped.
 // Runs go two at a time, on the machine's two cores.
 #include <algorithm>
+#include <cstdlib>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -132,7 +133,16 @@ void Check(Rig *r) {
       a += px * qx + pz * qz;
       b += px * qz - pz * qx;
     }
-    yaw = nk >= 2 ? std::atan2(b, a) : 0;
+    yaw = std::atan2(b, a);
+    if (nk == 1) {
+      // One camera: its own optical axis gives the turn (column 2 of R).
+      for (int c = 0; c < r->ncams; c++) {
+        if (!have[c]) continue;
+        const double ga = std::atan2(got_all[c].r[2], got_all[c].r[8]);
+        const double ta = std::atan2(truth_all[c].r[2], truth_all[c].r[8]);
+        yaw = -(ta - ga);
+      }
+    }
     // p' = Ry p + o, Ry rotating x toward z by yaw
     ox = tx - (std::cos(yaw) * sx - std::sin(yaw) * sz);
     oz = tz - (std::sin(yaw) * sx + std::cos(yaw) * sz);
@@ -172,7 +182,36 @@ void Check(Rig *r) {
       dt += (truth.t[k] - got.t[k]) * (truth.t[k] - got.t[k]);
     dt = std::sqrt(dt);
     const double da = AngleDeg(truth, got);
-    std::snprintf(st, sizeof(st), " %d:%.1fcm/%.1fdeg", c, 100 * dt, da);
+    // relative to camera 0, no world frame involved
+    double rdt = 0, rda = 0;
+    if (have[0]) {
+      auto rel = [](const pose &a, const pose &b) {
+        pose o;
+        for (int i = 0; i < 3; i++)
+          for (int k = 0; k < 3; k++) {
+            double v = 0;
+            for (int m = 0; m < 3; m++) v += a.r[3 * m + i] * b.r[3 * m + k];
+            o.r[3 * i + k] = v;
+          }
+        for (int i = 0; i < 3; i++) {
+          double v = 0;
+          for (int m = 0; m < 3; m++) v += a.r[3 * m + i] * (b.t[m] - a.t[m]);
+          o.t[i] = v;
+        }
+        return o;
+      };
+      pose g0;
+      float r0;
+      int u0;
+      fusion_get_extrinsics(r->fu, 0, &g0, &r0, &u0);
+      pose rt = rel(truth_all[0], truth_all[c]), rg = rel(g0, got_all[c]);
+      for (int k = 0; k < 3; k++)
+        rdt += (rt.t[k] - rg.t[k]) * (rt.t[k] - rg.t[k]);
+      rdt = std::sqrt(rdt);
+      rda = AngleDeg(rt, rg);
+    }
+    std::snprintf(st, sizeof(st), " %d:%.1fcm/%.1fdeg(rel %.1f/%.1f)", c,
+                  100 * dt, da, 100 * rdt, rda);
     states += st;
     CHECK(dt < 0.03 && da < 2.0,
           "%s: camera %d, reported calibrated, is within 3 cm / 2 deg of the "
@@ -195,6 +234,11 @@ void Check(Rig *r) {
         "%s: no unified frame with left and right swapped (%zu:%s)", name,
         r->res.swapped_frames.size(), frames.c_str());
   const double u = r->ev.Mpjpe(r->ev.unified(), -1, false);
+  if (getenv("PERJOINT")) {
+    for (int j = 0; j < 20; j++) std::printf(" j%d:%.1f", j, 100 * r->ev.Mpjpe(r->ev.unified(), j, false));
+    std::printf("\n");
+    for (int c = 0; c < r->ncams; c++) std::printf("# cam%d MPJPE %.1f front %.1f\n", c, 100 * r->ev.Mpjpe(c, -1, false), 100 * r->ev.Mpjpe(c, -1, true));
+  }
   std::printf("# %s: unified MPJPE %.2f cm, cameras%s\n", name, 100 * u,
               states.c_str());
   fusion_destroy(r->fu);
@@ -202,7 +246,8 @@ void Check(Rig *r) {
 
 }  // namespace
 
-int main() {
+int main(int argc, char **argv) {
+  const std::string only = argc > 1 ? argv[1] : "";  // e.g. "2s" = rig 2, skeletons only
   struct Spec {
     const char *name, *scenario;
     int ncams;
@@ -223,6 +268,11 @@ int main() {
   std::vector<Rig *> rigs;
   for (const Spec &s : specs)
     for (int images = 0; images < 2; images++) {
+      if (!only.empty()) {
+        const char want = images ? 'i' : 's';
+        const std::string key = std::to_string(&s - specs) + want;
+        if (only.find(key) == std::string::npos) continue;
+      }
       Rig *r = new Rig;
       r->name = s.name;
       r->scenario = s.scenario;

@@ -622,7 +622,7 @@ static void TestFront() {
     fwd[c] = cs >= 0 ? F : (F - 2 * cs * d).normalized();  // mirrored: reflected
   }
   Vector3f agreed;
-  CrossViewFront(fwd, has, 4, nullptr, front, &agreed);
+  CrossViewFront(fwd, has, 4, nullptr, nullptr, front, &agreed);
   CHECK(front[0] && front[1] && !front[2] && !front[3] && agreed.dot(F) > 0.99f,
         "cross-view: the two faced cameras agree, the mirrored ones are back");
 }
