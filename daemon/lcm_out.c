@@ -10,6 +10,7 @@
 
 #include "../drivers/camera_msg.h"
 #include "../drivers/lcm_poll.h"
+#include "../drivers/pose_msg.h"
 
 #define SMALL_BUF 8192	/* status, trigger, calibration: bounded well below */
 
@@ -20,6 +21,7 @@ struct lcm_out {
 	lcm_out_tap_fn tap;
 	void *tap_ctx;
 	uint8_t skel_buf[SKELETON_MSG_SIZE];
+	uint8_t pose_buf[POSE_MSG_SIZE];
 	uint8_t small_buf[SMALL_BUF];
 	uint8_t *camera_buf;
 	size_t camera_cap;
@@ -137,6 +139,13 @@ int lcm_out_skeleton(struct lcm_out *o, const struct unified_skeleton *u)
 					      sizeof(o->skel_buf));
 
 	return emit(o, CH_SKELETON, u->utime, o->skel_buf, len, 1);
+}
+
+int lcm_out_pose(struct lcm_out *o, const struct body_pose *p)
+{
+	int len = pose_msg_encode(p, o->pose_buf, sizeof(o->pose_buf));
+
+	return emit(o, CH_POSE, p->utime, o->pose_buf, len, 1);
 }
 
 int lcm_out_truth(struct lcm_out *o, const struct skeleton *s, int64_t utime,

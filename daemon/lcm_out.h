@@ -5,7 +5,7 @@
  * is encoded with <type>_encode() into a buffer sized at open from the
  * type's bound, then handed to lcm_publish(). A tap (the recorder) sees
  * every message, including camera frames that are recorded but not
- * published. Channels: MOCAP_SKELETON, MOCAP_CAMERA, MOCAP_TRUTH,
+ * published. Channels: MOCAP_SKELETON, MOCAP_POSE, MOCAP_CAMERA, MOCAP_TRUTH,
  * MOCAP_STATUS, MOCAP_TRIGGER, MOCAP_CALIBRATION (docs/lcm.md).
  *
  * Ownership: lcm_out_open() returns an object freed by lcm_out_close(); it
@@ -20,6 +20,7 @@
 #include <lcm/lcm.h>
 
 #include "../model/frame.h"
+#include "../model/pose.h"
 
 #include "mocap_calibration_t.h"
 #include "mocap_status_t.h"
@@ -28,6 +29,7 @@
 #define CH_SKELETON "MOCAP_SKELETON"
 #define CH_CAMERA "MOCAP_CAMERA"
 #define CH_TRUTH "MOCAP_TRUTH"
+#define CH_POSE "MOCAP_POSE"
 #define CH_STATUS "MOCAP_STATUS"
 #define CH_TRIGGER "MOCAP_TRIGGER"
 #define CH_CALIBRATION "MOCAP_CALIBRATION"
@@ -72,6 +74,7 @@ int lcm_out_set_node(struct lcm_out *o, const char *node);
 
 /* Each returns 0 or a negative errno value (the message is dropped). */
 int lcm_out_skeleton(struct lcm_out *o, const struct unified_skeleton *u);
+int lcm_out_pose(struct lcm_out *o, const struct body_pose *p);
 int lcm_out_truth(struct lcm_out *o, const struct skeleton *s, int64_t utime,
 		  int64_t frame);
 int lcm_out_camera(struct lcm_out *o, const struct camera_frame *f);

@@ -21,6 +21,7 @@
 #include <unistd.h>
 
 #include "../drivers/clock.h"
+#include "../model/pose.h"
 #include "../drivers/source.h"
 #include "../fusion/fusion.h"
 #include "gate.h"
@@ -39,6 +40,8 @@ struct loop {
 	struct conf conf;
 	struct source *src;
 	struct fusion *fusion;
+	struct pose_builder *pose;	/* pose_t beside each skeleton */
+	struct body_pose posebuf;
 	struct lcm_out *out;
 	struct sync *sync;
 	struct notify *notify;
@@ -173,6 +176,9 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 	if (!l->fusion)
 		goto fail;
 	l->conf.fusion = fc;
+	l->pose = pose_builder_create(fc.layout, err, errlen);
+	if (!l->pose)
+		goto fail;
 	l->gate = gate_create(l->ncameras, l->period_us);
 	if (!l->gate) {
 		snprintf(err, errlen, "gate: out of memory");
@@ -255,6 +261,7 @@ void loop_destroy(struct loop *l)
 	gate_destroy(l->gate);
 	tracking_destroy(l->tracking);
 	fusion_destroy(l->fusion);
+	pose_builder_destroy(l->pose);
 	source_close(l->src);
 	free(l);
 }
@@ -338,6 +345,16 @@ static void process(struct loop *l, const struct frameset *fs)
 		notify_progress(l->notify);
 	}
 	status_latency(l->status, mono_us() - t0);
+	/* MOCAP_POSE after the skeleton (additive: skeleton_t first, as
+	 * before), with fusion's bone lengths as they are learned */
+	{
+		float len[SKELETON_MAX_BONES];
+
+		if (fusion_ideal_bones(l->fusion, len) >= 0)
+			pose_builder_set_lengths(l->pose, len);
+		if (pose_builder_step(l->pose, &l->unified, &l->posebuf) == 0)
+			lcm_out_pose(l->out, &l->posebuf);
+	}
 }
 
 /* Read what the source has ready and complete framesets. */

@@ -6,7 +6,7 @@ PKGS="build-essential pkg-config liblcm-dev liblcm-bin libglib2.0-dev
 libinih-dev libsystemd-dev libeigen3-dev libopencv-dev opencv-data opencv-doc
 libflann-dev liblz4-dev libgpiod-dev gpiod libusb-1.0-0-dev libfreenect-dev
 libfreenect-bin libopenni2-dev openni2-utils libsodium-dev iproute2 util-linux
-systemd
+systemd liblo-dev blender
 python3 python3-pip"
 missing=""
 for p in $PKGS; do
@@ -29,4 +29,10 @@ if ! python3 -c 'import lcm' 2>/dev/null; then
 	echo "deps: pip install lcm"
 	python3 -m pip install -q lcm 2>/dev/null ||
 		python3 -m pip install -q --break-system-packages lcm
+fi
+# python-osc: the independent OSC receiver the VMC tests decode with.
+if ! python3 -c 'import pythonosc' 2>/dev/null; then
+	echo "deps: pip install python-osc"
+	python3 -m pip install -q python-osc 2>/dev/null ||
+		python3 -m pip install -q --break-system-packages python-osc
 fi
