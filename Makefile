@@ -25,7 +25,7 @@ LCM_GEN ?= $(shell $(PKG_CONFIG) --variable=prefix lcm 2>/dev/null || echo /usr)
 
 # Every dependency comes through pkg-config.
 PKGS := lcm glib-2.0 inih libsystemd opencv4 eigen3 flann liblz4 libgpiod \
-	libusb-1.0 libfreenect libopenni2 libsodium
+	libusb-1.0 libfreenect libopenni2 libsodium liblo
 
 WARN := -Wall -Wextra -Werror -Wshadow -Wpointer-arith -Wcast-qual \
 	-Wsign-compare -Wno-unused-parameter

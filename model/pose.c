@@ -461,10 +461,14 @@ void pose_builder_reset(struct pose_builder *b)
 	rest_offsets_from_lengths(b);
 }
 
+/* Tracked or inferred, finite and within 10 km: beyond that differences
+ * of positions could overflow float into inf, then NaN rotations. */
 static int usable(const struct unified_joint *j)
 {
-	return j->state > 0 && isfinite(j->pos[0]) && isfinite(j->pos[1]) &&
-	       isfinite(j->pos[2]);
+	for (int i = 0; i < 3; i++)
+		if (!(fabsf(j->pos[i]) < 1e4f))
+			return 0;
+	return j->state > 0;
 }
 
 /* The unit vector p_a - p_b, 0; -1 when either is missing or they meet. */

@@ -69,7 +69,8 @@ void pose_builder_reset(struct pose_builder *b);
  * Build the pose of one unified skeleton into *out. 0; -EINVAL when u's
  * layout is not the builder's; -ENODATA when no joint of u is tracked or
  * inferred (*out then holds the last pose, with u's utime and frame, every
- * state 0). Non-finite positions count as not tracked. Allocates nothing.
+ * state 0). Positions not finite or beyond 10 km count as not tracked.
+ * Allocates nothing.
  */
 int pose_builder_step(struct pose_builder *b,
 		      const struct unified_skeleton *u, struct body_pose *out);

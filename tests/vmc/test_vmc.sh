@@ -1,0 +1,47 @@
+#!/bin/bash
+# test_vmc.sh - mocapd on the simulated rig publishes MOCAP_POSE; mocap-vmc
+# (a separate process) sends it as VMC over OSC/UDP to an independent
+# receiver (tests/vmc/vmc_receive.py: python-osc decodes every datagram,
+# LCM's Python client hears pose_t meanwhile): every datagram decoded, each
+# bundle with OK, T, Root and the 16 bones, the rotations equal to pose_t
+# in Unity's axes within 1e-4, one bundle per pose at the fused rate, T
+# following utime, Hips at the root; malformed MOCAP_POSE dropped and
+# counted; bad arguments refused.
+cd "$(dirname "$0")/../.."
+. tests/lib.sh
+need_python_lcm
+python3 -c 'import pythonosc' 2>/dev/null || skip "python-osc missing (make deps installs it)"
+in_private_netns "$0"
+URL=$LCM_TEST_URL
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+PORT=39539
+python3 tests/vmc/vmc_receive.py "$URL" "$PORT" 7 >"$tmp/rx" 2>&1 &
+rx=$!
+"$BIN/mocap-vmc" --lcm-url "$URL" --to 127.0.0.1:$PORT --duration 6.5 2>"$tmp/vmc.log" &
+vmc=$!
+sleep 0.3
+"$BIN/mocapd" --foreground --source sim:walk --lcm-url "$URL" --duration 6 2>"$tmp/d.log"
+wait "$vmc"; vrc=$?
+wait "$rx"
+sed 's/^/# /' "$tmp/rx" "$tmp/vmc.log"
+get() { sed -n "s/^$1=//p" "$tmp/rx"; }
+check "python-osc decoded every datagram ($(get decoded) of $(get datagrams), $(get decode_errors) errors)" \
+	sh -c "[ '$(get datagrams)' -ge 100 ] && [ '$(get decoded)' = '$(get datagrams)' ] && [ '$(get decode_errors)' = 0 ]"
+check "every bundle holds /VMC/Ext/OK 1, /VMC/Ext/T, /VMC/Ext/Root/Pos and the 16 Bone/Pos ($(get well_formed))" \
+	[ "$(get well_formed)" = "$(get decoded)" ]
+check "every bundle's rotations equal a pose_t's in Unity axes within 1e-4 ($(get matched) matched, max err $(get max_rot_err))" \
+	[ "$(get matched)" = "$(get decoded)" ]
+check "one bundle per pose: $(get decoded) bundles for the $(get poses_in_window) poses heard meanwhile, at $(get rate_hz) Hz" \
+	awk -v b="$(get decoded)" -v p="$(get poses_in_window)" -v r="$(get rate_hz)" \
+	'BEGIN { exit !(b >= 0.97 * p && b <= p + 1 && r >= 27 && r <= 33) }'
+check "T follows the poses' utime (bad steps: $(get t_bad)); Hips at the root in Unity axes (bad: $(get hips_bad))" \
+	sh -c "[ '$(get t_bad)' = 0 ] && [ '$(get hips_bad)' = 0 ]"
+check "malformed MOCAP_POSE (random bytes, a NaN rotation) dropped, counted and named; exit 0 ($vrc)" \
+	sh -c "[ $vrc -eq 0 ] && grep -q ' 2 malformed dropped' '$tmp/vmc.log' && grep -q 'rotation\[3\]' '$tmp/vmc.log'"
+"$BIN/mocap-vmc" --to nowhere.invalid:39539 --duration 1 2>"$tmp/e1"; r1=$?
+"$BIN/mocap-vmc" --to 127.0.0.1:70000 2>"$tmp/e2"; r2=$?
+"$BIN/mocap-vmc" --bogus 2>"$tmp/e3"; r3=$?
+check "bad --to and arguments: exit 2 with the value named ($(head -1 "$tmp/e1"))" \
+	sh -c "[ $r1 -eq 2 ] && [ $r2 -eq 2 ] && [ $r3 -eq 2 ] && grep -q nowhere.invalid '$tmp/e1' && grep -q 70000 '$tmp/e2'"
+done_testing
