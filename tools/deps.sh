@@ -6,7 +6,7 @@ PKGS="build-essential pkg-config liblcm-dev liblcm-bin libglib2.0-dev
 libinih-dev libsystemd-dev libeigen3-dev libopencv-dev opencv-data opencv-doc
 libflann-dev liblz4-dev libgpiod-dev gpiod libusb-1.0-0-dev libfreenect-dev
 libfreenect-bin libopenni2-dev openni2-utils libsodium-dev iproute2 util-linux
-systemd liblo-dev blender godot3-server
+systemd liblo-dev blender godot3-server mono-mcs mono-runtime
 python3 python3-pip"
 missing=""
 for p in $PKGS; do

@@ -9,8 +9,11 @@
 #  - examples/godot/headless_check.gd in Godot 3 headless (godot3-server),
 #    fed by a second mocap-vmc: 60 bundles decoded by the GDScript
 #    receiver, its local rotations equal to pose_t's (1e-4).
-# (examples/unity/ cannot run here: Unity is not packaged for Debian and
-# nothing may be downloaded; its README gives the steps.)
+#  - examples/unity/: Unity itself cannot run here (not packaged for Debian,
+#    and nothing may be downloaded), so its receiver's parser, plain C#
+#    (VmcParser.cs), is compiled with Mono's mcs and run (VmcCheck.cs) on a
+#    third mocap-vmc's stream: 60 bundles, rotations = pose_t's (1e-4);
+#    MocapVmcReceiver.cs (the MonoBehaviour) is documented, not run.
 cd "$(dirname "$0")/../.."
 . tests/lib.sh
 need_python_lcm
@@ -44,15 +47,25 @@ if [ $have_godot = 1 ]; then
 		-s examples/godot/headless_check.gd >"$tmp/godot.txt" 2>&1 &
 	gd=$!
 fi
+have_mono=1
+command -v mcs >/dev/null && command -v mono >/dev/null || have_mono=0
+if [ $have_mono = 1 ]; then
+	mcs -warnaserror -out:"$tmp/vmccheck.exe" examples/unity/VmcParser.cs examples/unity/VmcCheck.cs \
+		>"$tmp/mcs.log" 2>&1; mcsrc=$?
+	timeout 60 mono "$tmp/vmccheck.exe" 39543 60 >"$tmp/mono.txt" 2>&1 &
+	mo=$!
+fi
 python3 tests/examples/pose_listen.py "$URL" 9 "$tmp/poses.jsonl" &
 pl=$!
 "$BIN/mocap-vmc" --lcm-url "$URL" --to 127.0.0.1:39541 --duration 8.5 --quiet 2>"$tmp/v1.log" &
 v1=$!
 "$BIN/mocap-vmc" --lcm-url "$URL" --to 127.0.0.1:39542 --duration 8.5 --quiet 2>"$tmp/v2.log" &
 v2=$!
+"$BIN/mocap-vmc" --lcm-url "$URL" --to 127.0.0.1:39543 --duration 8.5 --quiet 2>"$tmp/v3.log" &
+v3=$!
 sleep 1.5
 "$BIN/mocapd" --foreground --source sim:walk --lcm-url "$URL" --duration 6 2>"$tmp/d2.log"
-wait $v1 $v2 $pl
+wait $v1 $v2 $v3 $pl
 if [ $have_blender = 1 ]; then
 	wait $bl; brc=$?
 	grep 'vmc_live:' "$tmp/blender.log" | sed 's/^/# /'
@@ -72,5 +85,13 @@ if [ $have_godot = 1 ]; then
 else
 	echo "# godot3-server missing: the Godot example not run (make deps installs it)"
 	check "Godot example: godot3-server installed (make deps)" false
+fi
+if [ $have_mono = 1 ]; then
+	wait $mo; morc=$?
+	m=$(python3 tests/examples/match.py "$tmp/poses.jsonl" "$tmp/mono.txt" local 1e-4); mrc=$?
+	check "Unity example's C# parser (Mono, mcs -warnaserror $mcsrc): 60 bundles, local rotations equal to pose_t's (exit $morc; $m)" \
+		sh -c "[ $mcsrc -eq 0 ] && [ $morc -eq 0 ] && [ $mrc -eq 0 ] && grep -q 'DONE bundles=60 errors=0' '$tmp/mono.txt'"
+else
+	check "Unity example's C# parser: mono-mcs installed (make deps)" false
 fi
 done_testing
