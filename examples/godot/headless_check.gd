@@ -20,6 +20,7 @@ func _init():
 	env = OS.get_environment("VMC_TIMEOUT_S")
 	deadline = OS.get_ticks_msec() + 1000 * (int(env) if env != "" else 20)
 	get_root().add_child(rx)
+	rx.set_process(false)	# polled here, one bundle at a time, printed
 
 func _idle(_delta):
 	while rx.bundles < want and rx.poll(1) > 0:

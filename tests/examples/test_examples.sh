@@ -43,8 +43,9 @@ if [ $have_blender = 1 ]; then
 	for _ in $(seq 120); do grep -q 'vmc_live: listening' "$tmp/blender.log" && break; sleep 0.25; done
 fi
 if [ $have_godot = 1 ]; then
-	VMC_PORT=39542 VMC_FRAMES=60 VMC_TIMEOUT_S=25 timeout 60 godot3-server --no-window \
-		-s examples/godot/headless_check.gd >"$tmp/godot.txt" 2>&1 &
+	# (stderr apart: Godot's locale complaints could split a FRAME line)
+	LC_ALL=C.UTF-8 VMC_PORT=39542 VMC_FRAMES=60 VMC_TIMEOUT_S=25 timeout 60 godot3-server --no-window \
+		-s examples/godot/headless_check.gd >"$tmp/godot.txt" 2>"$tmp/godot.err" &
 	gd=$!
 fi
 have_mono=1
@@ -52,7 +53,7 @@ command -v mcs >/dev/null && command -v mono >/dev/null || have_mono=0
 if [ $have_mono = 1 ]; then
 	mcs -warnaserror -out:"$tmp/vmccheck.exe" examples/unity/VmcParser.cs examples/unity/VmcCheck.cs \
 		>"$tmp/mcs.log" 2>&1; mcsrc=$?
-	timeout 60 mono "$tmp/vmccheck.exe" 39543 60 >"$tmp/mono.txt" 2>&1 &
+	timeout 60 mono "$tmp/vmccheck.exe" 39543 60 >"$tmp/mono.txt" 2>"$tmp/mono.err" &
 	mo=$!
 fi
 python3 tests/examples/pose_listen.py "$URL" 9 "$tmp/poses.jsonl" &
@@ -78,7 +79,8 @@ else
 fi
 if [ $have_godot = 1 ]; then
 	wait $gd; grc=$?
-	grep -E 'DONE|ERROR' "$tmp/godot.txt" | grep -v set_locale | head -3 | sed 's/^/# /'
+	grep -E 'DONE' "$tmp/godot.txt" | sed 's/^/# /'
+	grep -E 'ERROR' "$tmp/godot.err" | grep -v locale | head -3 | sed 's/^/# /'
 	m=$(python3 tests/examples/match.py "$tmp/poses.jsonl" "$tmp/godot.txt" local 1e-4); mrc=$?
 	check "Godot 3 example (headless): 60 bundles decoded by GDScript, local rotations equal to pose_t's (exit $grc; $m)" \
 		sh -c "[ $grc -eq 0 ] && [ $mrc -eq 0 ] && grep -q 'DONE bundles=60 errors=0' '$tmp/godot.txt' && echo '$m' | grep -q 'frames=60 '"

@@ -32,9 +32,11 @@ check "every bundle holds /VMC/Ext/OK 1, /VMC/Ext/T, /VMC/Ext/Root/Pos and the 1
 	[ "$(get well_formed)" = "$(get decoded)" ]
 check "every bundle's rotations equal a pose_t's in Unity axes within 1e-4 ($(get matched) matched, max err $(get max_rot_err))" \
 	[ "$(get matched)" = "$(get decoded)" ]
-check "one bundle per pose: $(get decoded) bundles for the $(get poses_in_window) poses heard meanwhile, at $(get rate_hz) Hz" \
-	awk -v b="$(get decoded)" -v p="$(get poses_in_window)" -v r="$(get rate_hz)" \
-	'BEGIN { exit !(b >= 0.97 * p && b <= p + 1 && r >= 27 && r <= 33) }'
+# (the fused rate is mocapd's: ~30 Hz, less on a loaded machine; the
+# bundles must come at the rate the poses do, whatever it is)
+check "one bundle per pose: $(get decoded) bundles for the $(get poses_in_window) poses heard meanwhile, at $(get rate_hz) Hz (poses $(get pose_rate_hz) Hz)" \
+	awk -v b="$(get decoded)" -v p="$(get poses_in_window)" -v r="$(get rate_hz)" -v pr="$(get pose_rate_hz)" \
+	'BEGIN { exit !(b >= 0.97 * p && b <= p + 1 && r > 15 && r >= 0.95 * pr && r <= 1.05 * pr) }'
 check "T follows the poses' utime (bad steps: $(get t_bad)); Hips at the root in Unity axes (bad: $(get hips_bad))" \
 	sh -c "[ '$(get t_bad)' = 0 ] && [ '$(get hips_bad)' = 0 ]"
 check "malformed MOCAP_POSE (random bytes, a NaN rotation) dropped, counted and named; exit 0 ($vrc)" \

@@ -133,10 +133,12 @@ for arr, msgs in bundles:
 # poses heard while bundles were coming (the window both saw)
 if bundles:
     lo, hi = bundles[0][0] - 0.2, bundles[-1][0]
-    window = sum(1 for a, _ in poses if lo <= a <= hi)
+    win = [a for a, _ in poses if lo <= a <= hi]
+    window = len(win)
     span = bundles[-1][0] - bundles[0][0]
+    pspan = win[-1] - win[0] if len(win) > 1 else 0
 else:
-    window, span = 0, 0
+    window, span, pspan = 0, 0, 0
 print("datagrams=%d" % datagrams)
 print("decoded=%d" % len(bundles))
 print("decode_errors=%d" % decode_errors)
@@ -148,3 +150,4 @@ print("max_rot_err=%.3g" % worst)
 print("t_bad=%d" % t_bad)
 print("hips_bad=%d" % hips_bad)
 print("rate_hz=%.2f" % ((len(bundles) - 1) / span if span > 0 else 0))
+print("pose_rate_hz=%.2f" % ((window - 1) / pspan if pspan > 0 else 0))
