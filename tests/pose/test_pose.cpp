@@ -23,6 +23,7 @@
 #include <cstdio>
 #include <algorithm>
 #include <cstring>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -361,6 +362,25 @@ int main(int argc, char **argv) {
     return test_done();
 #endif
     bool ok = Run("dance", 20, 150, &st, nullptr, true, &allocs);
+    {
+      // what the loop adds per frameset (informational): one step on a
+      // fixed skeleton, many times
+      char e2[64];
+      pose_builder *pb = pose_builder_create(20, e2, sizeof(e2));
+      unified_skeleton u;
+      body_pose bp;
+      Tpose(&u, 0.4f);
+      timespec t0, t1;
+      clock_gettime(CLOCK_MONOTONIC, &t0);
+      for (int i = 0; i < 20000; i++) {
+        u.joint[V1_HAND_LEFT].pos[1] += 1e-5f;
+        pose_builder_step(pb, &u, &bp);
+      }
+      clock_gettime(CLOCK_MONOTONIC, &t1);
+      std::printf("# pose_builder_step: %.2f us per skeleton\n",
+                  ((t1.tv_sec - t0.tv_sec) * 1e9 + (t1.tv_nsec - t0.tv_nsec)) / 20000 / 1e3);
+      pose_builder_destroy(pb);
+    }
     CHECK(ok && st.posed > 50 && allocs == 0,
           "pose_builder_step + pose_forward: %ld heap allocations over %d frames (want 0)", allocs, st.posed);
   }
