@@ -12,6 +12,9 @@
  * UDP hop). One frame in flight at a time, 100 Hz, 1500 frames after 100
  * of warm-up, the simulator's walking truth as the skeletons. Prints
  * medians and p99 of each, and whether the added p99 is within 1 ms.
+ * Then, in this process, what the VMC path costs without any scheduling
+ * between processes: pose_builder_step + pose_msg_encode (mocapd's part)
+ * and vmc_out_handle (mocap-vmc's: decode, axes, serialise, send).
  */
 #include <errno.h>
 #include <netinet/in.h>
@@ -29,6 +32,7 @@
 
 #include <lcm/lcm.h>
 
+#include "daemon/vmc_out.h"
 #include "drivers/camera_msg.h"
 #include "drivers/pose_msg.h"
 #include "drivers/sim/sim.h"
@@ -208,6 +212,36 @@ int main(void)
 	       vmc[(int)(0.99 * (n - 1))] / hop[(int)(0.99 * (n - 1))]);
 	printf("target: added p99 <= 1000 us: %s\n",
 	       added[(int)(0.99 * (n - 1))] <= 1000 ? "met" : "NOT met");
+	{
+		/* the same work in one process, timed call by call */
+		static double build[N], send_us[N];
+		struct vmc_out *v = vmc_out_open("127.0.0.1", ntohs(a.sin_port),
+						 20, err, sizeof(err));
+		char why[160];
+
+		if (!v) {
+			fprintf(stderr, "bench_vmc: %s\n", err);
+			return 1;
+		}
+		pose_builder_reset(pb);
+		for (int i = 0; i < N; i++) {
+			struct body_pose p;
+			double t0 = now_us(), t1, t2;
+
+			pose_builder_step(pb, &sk[i % 600], &p);
+			pose_msg_encode(&p, pbuf, sizeof(pbuf));
+			t1 = now_us();
+			vmc_out_handle(v, pbuf, sizeof(pbuf), why, sizeof(why));
+			t2 = now_us();
+			build[i] = t1 - t0;
+			send_us[i] = t2 - t1;
+			while (recv(fd, rx, sizeof(rx), MSG_DONTWAIT) > 0)
+				;
+		}
+		stats("in process: pose build + encode", build, N);
+		stats("in process: vmc_out_handle", send_us, N);
+		vmc_out_close(v);
+	}
 	pose_builder_destroy(pb);
 	sim_destroy(sm);
 	free(fs);
