@@ -14,9 +14,15 @@
  * failing. Failures are counted by malloc_count_failed().
  * With MALLOC_COUNT_TRACE=1 the first few armed allocations print a
  * backtrace to stderr, to find who allocated.
+ * With MALLOC_COUNT_SIGNALS=FILE a program that knows nothing of the shim
+ * (a real tool under test) is counted from outside: SIGUSR1 zeroes the
+ * count and arms, SIGUSR2 disarms and writes the count, in decimal and a
+ * newline, to FILE (created at load once the handlers are in place).
  */
 #include <errno.h>
 #include <execinfo.h>
+#include <fcntl.h>
+#include <signal.h>
 #include <stdatomic.h>
 #include <stddef.h>
 #include <stdlib.h>
@@ -61,6 +67,50 @@ void malloc_count_fail(long nth, int persist)
 long malloc_count_failed(void)
 {
 	return atomic_load(&failed);
+}
+
+static int signal_fd = -1;
+
+static void on_usr1(int sig)
+{
+	(void)sig;
+	atomic_store(&count, 0);
+	atomic_store(&armed, 1);
+}
+
+static void on_usr2(int sig)
+{
+	char buf[24];
+	int i = (int)sizeof(buf);
+	long c;
+
+	(void)sig;
+	atomic_store(&armed, 0);
+	c = atomic_load(&count);
+	buf[--i] = '\n';
+	do {
+		buf[--i] = (char)('0' + c % 10);
+		c /= 10;
+	} while (c && i > 0);
+	if (signal_fd >= 0 && write(signal_fd, buf + i, sizeof(buf) - (size_t)i) < 0)
+		return;
+}
+
+__attribute__((constructor)) static void signals_init(void)
+{
+	const char *path = getenv("MALLOC_COUNT_SIGNALS");
+	struct sigaction sa;
+
+	if (!path || !*path)
+		return;
+	memset(&sa, 0, sizeof(sa));
+	sa.sa_flags = SA_RESTART;
+	sa.sa_handler = on_usr1;
+	sigaction(SIGUSR1, &sa, NULL);
+	sa.sa_handler = on_usr2;
+	sigaction(SIGUSR2, &sa, NULL);
+	/* last: once FILE exists, the signals are ours */
+	signal_fd = open(path, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
 }
 
 /* Count an allocation; 1 when it is to fail. */

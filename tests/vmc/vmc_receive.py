@@ -1,11 +1,15 @@
 #!/usr/bin/env python3
-"""vmc_receive.py URL PORT SECONDS - an independent VMC receiver: every UDP
+"""vmc_receive.py URL PORT SECONDS DIR - an independent VMC receiver: every UDP
 datagram on 127.0.0.1:PORT decoded by python-osc (OscBundle / OscMessage),
 and MOCAP_POSE (pose_t) heard on LCM at URL meanwhile, with the lcm-gen
 Python bindings. Each bundle is matched to the pose_t it came from (in
 order) by its bone rotations, mapped to Unity's axes as docs/lcm.md says
-(not by mocap-vmc's code). After 1.5 s it publishes two malformed MOCAP_POSE
-messages (random bytes; a NaN rotation), which mocap-vmc must drop.
+(not by mocap-vmc's code). It writes how many bundles came to DIR/count;
+the shell arms mocap-vmc's allocation counter and touches DIR/armed, then
+DIR/disarmed: window_bundles is how many came in between. After
+DIR/disarmed (never while counting) it publishes two malformed MOCAP_POSE
+messages (random bytes; a NaN rotation), which mocap-vmc must drop, and
+ends when it has 100 bundles and half a second has passed, or at SECONDS.
 Prints key=value lines for test_vmc.sh."""
 import math
 import os
@@ -29,7 +33,9 @@ BONES = {0: "Hips", 1: "Spine", 2: "Chest", 3: "Head",
          12: "LeftUpperLeg", 13: "LeftLowerLeg", 14: "LeftFoot",
          16: "RightUpperLeg", 17: "RightLowerLeg", 18: "RightFoot"}
 
-url, port, secs = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
+url, port, secs, d = sys.argv[1], int(sys.argv[2]), float(sys.argv[3]), sys.argv[4]
+at_arm = at_disarm = None
+bad_at = None
 lc = lcm.LCM(url)
 poses = []          # (arrival, pose_t)
 bundles = []        # (arrival, {address: [params...]})
@@ -51,7 +57,20 @@ sock.bind(("127.0.0.1", port))
 t0 = time.monotonic()
 sent_bad = False
 while time.monotonic() - t0 < secs:
-    if not sent_bad and time.monotonic() - t0 > 1.5:
+    if at_arm is None and os.path.exists(d + "/armed"):
+        at_arm = len(bundles)
+    if at_arm is not None and at_disarm is None and os.path.exists(d + "/disarmed"):
+        at_disarm = len(bundles)
+    if sent_bad and len(bundles) >= 100 and time.monotonic() - bad_at > 0.5:
+        # the poses of the last bundles may still be on their way over
+        # LCM: hear them, take no more bundles
+        end = time.monotonic() + 0.3
+        while time.monotonic() < end:
+            if select.select([lc.fileno()], [], [], 0.05)[0]:
+                lc.handle()
+        break
+    if not sent_bad and at_disarm is not None:
+        bad_at = time.monotonic()
         lc.publish("MOCAP_POSE", bytes(random.getrandbits(8) for _ in range(1087)))
         p = pose_t()
         p.layout = 20
@@ -77,6 +96,9 @@ while time.monotonic() - t0 < secs:
                     raise ValueError("nested bundle")
                 msgs.setdefault(m.address, []).append(m.params)
             bundles.append((time.monotonic(), msgs))
+            with open(d + "/count.tmp", "w") as cf:
+                cf.write("%d\n" % len(bundles))
+            os.replace(d + "/count.tmp", d + "/count")
         except Exception as e:  # noqa: BLE001
             decode_errors += 1
             print("# not decoded: %s" % e)
@@ -139,6 +161,8 @@ if bundles:
     pspan = win[-1] - win[0] if len(win) > 1 else 0
 else:
     window, span, pspan = 0, 0, 0
+print("window_bundles=%d" % (at_disarm - at_arm if at_arm is not None and at_disarm is not None else -1))
+print("sent_bad=%d" % sent_bad)
 print("datagrams=%d" % datagrams)
 print("decoded=%d" % len(bundles))
 print("decode_errors=%d" % decode_errors)
