@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""pose_listen.py URL SECONDS OUT - every MOCAP_POSE heard for a while, one
-JSON line each (frame, utime, layout, parent, rotation), for match.py."""
+"""pose_listen.py URL SECONDS OUT [STOPFILE] - every MOCAP_POSE heard for
+SECONDS at most (or until STOPFILE exists), one JSON line each (frame,
+utime, layout, parent, rotation), for match.py."""
 import json
 import os
 import sys
@@ -24,6 +25,7 @@ def on(channel, data):
 lc = lcm.LCM(url)
 lc.subscribe("MOCAP_POSE", on)
 t0 = time.monotonic()
-while time.monotonic() - t0 < secs:
+stop = sys.argv[4] if len(sys.argv) > 4 else None
+while time.monotonic() - t0 < secs and not (stop and os.path.exists(stop)):
     lc.handle_timeout(100)
 out.close()

@@ -23,11 +23,11 @@ tmp=$(mktemp -d)
 trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$tmp"' EXIT
 
 # Python over LCM.
-"$BIN/mocapd" --foreground --source sim:walk --lcm-url "$URL" --duration 5 2>"$tmp/d1.log" &
+"$BIN/mocapd" --foreground --source sim:walk --lcm-url "$URL" --duration 20 2>"$tmp/d1.log" &
 d1=$!
 timeout 20 python3 examples/python/listen_pose.py --url "$URL" --count 30 >"$tmp/py.out" 2>&1
 prc=$?
-wait $d1
+kill -TERM $d1; wait $d1
 head -3 "$tmp/py.out" | sed 's/^/# /'
 check "python example: 30 poses over LCM, the hand's FK equal to the skeleton where tracked (exit $prc)" \
 	awk -v rc=$prc '/^frame/ { n++; if ($17 == 2) { t++; for (i = 0; i < 3; i++) { d = $(9 + i) - $(13 + i); if (d > 0.002 || d < -0.002) bad++ } } }
@@ -56,19 +56,28 @@ if [ $have_mono = 1 ]; then
 	timeout 60 mono "$tmp/vmccheck.exe" 39543 60 >"$tmp/mono.txt" 2>"$tmp/mono.err" &
 	mo=$!
 fi
-python3 tests/examples/pose_listen.py "$URL" 9 "$tmp/poses.jsonl" &
+# (paced by the clients: each ends after its 60 bundles; a loaded machine
+# only makes the stream slower)
+python3 tests/examples/pose_listen.py "$URL" 40 "$tmp/poses.jsonl" "$tmp/stop" &
 pl=$!
-"$BIN/mocap-vmc" --lcm-url "$URL" --to 127.0.0.1:39541 --duration 8.5 --quiet 2>"$tmp/v1.log" &
+"$BIN/mocap-vmc" --lcm-url "$URL" --to 127.0.0.1:39541 --quiet 2>"$tmp/v1.log" &
 v1=$!
-"$BIN/mocap-vmc" --lcm-url "$URL" --to 127.0.0.1:39542 --duration 8.5 --quiet 2>"$tmp/v2.log" &
+"$BIN/mocap-vmc" --lcm-url "$URL" --to 127.0.0.1:39542 --quiet 2>"$tmp/v2.log" &
 v2=$!
-"$BIN/mocap-vmc" --lcm-url "$URL" --to 127.0.0.1:39543 --duration 8.5 --quiet 2>"$tmp/v3.log" &
+"$BIN/mocap-vmc" --lcm-url "$URL" --to 127.0.0.1:39543 --quiet 2>"$tmp/v3.log" &
 v3=$!
 sleep 1.5
-"$BIN/mocapd" --foreground --source sim:walk --lcm-url "$URL" --duration 6 2>"$tmp/d2.log"
-wait $v1 $v2 $v3 $pl
+"$BIN/mocapd" --foreground --source sim:walk --lcm-url "$URL" --duration 40 2>"$tmp/d2.log" &
+d2=$!
+[ $have_blender = 1 ] && { wait $bl; brc=$?; }
+[ $have_godot = 1 ] && { wait $gd; grc=$?; }
+[ $have_mono = 1 ] && { wait $mo; morc=$?; }
+sleep 0.3
+touch "$tmp/stop"
+wait $pl
+kill -TERM $v1 $v2 $v3 $d2
+wait $v1 $v2 $v3 $d2
 if [ $have_blender = 1 ]; then
-	wait $bl; brc=$?
 	grep 'vmc_live:' "$tmp/blender.log" | sed 's/^/# /'
 	m=$(python3 tests/examples/match.py "$tmp/poses.jsonl" "$tmp/blender.txt" global 1e-3); mrc=$?
 	check "Blender example: 60 VMC frames drive the armature, each bone's world rotation equal to pose_t's (exit $brc; $m)" \
@@ -78,7 +87,6 @@ else
 	check "Blender example: blender installed (make deps)" false
 fi
 if [ $have_godot = 1 ]; then
-	wait $gd; grc=$?
 	grep -E 'DONE' "$tmp/godot.txt" | sed 's/^/# /'
 	grep -E 'ERROR' "$tmp/godot.err" | grep -v locale | head -3 | sed 's/^/# /'
 	m=$(python3 tests/examples/match.py "$tmp/poses.jsonl" "$tmp/godot.txt" local 1e-4); mrc=$?
@@ -89,7 +97,6 @@ else
 	check "Godot example: godot3-server installed (make deps)" false
 fi
 if [ $have_mono = 1 ]; then
-	wait $mo; morc=$?
 	m=$(python3 tests/examples/match.py "$tmp/poses.jsonl" "$tmp/mono.txt" local 1e-4); mrc=$?
 	check "Unity example's C# parser (Mono, mcs -warnaserror $mcsrc): 60 bundles, local rotations equal to pose_t's (exit $morc; $m)" \
 		sh -c "[ $mcsrc -eq 0 ] && [ $morc -eq 0 ] && [ $mrc -eq 0 ] && grep -q 'DONE bundles=60 errors=0' '$tmp/mono.txt'"
