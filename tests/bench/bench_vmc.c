@@ -208,10 +208,17 @@ int main(void)
 	stats("LCM hop (MOCAP_SKELETON)", hop, n);
 	stats("MOCAP_SKELETON -> VMC packet", vmc, n);
 	stats("added by the VMC path", added, n);
-	printf("ratio VMC p99 / LCM hop p99: %.2f\n",
-	       vmc[(int)(0.99 * (n - 1))] / hop[(int)(0.99 * (n - 1))]);
-	printf("target: added p99 <= 1000 us: %s\n",
-	       added[(int)(0.99 * (n - 1))] <= 1000 ? "met" : "NOT met");
+	{
+		int k = (int)(0.99 * (n - 1));
+
+		printf("ratio VMC p99 / LCM hop p99: %.2f; VMC p99 - LCM hop "
+		       "p99: %.1f us\n", vmc[k] / hop[k], vmc[k] - hop[k]);
+		/* two readings of "p99 added": per frame, and of the two
+		 * distributions */
+		printf("target: added p99 <= 1000 us: per frame %s, p99 "
+		       "against p99 %s\n", added[k] <= 1000 ? "met" : "NOT met",
+		       vmc[k] - hop[k] <= 1000 ? "met" : "NOT met");
+	}
 	{
 		/* the same work in one process, timed call by call */
 		static double build[N], send_us[N];
