@@ -44,8 +44,11 @@ if [ $have_blender = 1 ]; then
 fi
 if [ $have_godot = 1 ]; then
 	# (stderr apart: Godot's locale complaints could split a FRAME line)
-	LC_ALL=C.UTF-8 VMC_PORT=39542 VMC_FRAMES=60 VMC_TIMEOUT_S=25 timeout 60 godot3-server --no-window \
-		-s examples/godot/headless_check.gd >"$tmp/godot.txt" 2>"$tmp/godot.err" &
+	# (run from $tmp: with no project Godot writes logs/ into its working
+	# directory)
+	(cd "$tmp" && LC_ALL=C.UTF-8 VMC_PORT=39542 VMC_FRAMES=60 VMC_TIMEOUT_S=25 exec timeout 60 \
+		godot3-server --no-window -s "$OLDPWD/examples/godot/headless_check.gd" \
+		>"$tmp/godot.txt" 2>"$tmp/godot.err") &
 	gd=$!
 fi
 have_mono=1
