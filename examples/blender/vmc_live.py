@@ -3,8 +3,8 @@
 #   blender -b --factory-startup --python examples/blender/vmc_live.py -- \
 #       [--port 39539] [--frames N] [--out POSES.txt] [--save OUT.blend]
 #
-# (without -b, in a running Blender, the same script poses the armature
-# with a timer instead; see docs/lcm.md). Builds an armature named
+# (in a running Blender, from the Text Editor, it blocks the interface
+# while it receives: give --frames). Builds an armature named
 # "mocapd" whose bones carry Unity's HumanBodyBones names in a T-pose
 # facing -y (mocapd's +z), then for every VMC bundle sets each bone's
 # rotation (keyframed on frame 1, 2, ...). Axes (docs/lcm.md): VMC's
