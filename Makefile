@@ -53,7 +53,7 @@ LDLIBS = $(PKG_LIBS) -lm -ldl
 LCM_TYPES := $(wildcard lcm_types/*.lcm)
 GEN_C := $(patsubst lcm_types/%.lcm,$(GEN)/mocap_%.c,$(LCM_TYPES))
 LIB_C := $(filter-out daemon/main.c,$(wildcard daemon/*.c)) \
-	$(wildcard model/*.c util/*.c drivers/*.c drivers/*/*.c)
+	$(wildcard model/*.c util/*.c drivers/*.c drivers/*/*.c web/*.c)
 LIB_CXX := $(wildcard fusion/*.cpp tracker/*.cpp)
 TOOL_SRC := $(wildcard tools/*.c tools/*.cpp)
 TEST_SRC := $(wildcard tests/*/test_*.c tests/*/test_*.cpp)
@@ -125,6 +125,11 @@ $(BUILD)/bin/$(subst _,-,$(basename $(notdir $(1)))): $(call obj,$(1)) $(LIB)
 	$$(CXX) $$(LDFLAGS) $$^ $$(LDLIBS) -o $$@
 endef
 $(foreach t,$(TOOL_SRC),$(eval $(call tool_rule,$(t))))
+# Only mocap-web links libwebsockets (the daemon does not).
+LWS_CFLAGS = $(patsubst -I%,-isystem %,$(shell $(PKG_CONFIG) --cflags libwebsockets 2>/dev/null))
+LWS_LIBS = $(shell $(PKG_CONFIG) --libs libwebsockets 2>/dev/null)
+$(call obj,tools/mocap_web.c): PKG_CFLAGS += $(LWS_CFLAGS)
+$(BUILD)/bin/mocap-web: LDLIBS += $(LWS_LIBS)
 
 define test_rule
 $(BUILD)/tests/$(basename $(1:tests/%=%)): $(call obj,$(1)) $(LIB)
@@ -224,6 +229,8 @@ install: all
 	install -m 0755 $(BUILD)/bin/mocapd $(TOOLS) $(DESTDIR)$(PREFIX)/bin/
 	install -m 0644 $(FACE) $(DESTDIR)$(PREFIX)/share/mocapd/
 	install -m 0644 $(LCM_TYPES) $(DESTDIR)$(PREFIX)/share/mocapd/lcm_types/
+	install -d $(DESTDIR)$(PREFIX)/share/mocapd/web
+	install -m 0644 $(wildcard web/page/*) $(DESTDIR)$(PREFIX)/share/mocapd/web/
 	install -m 0644 README.md $(DOCDIR)/
 	install -m 0644 $(DOCS) $(DOCDIR)/docs/
 	sh tools/install-conf.sh "$(DESTDIR)" etc/mocapd.conf
