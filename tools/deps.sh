@@ -8,7 +8,7 @@ libflann-dev liblz4-dev libgpiod-dev gpiod libusb-1.0-0-dev libfreenect-dev
 libfreenect-bin libopenni2-dev openni2-utils libsodium-dev iproute2 util-linux
 systemd
 python3 python3-pip
-libwebsockets-dev chromium python3-matplotlib python3-numpy python3-pil"
+libwebsockets-dev chromium curl python3-matplotlib python3-numpy python3-pil"
 missing=""
 for p in $PKGS; do
 	s=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)

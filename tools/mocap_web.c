@@ -52,6 +52,7 @@ static volatile sig_atomic_t g_stop;
 
 #define REPLY_MAX 768
 #define HELLO_MAX 4096
+#define URI_MAX 1024
 #define BAD_MAX 10	/* refused messages before a client is closed */
 
 struct client {
@@ -300,12 +301,16 @@ static int cb_ws(struct lws *wsi, enum lws_callback_reasons reason,
 			a->clients_refused++;
 			lwsl_warn("WebSocket refused: %d clients already "
 				  "(max_clients)\n", a->nclients);
+			lws_return_http_status(wsi, HTTP_STATUS_SERVICE_UNAVAILABLE,
+					       "too many viewers (max_clients)");
 			return 1;
 		}
 		if (!same_origin(wsi)) {
 			a->clients_refused++;
 			lwsl_warn("WebSocket refused: Origin is not this "
 				  "server (cross-site)\n");
+			lws_return_http_status(wsi, HTTP_STATUS_FORBIDDEN,
+					       "Origin is not this server");
 			return 1;
 		}
 		return 0;
@@ -397,6 +402,22 @@ static int cb_ws(struct lws *wsi, enum lws_callback_reasons reason,
 	}
 }
 
+/* Plain HTTP: the page's files (lws' mount), a long URI refused with
+ * its reason (headers past max_http_header_data lws closes unanswered). */
+static int cb_http(struct lws *wsi, enum lws_callback_reasons reason,
+		   void *user, void *in, size_t len)
+{
+	if (reason == LWS_CALLBACK_FILTER_HTTP_CONNECTION && in &&
+	    strlen(in) > URI_MAX) {
+		lwsl_warn("HTTP request refused: URI of %zu bytes\n",
+			  strlen(in));
+		lws_return_http_status(wsi, HTTP_STATUS_REQ_URI_TOO_LONG,
+				       "URI longer than 1024 bytes");
+		return 1;
+	}
+	return lws_callback_http_dummy(wsi, reason, user, in, len);
+}
+
 /* LCM's fd inside lws' loop: readable means messages are queued. */
 static int cb_lcm(struct lws *wsi, enum lws_callback_reasons reason,
 		  void *user, void *in, size_t len)
@@ -423,7 +444,7 @@ static int cb_lcm(struct lws *wsi, enum lws_callback_reasons reason,
 }
 
 static const struct lws_protocols protocols[] = {
-	{ "http", lws_callback_http_dummy, 0, 0, 0, NULL, 0 },
+	{ "http", cb_http, 0, 0, 0, NULL, 0 },
 	{ "mocap", cb_ws, sizeof(struct client), WEBMSG_MAX, 0, NULL, 0 },
 	{ "lcm-fd", cb_lcm, 0, 0, 0, NULL, 0 },
 	{ NULL, NULL, 0, 0, 0, NULL, 0 }

@@ -214,7 +214,9 @@ def browser(port, seconds, shot):
            page_rate="%.2f" % rate,
            page_rate_inpage="%.2f" % cdp.js("mocapRate(%d)" % int(seconds)),
            page_malformed=cdp.js("mocapStats.malformed"),
-           page_connects=cdp.js("mocapStats.connects"))
+           page_connects=cdp.js("mocapStats.connects"),
+           page_status_cams=cdp.js("mocapState.status ? mocapState.status.cams.filter(c => c.state === 1 && c.fps > 20).length : -1"),
+           page_take=cdp.js("mocapState.take ? mocapState.take.state : 'none'"))
     # The screenshot, and what the page says it drew, at the same moment:
     # the page freezes its drawing while the shot is taken.
     cdp.js("window.__freeze = 1")
@@ -285,6 +287,15 @@ def clients(hostport, n, seconds):
            max_rate="%.2f" % (max(counts) / seconds))
 
 
+def wait_take(w, state, seconds):
+    end = time.time() + seconds
+    while time.time() < end:
+        for t in w.texts(0.3):
+            if t.get("t") == "tk" and t.get("state") == state:
+                return t
+    return None
+
+
 # --- bad input ---------------------------------------------------------------
 def bad(hostport, token):
     host, port = hostport.split(":")
@@ -306,6 +317,13 @@ def bad(hostport, token):
         w.send('{"cmd":"start","token":"%s"}' % token)
         r = w.reply()
         result(right_token_ok=r.get("ok") if r else None)
+        state = wait_take(w, "recording", 5)
+        result(take_recording=state.get("n", -1) if state else -1)
+        time.sleep(2)
+        w.send('{"cmd":"stop","token":"%s"}' % token)
+        state = wait_take(w, "idle", 5)
+        result(take_stopped_length_s=state.get("length_s") if state else None,
+               take_file=(state.get("file") or "none") if state else None)
     w.send("{" + '"cmd":"hello",' * 200 + "}")  # 2800 bytes
     r = w.reply()
     result(oversized_message=json.dumps(r).replace(" ", "_"))
@@ -352,6 +370,20 @@ def bad(hostport, token):
         pass
     s.close()
     result(oversized_request=(data.split(b"\r\n")[0].decode(errors="replace") or "closed").replace(" ", "_"))
+    # a long URI
+    s = socket.create_connection((host, port), timeout=5)
+    s.sendall(b"GET /" + b"a" * 2000 + b" HTTP/1.1\r\nHost: x\r\n\r\n")
+    data = b""
+    try:
+        while b"\r\n" not in data:
+            chunk = s.recv(4096)
+            if not chunk:
+                break
+            data += chunk
+    except OSError:
+        pass
+    s.close()
+    result(long_uri=(data.split(b"\r\n")[0].decode(errors="replace") or "closed").replace(" ", "_"))
     # a cross-site page's WebSocket
     try:
         WS(host, port, origin="http://evil.example").close()

@@ -24,6 +24,7 @@ const S = {
   bones: {}, skel: null, status: null, calib: null, take: null, sv: null,
   skelAt: 0, lastMsgAt: 0, dirty: true,
 };
+window.mocapState = S;
 // What the page measured and drew (read by tests through DevTools).
 const stats = window.mocapStats = {
   skeletons: 0, messages: 0, connects: 0, draws: 0, malformed: 0,
