@@ -231,6 +231,7 @@ install: all
 	install -m 0644 $(LCM_TYPES) $(DESTDIR)$(PREFIX)/share/mocapd/lcm_types/
 	install -d $(DESTDIR)$(PREFIX)/share/mocapd/web
 	install -m 0644 $(wildcard web/page/*) $(DESTDIR)$(PREFIX)/share/mocapd/web/
+	install -m 0755 tools/mocap_plot.py $(DESTDIR)$(PREFIX)/share/mocapd/
 	install -m 0644 README.md $(DOCDIR)/
 	install -m 0644 $(DOCS) $(DOCDIR)/docs/
 	sh tools/install-conf.sh "$(DESTDIR)" etc/mocapd.conf

@@ -229,10 +229,16 @@ void Evaluator::Add(const EvalFrame &f) {
       a.abs += std::fabs(l - ideal_[b]);
       a.n++;
     }
+    double frame_sum = 0.0;
+    int frame_n = 0;
     if (f.have_truth && use) {
       for (int j = 0; j < nj; j++) {
         if (sk->joint[j].state == JOINT_NOT_TRACKED) continue;
         double e = Dist(sk->joint[j].pos, f.truth.joint[j].pos);
+        if (front) {
+          frame_sum += e;
+          frame_n++;
+        }
         JointAcc &a = joint_[s][j];
         a.sum += e;
         a.n++;
@@ -242,8 +248,21 @@ void Evaluator::Add(const EvalFrame &f) {
         }
       }
     }
+    mpjpe_frame_[s].push_back(frame_n ? static_cast<float>(frame_sum / frame_n) : kNaN);
   }
   if (f.have_truth) truth_frames_++;
+  for (int j = 0; j < nj; j++)
+    source_.push_back(f.uni.joint[j].state == JOINT_NOT_TRACKED
+                          ? static_cast<int8_t>(-1)
+                          : f.uni.joint[j].camera);
+  {
+    const int r = lay_->root;
+    const bool ut = f.uni.joint[r].state != JOINT_NOT_TRACKED;
+    track_.push_back(ut ? f.uni.joint[r].pos[0] : kNaN);
+    track_.push_back(ut ? f.uni.joint[r].pos[2] : kNaN);
+    track_.push_back(f.have_truth ? f.truth.joint[r].pos[0] : kNaN);
+    track_.push_back(f.have_truth ? f.truth.joint[r].pos[2] : kNaN);
+  }
   if (f.cloud && f.npoints > 0) depth_frames_++;
   if (f.have_truth && LeftRightSwapped(lay_, uni, f.truth)) {
     swaps_++;
@@ -504,6 +523,65 @@ bool Evaluator::WriteCsv(const std::string &dir, std::string *err) const {
                  front_exp_[c], front_ok_[c]);
   std::fprintf(fp, "# unified left/right swapped frames: %d of %d\n", swaps_,
                frames_);
+  std::fclose(fp);
+  return true;
+}
+
+bool Evaluator::WriteSeries(const std::string &dir, std::string *err) const {
+  auto open = [&](const char *name, FILE **fp) {
+    std::string p = dir + "/" + name;
+    *fp = std::fopen(p.c_str(), "w");
+    if (!*fp) *err = p + ": " + std::strerror(errno);
+    return *fp != nullptr;
+  };
+  auto val = [](FILE *fp, float v) {
+    if (std::isnan(v))
+      std::fputs(",", fp);
+    else
+      std::fprintf(fp, ",%.5f", v);
+  };
+  const int nb = lay_->nbones, nj = lay_->njoints;
+  FILE *fp;
+  if (!open("bone_series.csv", &fp)) return false;
+  std::fprintf(fp, "frame");
+  for (int s = 0; s <= ncams_; s++)
+    for (int b = 0; b < nb; b++)
+      std::fprintf(fp, ",%s:%s", SourceName(s, ncams_).c_str(), lay_->bones[b].name);
+  std::fprintf(fp, "\n");
+  for (size_t i = 0; i < frame_no_.size(); i++) {
+    std::fprintf(fp, "%lld", static_cast<long long>(frame_no_[i]));
+    for (int s = 0; s <= ncams_; s++)
+      for (int b = 0; b < nb; b++) val(fp, series_[s][i * nb + b]);
+    std::fprintf(fp, "\n");
+  }
+  std::fclose(fp);
+  if (!open("mpjpe_series.csv", &fp)) return false;
+  std::fprintf(fp, "frame");
+  for (int s = 0; s <= ncams_; s++) std::fprintf(fp, ",%s_m", SourceName(s, ncams_).c_str());
+  std::fprintf(fp, "\n");
+  for (size_t i = 0; i < frame_no_.size(); i++) {
+    std::fprintf(fp, "%lld", static_cast<long long>(frame_no_[i]));
+    for (int s = 0; s <= ncams_; s++) val(fp, mpjpe_frame_[s][i]);
+    std::fprintf(fp, "\n");
+  }
+  std::fclose(fp);
+  if (!open("source_series.csv", &fp)) return false;
+  std::fprintf(fp, "frame");
+  for (int j = 0; j < nj; j++) std::fprintf(fp, ",%s", lay_->joint_names[j]);
+  std::fprintf(fp, "\n");
+  for (size_t i = 0; i < frame_no_.size(); i++) {
+    std::fprintf(fp, "%lld", static_cast<long long>(frame_no_[i]));
+    for (int j = 0; j < nj; j++) std::fprintf(fp, ",%d", source_[i * nj + j]);
+    std::fprintf(fp, "\n");
+  }
+  std::fclose(fp);
+  if (!open("track.csv", &fp)) return false;
+  std::fprintf(fp, "frame,unified_x,unified_z,truth_x,truth_z\n");
+  for (size_t i = 0; i < frame_no_.size(); i++) {
+    std::fprintf(fp, "%lld", static_cast<long long>(frame_no_[i]));
+    for (int k = 0; k < 4; k++) val(fp, track_[i * 4 + k]);
+    std::fprintf(fp, "\n");
+  }
   std::fclose(fp);
   return true;
 }

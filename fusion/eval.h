@@ -112,6 +112,13 @@ class Evaluator {
   bool WriteCsv(const std::string &dir, std::string *err) const;
   // A Fig.-6-like plot, one panel per bone, PNG. False on error.
   bool Plot(const std::string &path, std::string *err) const;
+  // The per-frame series behind mocap-eval --plot (tools/mocap_plot.py):
+  // bone_series.csv (each source's bone lengths, empty where the source
+  // had no front-facing bone), mpjpe_series.csv (each source's mean joint
+  // error per frame, empty without truth), source_series.csv (the
+  // unified joints' source camera, -1 not tracked) and track.csv (the
+  // unified and the truth root on the floor). False on I/O error.
+  bool WriteSeries(const std::string &dir, std::string *err) const;
 
  private:
   struct BoneAcc {
@@ -144,6 +151,9 @@ class Evaluator {
   std::vector<float> series_[MOCAP_MAX_CAMERAS + 1];
   std::vector<int64_t> frame_no_;
   std::vector<float> xi_uni_, xi_front_, xi_truth_;
+  std::vector<float> mpjpe_frame_[MOCAP_MAX_CAMERAS + 1];
+  std::vector<int8_t> source_;  // frames x joints
+  std::vector<float> track_;    // frames x (uni x, z, truth x, z)
   int depth_frames_ = 0, truth_frames_ = 0;
   std::vector<float> xi_cam_[MOCAP_MAX_CAMERAS];
   int swaps_ = 0, swap_frames_ = 0;

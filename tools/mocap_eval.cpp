@@ -1,8 +1,8 @@
 // mocap_eval.cpp - the paper's two validations (and, with ground truth,
 // three more) on any LCM log.
 //
-// Usage: mocap-eval [--refuse] [--out DIR] [--fusion KEY=VALUE]...
-//                   [--progress] LOG.lcmlog
+// Usage: mocap-eval [--refuse] [--out DIR] [--plot DIR]
+//                   [--fusion KEY=VALUE]... [--progress] LOG.lcmlog
 //
 // Reads MOCAP_CAMERA (camera_frame_t), MOCAP_SKELETON (skeleton_t, the
 // unified skeleton), MOCAP_TRUTH (skeleton_t, ground truth) and
@@ -20,11 +20,19 @@
 // Fig.-6-like bones.png into DIR. Front/back truth: the angle between the
 // truth skeleton's forward direction ((left - right) x up, shoulders and
 // hips) and the direction from its root to each camera (calibration).
+// --plot DIR does what --out does and also writes the per-frame series
+// (bone_series.csv, mpjpe_series.csv, source_series.csv, track.csv,
+// cameras.csv) and runs tools/mocap_plot.py (installed in
+// PREFIX/share/mocapd; Debian's python3-matplotlib) over them: plot_bones.png
+// (Table 1 as a figure), plot_xi.png, plot_sources.png, plot_mpjpe.png,
+// plot_rig.png, each 1200 x 800 px. MOCAP_PLOT_SCRIPT and MOCAP_PYTHON
+// override where the script and the interpreter are.
 // A progress bar goes to stderr when it is a terminal or with --progress.
 //
 // Exit 0, 1 on a runtime error (bad log: file and byte offset), 2 on bad
 // usage.
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -48,8 +56,8 @@ namespace {
 
 void Usage() {
   std::fprintf(stderr,
-               "usage: mocap-eval [--refuse] [--out DIR] [--fusion KEY=VALUE]... "
-               "[--progress] LOG.lcmlog\n");
+               "usage: mocap-eval [--refuse] [--out DIR] [--plot DIR] "
+               "[--fusion KEY=VALUE]... [--progress] LOG.lcmlog\n");
 }
 
 struct CamSlot {
@@ -112,10 +120,59 @@ class Progress {
   int last_ = -1;
 };
 
+// The series and the cameras, then the plotting script over them.
+int WritePlots(const mocap::Evaluator &evl, const char *dir, int ncams,
+               const pose *cam_pose, const bool *known) {
+  std::string e;
+  if (!evl.WriteSeries(dir, &e)) {
+    std::fprintf(stderr, "mocap-eval: %s\n", e.c_str());
+    return 1;
+  }
+  std::string cp = std::string(dir) + "/cameras.csv";
+  FILE *fp = std::fopen(cp.c_str(), "w");
+  if (!fp) {
+    std::fprintf(stderr, "mocap-eval: %s: %s\n", cp.c_str(), std::strerror(errno));
+    return 1;
+  }
+  // position and optical axis (the camera's +z in the world)
+  std::fprintf(fp, "camera,x,y,z,axis_x,axis_y,axis_z\n");
+  for (int c = 0; c < ncams; c++)
+    if (known[c])
+      std::fprintf(fp, "%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n", c, cam_pose[c].t[0],
+                   cam_pose[c].t[1], cam_pose[c].t[2], cam_pose[c].r[2], cam_pose[c].r[5],
+                   cam_pose[c].r[8]);
+  std::fclose(fp);
+  const char *script = std::getenv("MOCAP_PLOT_SCRIPT");
+  std::string s = MOCAP_PREFIX "/share/mocapd/mocap_plot.py";
+  if (!script) script = access(s.c_str(), R_OK) == 0 ? s.c_str() : "tools/mocap_plot.py";
+  const char *py = std::getenv("MOCAP_PYTHON");
+  if (!py) py = "/usr/bin/python3";
+  std::fflush(nullptr);
+  pid_t pid = fork();
+  if (pid < 0) {
+    std::fprintf(stderr, "mocap-eval: fork: %s\n", std::strerror(errno));
+    return 1;
+  }
+  if (pid == 0) {
+    execl(py, py, script, dir, static_cast<char *>(nullptr));
+    std::fprintf(stderr, "mocap-eval: cannot run %s %s: %s\n", py, script, std::strerror(errno));
+    _exit(127);
+  }
+  int st = 0;
+  while (waitpid(pid, &st, 0) < 0 && errno == EINTR) {
+  }
+  if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) {
+    std::fprintf(stderr, "mocap-eval: %s %s %s failed (status %d)\n", py, script, dir,
+                 WIFEXITED(st) ? WEXITSTATUS(st) : -1);
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char **argv) {
-  bool refuse = false, progress = isatty(2) != 0;
+  bool refuse = false, progress = isatty(2) != 0, plot = false;
   const char *out_dir = nullptr, *path = nullptr;
   std::vector<std::pair<std::string, std::string>> fopts;
   for (int i = 1; i < argc; i++) {
@@ -124,13 +181,17 @@ int main(int argc, char **argv) {
       refuse = true;
     } else if (!std::strcmp(a, "--progress")) {
       progress = true;
-    } else if (!std::strcmp(a, "--out") || !std::strcmp(a, "--fusion")) {
+    } else if (!std::strcmp(a, "--out") || !std::strcmp(a, "--fusion") ||
+               !std::strcmp(a, "--plot")) {
       if (++i >= argc) {
         std::fprintf(stderr, "mocap-eval: %s needs a value\n", a);
         return 2;
       }
       if (a[2] == 'o') {
         out_dir = argv[i];
+      } else if (a[2] == 'p') {
+        out_dir = argv[i];
+        plot = true;
       } else {
         const char *eq = std::strchr(argv[i], '=');
         if (!eq || eq == argv[i]) {
@@ -470,6 +531,7 @@ int main(int argc, char **argv) {
     }
     std::fprintf(stderr, "mocap-eval: wrote %s/{report.txt,bones.csv,xi.csv,mpjpe.csv,"
                  "front.csv,bones.png}\n", out_dir);
+    if (plot) return WritePlots(evl, out_dir, sc.ncams, cam_pose, pose_known);
   }
   return 0;
 }
