@@ -9,6 +9,8 @@ Protocol client that drives Debian's headless chromium.
         a screenshot checked by pixels (cameras, skeleton)
   web_client.py clients HOST:PORT N SECONDS          N WebSocket clients at
         once, skeleton texts each received
+  web_client.py sample CDP_PORT                      one look at the page:
+        "ms skeletons connects badge stale"
   web_client.py bad HOST:PORT TOKEN                  malformed, binary,
         oversized and unauthorised messages, an oversized HTTP request
 Prints "result key=value" lines; exit 0 when it could run at all (the
@@ -397,10 +399,25 @@ def bad(hostport, token):
     w.close()
 
 
+def sample(port):
+    """One look at the page: its clock, skeletons and connections so far,
+    what its connection badge and its canvas say."""
+    cdp = CDP(port)
+    v = cdp.js("JSON.stringify({t: performance.now(), n: mocapStats.skeletons, "
+               "c: mocapStats.connects, conn: document.getElementById('conn').textContent, "
+               "stale: !!mocapState.skel && performance.now() - mocapState.skelAt > 1000})")
+    cdp.ws.close()
+    j = json.loads(v)
+    print("%.1f %d %d %s %d" % (j["t"], j["n"], j["c"], j["conn"].replace(" ", "_"),
+                                1 if j["stale"] else 0))
+
+
 def main():
     cmd = sys.argv[1]
     try:
-        if cmd == "browser":
+        if cmd == "sample":
+            sample(int(sys.argv[2]))
+        elif cmd == "browser":
             browser(int(sys.argv[2]), float(sys.argv[3]), sys.argv[4])
         elif cmd == "clients":
             clients(sys.argv[2], int(sys.argv[3]), float(sys.argv[4]))
