@@ -25,6 +25,10 @@
 
 #include "../daemon/cmdauth.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define WEBCONF_LEN 512
 #define WEBCONF_TOKEN_MIN 16
 #define WEBCONF_TOKEN_MAX 128
@@ -58,5 +62,9 @@ int webconf_check(struct webconf *c, char *err, size_t errlen);
 
 /* 1 when addr is a loopback address (127.0.0.0/8, ::1, ::ffff:127.x). */
 int webconf_is_loopback(const char *addr);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -17,6 +17,10 @@
 
 #include <stddef.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define WEBMSG_MAX 512
 
 enum webmsg_cmd { WEBMSG_HELLO = 0, WEBMSG_START = 1, WEBMSG_STOP = 2 };
@@ -37,5 +41,9 @@ int webmsg_parse(const char *buf, size_t len, struct webmsg *m, char *why,
  * The token compare takes the same time wherever it differs. */
 int webmsg_allow(const struct webmsg *m, int controls, const char *token,
 		 int peer_loopback, char *why, size_t whylen);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -24,6 +24,10 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define WEBSTATE_PRE 32
 #define WEBSTATE_TEXT_MAX 8192
 
@@ -69,5 +73,9 @@ long webstate_malformed(const struct webstate *w, int kind);
  * bytes as \u00XX): returns the length written, or -1 when out is too
  * small. Never reads past n bytes of s nor past a NUL. */
 int webstate_json_string(const char *s, size_t n, char *out, size_t cap);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif
