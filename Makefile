@@ -8,6 +8,7 @@
 #   make sweep   the scenario tests over twelve seeds: figures for docs
 #   make asan    ASan+UBSan build under build/asan and its test run
 #   make fuzz    run each fuzz target longer than make test does
+#   make soak-web  mocap-web's RSS over 30 min of clients (tools/soak_web.sh)
 #   make fuzz-corpus  remake the camera-frame fuzz seeds (after an LCM change)
 #   make install PREFIX=/usr DESTDIR=/tmp/stage
 #   make clean
@@ -210,6 +211,13 @@ sweep: deps
 	$(MAKE) all-tests
 	BUILD=$(BUILD) python3 tools/sweep.py
 
+# mocap-web's RSS over 30 minutes of viewers coming and going
+# (tools/soak_web.sh; SOAK_S=seconds); not part of make test.
+.PHONY: soak-web
+soak-web: deps
+	$(MAKE) all
+	BUILD=$(BUILD) bash tools/soak_web.sh
+
 asan: deps
 	$(MAKE) BUILD=build/asan SAN=1 all-tests
 	SAN=1 BUILD=build/asan ASAN_OPTIONS=detect_leaks=1 bash tests/run.sh
@@ -235,6 +243,7 @@ install: all
 	install -m 0644 README.md $(DOCDIR)/
 	install -m 0644 $(DOCS) $(DOCDIR)/docs/
 	sh tools/install-conf.sh "$(DESTDIR)" etc/mocapd.conf
+	sh tools/install-conf.sh "$(DESTDIR)" etc/mocap-web.conf
 	[ ! -d systemd ] || sh tools/install-systemd.sh "$(DESTDIR)" "$(PREFIX)"
 
 clean:

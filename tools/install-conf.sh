@@ -1,5 +1,6 @@
 #!/bin/sh
-# install-conf.sh DESTDIR SRC - install the default configuration the way
+# install-conf.sh DESTDIR SRC - install a default configuration (SRC's name
+# under DESTDIR/etc/mocapd: mocapd.conf, mocap-web.conf) the way
 # dpkg treats a conffile: DESTDIR/etc/mocapd/mocapd.conf is written only
 # when absent. When it exists and differs from SRC (someone edited it, or
 # it is an older default), it is kept as it is and SRC goes beside it as
@@ -11,7 +12,7 @@ if [ $# -ne 2 ]; then
 	exit 2
 fi
 dir=$1/etc/mocapd
-dst=$dir/mocapd.conf
+dst=$dir/$(basename "$2")
 install -d "$dir"
 if [ ! -e "$dst" ] && [ ! -L "$dst" ]; then
 	install -m 0644 "$2" "$dst"

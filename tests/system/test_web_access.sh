@@ -31,6 +31,8 @@ conf_refused "a bad port" "bad.conf: [web] port = '99999': expected a TCP port" 
 conf_refused "a short token" "token = '(hidden)': expected a token of 16..128" "token = short"
 conf_refused "an unknown key" "unknown key" "colour = red"
 conf_refused "another section" "unknown section" "[mocapd]" "source = sim"
+out=$("$BIN/mocap-web" --config etc/mocap-web.conf --check-config 2>&1); rc=$?
+check "the shipped etc/mocap-web.conf is valid ($out)" [ "$rc" -eq 0 ]
 out=$("$BIN/mocap-web" --port 0 2>&1); rc=$?
 check "a bad --port: exit 2 ($out)" [ "$rc" -eq 2 ]
 printf '[web]\ncontrols = yes\nlisten = 0.0.0.0\ntoken = %s\n' "$TOKEN" >"$tmp/lan.conf"
