@@ -1,5 +1,6 @@
 #!/bin/sh
-# install-systemd.sh DESTDIR PREFIX - install mocapd's systemd unit (with
+# install-systemd.sh DESTDIR PREFIX - install mocapd's systemd units (mocapd,
+# mocap-web; with
 # PREFIX substituted), udev rules, sysusers.d and tmpfiles.d entries.
 # Called by `make install`; DESTDIR may be empty. Paths follow Debian:
 # units and rules under /lib (merged /usr: the same as /usr/lib), which
@@ -28,9 +29,11 @@ sysusersdir=$DESTDIR/usr/lib/sysusers.d
 tmpfilesdir=$DESTDIR/usr/lib/tmpfiles.d
 
 install -d "$unitdir" "$rulesdir" "$sysusersdir" "$tmpfilesdir"
-sed "s|@PREFIX@|$PREFIX|g" "$src/mocapd.service" >"$unitdir/mocapd.service.tmp"
-chmod 0644 "$unitdir/mocapd.service.tmp"
-mv "$unitdir/mocapd.service.tmp" "$unitdir/mocapd.service"
+for u in mocapd.service mocap-web.service; do
+	sed "s|@PREFIX@|$PREFIX|g" "$src/$u" >"$unitdir/$u.tmp"
+	chmod 0644 "$unitdir/$u.tmp"
+	mv "$unitdir/$u.tmp" "$unitdir/$u"
+done
 install -m 0644 "$src/60-mocapd.rules" "$rulesdir/60-mocapd.rules"
 install -m 0644 "$src/mocapd.sysusers" "$sysusersdir/mocapd.conf"
 install -m 0644 "$src/mocapd.tmpfiles" "$tmpfilesdir/mocapd.conf"

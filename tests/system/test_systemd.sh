@@ -17,6 +17,7 @@ mocapd=$(realpath "$BIN/mocapd" 2>/dev/null)
 check "$BIN/mocapd is built" [ -x "$mocapd" ]
 mkdir -p "$tmp/prefix/bin" "$tmp/units"
 ln -sf "$mocapd" "$tmp/prefix/bin/mocapd"
+ln -sf "$(realpath "$BIN/mocap-web")" "$tmp/prefix/bin/mocap-web"
 
 units=$(ls systemd/*.service systemd/*.socket systemd/*.timer systemd/*.path 2>/dev/null)
 check "there is a unit to verify ($(echo $units))" [ -n "$units" ]
