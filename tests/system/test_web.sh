@@ -34,10 +34,10 @@ daemon=$(sed -n 's/.*rate_hz=\([0-9.]*\).*/\1/p' "$tmp/watch")
 echo "# daemon's rate in the same run (mocap-watch): $daemon Hz"
 check "chromium opened the page and the check ran (exit $rc)" [ "$rc" -eq 0 ]
 r=$(rval page_rate "$tmp/r")
-check "the page counted >= 25 skeletons/s over 10 s: $r (daemon $daemon Hz)" \
-	awk -v r="${r:-0}" 'BEGIN { exit !(r >= 25) }'
+check "the page counted >= $MIN_RATE skeletons/s over 10 s: $r (daemon $daemon Hz)" \
+	awk -v r="${r:-0}" -v m=$MIN_RATE 'BEGIN { exit !(r >= m) }'
 check "no malformed text reached the page ($(rval page_malformed "$tmp/r"))" [ "$(rval page_malformed "$tmp/r")" = 0 ]
-check "the page has the status: 4 cameras streaming > 20 fps ($(rval page_status_cams "$tmp/r"))" [ "$(rval page_status_cams "$tmp/r")" = 4 ]
+check "the page has the status: 4 cameras streaming > $MIN_FPS fps ($(rval page_status_cams "$tmp/r"))" [ "$(rval page_status_cams "$tmp/r")" = 4 ]
 check "... and the take ($(rval page_take "$tmp/r"))" [ "$(rval page_take "$tmp/r")" = idle ]
 check "screenshot is 1280x800 ($(rval shot_width "$tmp/r")x$(rval shot_height "$tmp/r"))" \
 	[ "$(rval shot_width "$tmp/r")x$(rval shot_height "$tmp/r")" = 1280x800 ]

@@ -51,10 +51,10 @@ r20=$(page_rate 6); wait $cl; wait $wp
 base_hz=$(get rate_hz "$tmp/base"); load_hz=$(get rate_hz "$tmp/load")
 base_ms=$(get latency_ms_p50 "$tmp/base"); load_ms=$(get latency_ms_p50 "$tmp/load")
 echo "# with 20 clients: page $r20/s, clients $(rval min_rate "$tmp/cl")..$(rval max_rate "$tmp/cl")/s, mocapd $load_hz Hz, latency p50 $load_ms ms"
-check "20 clients at once, each fed >= 25 skeletons/s (slowest $(rval min_rate "$tmp/cl"))" ge "$(rval min_rate "$tmp/cl")" 25
-check "... and the page still >= 25/s ($r20)" ge "$r20" 25
+check "20 clients at once, each fed >= $MIN_RATE skeletons/s (slowest $(rval min_rate "$tmp/cl"))" ge "$(rval min_rate "$tmp/cl")" $MIN_RATE
+check "... and the page still >= $MIN_RATE/s ($r20)" ge "$r20" $MIN_RATE
 check "mocapd's rate unchanged with them: $load_hz Hz vs $base_hz Hz before (>= 90 %)" \
-	awk -v a="$load_hz" -v b="$base_hz" 'BEGIN { exit !(a >= 0.9 * b && b > 25) }'
+	awk -v a="$load_hz" -v b="$base_hz" -v m=$MIN_RATE 'BEGIN { exit !(a >= 0.9 * b && b > m) }'
 check "mocapd's latency unchanged with them: p50 $load_ms ms vs $base_ms ms before (+5 ms at most)" \
 	awk -v a="$load_ms" -v b="$base_ms" 'BEGIN { exit !(a <= b + 5) }'
 
@@ -68,14 +68,14 @@ check "silent for 10 s: the page stays connected ($(echo "$s" | cut -d' ' -f4)) 
 kill -CONT $mocapd
 sleep 2
 r=$(page_rate 5)
-check "after the silence the page counts >= 25/s again by itself ($r)" ge "$r" 25
+check "after the silence the page counts >= $MIN_RATE/s again by itself ($r)" ge "$r" $MIN_RATE
 
 # 3. mocapd restarts
 kill -TERM $mocapd; wait $mocapd
 start_mocapd
 sleep 3
 r=$(page_rate 5)
-check "after mocapd restarted the page counts >= 25/s again by itself ($r)" ge "$r" 25
+check "after mocapd restarted the page counts >= $MIN_RATE/s again by itself ($r)" ge "$r" $MIN_RATE
 
 # 4. mocap-web restarts
 rss1=$(rss)
@@ -87,7 +87,7 @@ s=$(look)
 check "after mocap-web restarted the page reconnected by itself (connections: $(echo "$s" | cut -d' ' -f3))" \
 	[ "$(echo "$s" | cut -d' ' -f3)" -ge 2 ]
 r=$(page_rate 5)
-check "... and counts >= 25/s again ($r)" ge "$r" 25
+check "... and counts >= $MIN_RATE/s again ($r)" ge "$r" $MIN_RATE
 echo "# mocap-web RSS: $rss0 kB at start, $rss1 kB after 20 clients, silence and a daemon restart"
 check "mocap-web's RSS grew less than 2 MB over it ($rss0 -> $rss1 kB)" [ $((rss1 - rss0)) -lt 2048 ]
 check "mocap-web logged no error" bash -c "! grep -q '] E:' '$tmp/w.log'"

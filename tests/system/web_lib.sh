@@ -3,6 +3,10 @@
 # Debian's python3 (PATH may hold another without Debian's modules)
 DPY=/usr/bin/python3
 WEB_PORT=18080
+# The page's rate is a claim of the normal build: under ASan+UBSan
+# (make asan) mocapd runs several times slower, the stream must still flow.
+if [ -z "${SAN:-}" ]; then MIN_RATE=25 MIN_FPS=20; else MIN_RATE=4 MIN_FPS=3; fi
+export MIN_FPS
 CDP_PORT=19222
 need_chromium() {
 	command -v chromium >/dev/null ||
