@@ -163,11 +163,15 @@ def share(grid, v):
     return sum(r.count(v) for r in grid) / n if n else 0
 
 
+MIN_TRUTH = 10  # frames with truth before a curve over time means anything
+
+
 def mpjpe(d):
     head, c = read(d, "mpjpe_series.csv")
     fig, ax = plt.subplots(figsize=(W, H))
     any_truth = False
-    for h in head[1:]:
+    uni = [v for v in c.get("unified_m", []) if not math.isnan(v)]
+    for h in head[1:] if len(uni) >= MIN_TRUTH else []:
         s = h[:-2]
         y = [v * 100 for v in c[h]]
         ok = [v for v in y if not math.isnan(v)]
@@ -185,8 +189,9 @@ def mpjpe(d):
         ax.legend(loc="upper right")
     else:
         ax.set_title("MPJPE over time")
-        ax.text(0.5, 0.5, "no ground truth in this recording (MOCAP_TRUTH):\n"
-                "MPJPE is measured only where truth exists",
+        ax.text(0.5, 0.5, "ground truth (MOCAP_TRUTH) in %d of %d frames:\n"
+                "MPJPE over time is drawn only where truth exists" %
+                (len(uni), len(c["frame"])),
                 transform=ax.transAxes, ha="center", va="center", fontsize=16)
     save(fig, d, "plot_mpjpe.png")
 
@@ -210,7 +215,7 @@ def rig(d):
         ax.annotate("", xy=(x + 0.5 * math.cos(a), z + 0.5 * math.sin(a)),
                     xytext=(x, z), arrowprops=dict(arrowstyle="->", color=CAM[k % 8], lw=2))
         ax.text(x, z + 0.25, "cam%d" % k, ha="center", color=CAM[k % 8], fontsize=11)
-    if any(not math.isnan(v) for v in t["truth_x"]):
+    if sum(1 for v in t["truth_x"] if not math.isnan(v)) >= MIN_TRUTH:
         ax.plot(t["truth_x"], t["truth_z"], color="#00a0a0", ls="--", lw=1.4,
                 label="truth root", zorder=4)
     ax.plot(t["unified_x"], t["unified_z"], color="black", lw=1.4,
