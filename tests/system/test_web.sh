@@ -31,7 +31,7 @@ $DPY tests/system/web_client.py browser $CDP_PORT 10 "$tmp/shot.png" >"$tmp/r"; 
 wait $watch
 sed 's/^/# /' "$tmp/r"
 daemon=$(sed -n 's/.*rate_hz=\([0-9.]*\).*/\1/p' "$tmp/watch")
-echo "# daemon's rate in the same run (mocap-watch): $daemon Hz"
+echo "# daemon's rate in the same run (mocap-watch): $daemon Hz, latency p50 $(sed -n 's/.*latency_ms_p50=\([0-9.]*\).*/\1/p' "$tmp/watch") ms; in the page p50 $(rval page_latency_ms_p50 "$tmp/r") ms"
 check "chromium opened the page and the check ran (exit $rc)" [ "$rc" -eq 0 ]
 r=$(rval page_rate "$tmp/r")
 check "the page counted >= $MIN_RATE skeletons/s over 10 s: $r (daemon $daemon Hz)" \

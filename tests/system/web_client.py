@@ -217,6 +217,7 @@ def browser(port, seconds, shot):
            page_rate_inpage="%.2f" % cdp.js("mocapRate(%d)" % int(seconds)),
            page_malformed=cdp.js("mocapStats.malformed"),
            page_connects=cdp.js("mocapStats.connects"),
+           page_latency_ms_p50="%.1f" % (cdp.js("mocapLatencyP50()") or -1),
            page_status_cams=cdp.js("mocapState.status ? mocapState.status.cams.filter(c => c.state === 1 && c.fps > %s).length : -1" % os.environ.get("MIN_FPS", "20")),
            page_take=cdp.js("mocapState.take ? mocapState.take.state : 'none'"))
     # The screenshot, and what the page says it drew, at the same moment:

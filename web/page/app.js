@@ -29,6 +29,13 @@ window.mocapState = S;
 const stats = window.mocapStats = {
   skeletons: 0, messages: 0, connects: 0, draws: 0, malformed: 0,
   arrivals: new Float64Array(2048), head: 0,
+  // capture (skeleton utime, the box's clock) to arrival here, ms: only
+  // meaningful when this machine's clock is the box's (tests, loopback)
+  latency: new Float64Array(2048),
+};
+window.mocapLatencyP50 = function () {
+  const v = Array.from(stats.latency.slice(0, Math.min(stats.skeletons, 2048))).sort((a, b) => a - b);
+  return v.length ? v[v.length >> 1] : null;
 };
 window.mocapRate = function (seconds) {
   const now = performance.now(), from = now - seconds * 1000;
@@ -263,6 +270,7 @@ function onText(m) {
       S.skelAt = now;
       stats.skeletons++;
       stats.arrivals[stats.head] = now;
+      stats.latency[stats.head] = Date.now() - m.u / 1000;
       stats.head = (stats.head + 1) % stats.arrivals.length;
       break;
     case 'st': S.status = m; break;
