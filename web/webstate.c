@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "../drivers/camera_msg.h"
+#include "../drivers/status_msg.h"
 #include "../model/skeleton.h"
 #include "mocap_calibration_t.h"
 #include "mocap_status_t.h"
@@ -211,65 +212,18 @@ static void take_moves(struct webstate *w, int state, int number, int64_t now,
 	w->have_take = 1;
 }
 
-/*
- * The generated status_t decoder trusts its strings' length fields (a
- * negative one crashes it: tests/fuzz/fuzz_webstate.c found that), so the
- * encoding is walked first: every string 1..STR_MAX bytes with its NUL,
- * inside the message. Layout as lcm_types/status_t.lcm and
- * camera_status_t.lcm declare it.
- */
-#define STR_MAX 1024
-static int skip(size_t *off, size_t len, size_t n)
-{
-	if (len - *off < n)
-		return -1;
-	*off += n;
-	return 0;
-}
-
-static int skip_string(const uint8_t *b, size_t *off, size_t len)
-{
-	uint32_t n;
-
-	if (len - *off < 4)
-		return -1;
-	n = (uint32_t)b[*off] << 24 | (uint32_t)b[*off + 1] << 16 |
-	    (uint32_t)b[*off + 2] << 8 | b[*off + 3];
-	*off += 4;
-	if (n < 1 || n > STR_MAX || len - *off < n || b[*off + n - 1])
-		return -1;
-	*off += n;
-	return 0;
-}
-
-static int status_walk(const uint8_t *b, size_t len)
-{
-	size_t off = 0;
-
-	/* fingerprint, utime, uptime, framesets, published, dropped,
-	 * p50, p99, malformed, ncameras */
-	if (skip(&off, len, 8 + 5 * 8 + 2 * 4 + 8 + 1) < 0)
-		return -1;
-	for (int c = 0; c < 8; c++)
-		if (skip(&off, len, 1 + 1 + 4 + 3 * 8) < 0 ||
-		    skip_string(b, &off, len) < 0 ||
-		    skip(&off, len, 1 + 5 * 4 + 8 + 6 * 8) < 0)
-			return -1;
-	if (skip(&off, len, 1 + 4) < 0 || skip_string(b, &off, len) < 0 ||
-	    skip(&off, len, 3 * 8) < 0 || skip_string(b, &off, len) < 0 ||
-	    skip_string(b, &off, len) < 0 || skip(&off, len, 1 + 2 * 8) < 0)
-		return -1;
-	return off == len ? 0 : -1;
-}
-
+/* The generated status_t decoder trusts its strings' length fields (a
+ * negative one crashes it: fuzz_webstate found that): drivers/status_msg.h
+ * walks the bytes first. */
 static int on_status(struct webstate *w, const uint8_t *buf, size_t len,
 		     int64_t now)
 {
 	struct text *t = &w->t[WEBSTATE_STATUS];
 	mocap_status_t m;
+	const char *why;
 	int rc;
 
-	if (len > (size_t)INT32_MAX || status_walk(buf, len) < 0 ||
+	if (len > (size_t)INT32_MAX || status_msg_check(buf, len, &why) < 0 ||
 	    mocap_status_t_decode(buf, 0, (int)len, &m) != (int)len) {
 		w->malformed[WEBSTATE_STATUS]++;
 		return -EBADMSG;
