@@ -57,7 +57,7 @@ static volatile sig_atomic_t g_stop;
 
 struct client {
 	uint64_t sent[WEBSTATE_NKINDS + 1];	/* + the server heartbeat */
-	int hello, loopback, bad, closing;
+	int established, hello, loopback, bad, closing;
 	char peer[64];
 	char rx[WEBMSG_MAX];
 	size_t rxlen;
@@ -318,12 +318,17 @@ static int cb_ws(struct lws *wsi, enum lws_callback_reasons reason,
 		memset(c, 0, sizeof(*c));
 		lws_get_peer_simple(wsi, c->peer, sizeof(c->peer));
 		c->loopback = webconf_is_loopback(c->peer);
+		c->established = 1;
 		c->hello = 1;
 		a->nclients++;
 		lws_callback_on_writable(wsi);
 		return 0;
 	case LWS_CALLBACK_CLOSED:
-		a->nclients--;
+		/* only what ESTABLISHED counted (lws zeroes a session's data) */
+		if (c && c->established) {
+			c->established = 0;
+			a->nclients--;
+		}
 		return 0;
 	case LWS_CALLBACK_RECEIVE:
 		if (lws_is_first_fragment(wsi)) {

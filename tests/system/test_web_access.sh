@@ -82,6 +82,19 @@ check "mocapd logged the take started and stopped" \
 check "the take file exists" bash -c "ls '$tmp'/takes/*.lcmlog >/dev/null"
 check "still serving after all that ($(rval still_serving "$tmp/r") texts)" [ "$(rval still_serving "$tmp/r")" -ge 20 ]
 check "refusals were logged (wrong token)" grep -q 'wrong token' "$tmp/w.log"
+# a full house: max_clients = 3 on the read-only instance's twin
+kill -TERM $web2; wait $web2
+printf '[web]\nmax_clients = 3\nport = %d\nroot = web/page\nlcm_url = %s\n' \
+	$((WEB_PORT + 1)) "$LCM_TEST_URL" >"$tmp/full.conf"
+"$BIN/mocap-web" --config "$tmp/full.conf" 2>"$tmp/w3.log" &
+web2=$!
+wait_http "http://127.0.0.1:$((WEB_PORT + 1))/"
+$DPY tests/system/web_client.py full 127.0.0.1:$((WEB_PORT + 1)) 5 >"$tmp/full"
+sed 's/^/# /' "$tmp/full"
+check "max_clients = 3: 3 of 5 accepted ($(rval accepted "$tmp/full"))" [ "$(rval accepted "$tmp/full")" = 3 ]
+check "... the others told 503 ($(rval refused "$tmp/full"))" grep -q 503 <<<"$(rval refused "$tmp/full")"
+check "... and once they left, a new viewer is accepted ($(rval after_close "$tmp/full"))" \
+	[ "$(rval after_close "$tmp/full")" = accepted ]
 kill -TERM $web; wait $web; rc=$?
 check "mocap-web stops cleanly after the bad input (exit $rc)" [ "$rc" -eq 0 ]
 check "its last line counts the refusals" grep -q 'client messages refused' "$tmp/w.log"

@@ -413,10 +413,33 @@ def sample(port):
                                 1 if j["stale"] else 0))
 
 
+def full(hostport, n):
+    """Open n WebSockets and keep them: how many were accepted, and what
+    the first refused one was told."""
+    host, port = hostport.split(":")
+    conns, refused = [], None
+    for _ in range(n):
+        try:
+            conns.append(WS(host, int(port)))
+        except ConnectionError as e:
+            refused = refused or str(e).replace(" ", "_")
+    result(accepted=len(conns), refused=refused)
+    for c in conns:
+        c.close()
+    time.sleep(0.5)
+    try:
+        WS(host, int(port)).close()
+        result(after_close="accepted")
+    except ConnectionError as e:
+        result(after_close=str(e).replace(" ", "_"))
+
+
 def main():
     cmd = sys.argv[1]
     try:
-        if cmd == "sample":
+        if cmd == "full":
+            full(sys.argv[2], int(sys.argv[3]))
+        elif cmd == "sample":
             sample(int(sys.argv[2]))
         elif cmd == "browser":
             browser(int(sys.argv[2]), float(sys.argv[3]), sys.argv[4])
