@@ -223,8 +223,15 @@ static int on_status(struct webstate *w, const uint8_t *buf, size_t len,
 	const char *why;
 	int rc;
 
-	if (len > (size_t)INT32_MAX || status_msg_check(buf, len, &why) < 0 ||
-	    mocap_status_t_decode(buf, 0, (int)len, &m) != (int)len) {
+	if (len > (size_t)INT32_MAX || status_msg_check(buf, len, &why) < 0) {
+		w->malformed[WEBSTATE_STATUS]++;
+		return -EBADMSG;
+	}
+	/* zeroed: cleanup frees only what decode set, also when it stopped
+	 * half-way or left bytes over (its strings are allocated by then) */
+	memset(&m, 0, sizeof(m));
+	if (mocap_status_t_decode(buf, 0, (int)len, &m) != (int)len) {
+		mocap_status_t_decode_cleanup(&m);
 		w->malformed[WEBSTATE_STATUS]++;
 		return -EBADMSG;
 	}
