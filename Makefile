@@ -8,6 +8,7 @@
 #   make sweep   the scenario tests over twelve seeds: figures for docs
 #   make asan    ASan+UBSan build under build/asan and its test run
 #   make fuzz    run each fuzz target longer than make test does
+#   make soak-web  mocap-web's RSS over 30 min of clients (tools/soak_web.sh)
 #   make fuzz-corpus  remake the camera-frame fuzz seeds (after an LCM change)
 #   make install PREFIX=/usr DESTDIR=/tmp/stage
 #   make clean
@@ -53,7 +54,7 @@ LDLIBS = $(PKG_LIBS) -lm -ldl
 LCM_TYPES := $(wildcard lcm_types/*.lcm)
 GEN_C := $(patsubst lcm_types/%.lcm,$(GEN)/mocap_%.c,$(LCM_TYPES))
 LIB_C := $(filter-out daemon/main.c,$(wildcard daemon/*.c)) \
-	$(wildcard model/*.c util/*.c drivers/*.c drivers/*/*.c)
+	$(wildcard model/*.c util/*.c drivers/*.c drivers/*/*.c web/*.c)
 LIB_CXX := $(wildcard fusion/*.cpp tracker/*.cpp)
 TOOL_SRC := $(wildcard tools/*.c tools/*.cpp)
 TEST_SRC := $(wildcard tests/*/test_*.c tests/*/test_*.cpp)
@@ -125,6 +126,11 @@ $(BUILD)/bin/$(subst _,-,$(basename $(notdir $(1)))): $(call obj,$(1)) $(LIB)
 	$$(CXX) $$(LDFLAGS) $$^ $$(LDLIBS) -o $$@
 endef
 $(foreach t,$(TOOL_SRC),$(eval $(call tool_rule,$(t))))
+# Only mocap-web links libwebsockets (the daemon does not).
+LWS_CFLAGS = $(patsubst -I%,-isystem %,$(shell $(PKG_CONFIG) --cflags libwebsockets 2>/dev/null))
+LWS_LIBS = $(shell $(PKG_CONFIG) --libs libwebsockets 2>/dev/null)
+$(call obj,tools/mocap_web.c): PKG_CFLAGS += $(LWS_CFLAGS)
+$(BUILD)/bin/mocap-web: LDLIBS += $(LWS_LIBS)
 
 define test_rule
 $(BUILD)/tests/$(basename $(1:tests/%=%)): $(call obj,$(1)) $(LIB)
@@ -205,6 +211,13 @@ sweep: deps
 	$(MAKE) all-tests
 	BUILD=$(BUILD) python3 tools/sweep.py
 
+# mocap-web's RSS over 30 minutes of viewers coming and going
+# (tools/soak_web.sh; SOAK_S=seconds); not part of make test.
+.PHONY: soak-web
+soak-web: deps
+	$(MAKE) all
+	BUILD=$(BUILD) bash tools/soak_web.sh
+
 asan: deps
 	$(MAKE) BUILD=build/asan SAN=1 all-tests
 	SAN=1 BUILD=build/asan ASAN_OPTIONS=detect_leaks=1 bash tests/run.sh
@@ -224,9 +237,13 @@ install: all
 	install -m 0755 $(BUILD)/bin/mocapd $(TOOLS) $(DESTDIR)$(PREFIX)/bin/
 	install -m 0644 $(FACE) $(DESTDIR)$(PREFIX)/share/mocapd/
 	install -m 0644 $(LCM_TYPES) $(DESTDIR)$(PREFIX)/share/mocapd/lcm_types/
+	install -d $(DESTDIR)$(PREFIX)/share/mocapd/web
+	install -m 0644 $(wildcard web/page/*) $(DESTDIR)$(PREFIX)/share/mocapd/web/
+	install -m 0755 tools/mocap_plot.py $(DESTDIR)$(PREFIX)/share/mocapd/
 	install -m 0644 README.md $(DOCDIR)/
 	install -m 0644 $(DOCS) $(DOCDIR)/docs/
 	sh tools/install-conf.sh "$(DESTDIR)" etc/mocapd.conf
+	sh tools/install-conf.sh "$(DESTDIR)" etc/mocap-web.conf
 	[ ! -d systemd ] || sh tools/install-systemd.sh "$(DESTDIR)" "$(PREFIX)"
 
 clean:
