@@ -23,8 +23,10 @@ SHIM=${BUILD:-build}/lib/malloc_count.so
 python3 tests/vmc/vmc_receive.py "$URL" "$PORT" 25 "$tmp" >"$tmp/rx" 2>&1 &
 rx=$!
 # mocap-vmc under the malloc-counting preload shim, counted from outside:
-# SIGUSR1 arms it once 10 bundles came (the first pose, which opens the
-# sender, and LCM's first messages behind it), SIGUSR2 writes the count 45
+# SIGUSR1 arms it once 75 bundles came (the first pose, which opens the
+# sender, and 2.5 s of mocapd's channels: LCM's C library allocates a
+# handler list the first time it sees a channel's name, MOCAP_STATUS once a
+# second among them, and never again for it), SIGUSR2 writes the count 45
 # bundles later. (ASan builds cannot preload it.)
 pre=""
 [ -z "${SAN:-}" ] && pre="env LD_PRELOAD=$SHIM MALLOC_COUNT_SIGNALS=$tmp/allocs"
@@ -38,7 +40,7 @@ wait_count() { # N: until the receiver has N bundles (at most 20 s)
 	for _ in $(seq 200); do [ "$(count)" -ge "$1" ] && return 0; sleep 0.1; done
 	return 1
 }
-wait_count 10 && kill -USR1 $vmc && touch "$tmp/armed"
+wait_count 75 && kill -USR1 $vmc && touch "$tmp/armed"
 n0=$(count)
 wait_count $((n0 + 45)) && kill -USR2 $vmc && touch "$tmp/disarmed"
 wait "$rx"
