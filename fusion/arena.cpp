@@ -17,7 +17,8 @@ constexpr int kMaxArenas = 16;
 std::atomic<Arena *> g_arenas[kMaxArenas];
 thread_local Arena *t_arena = nullptr;
 
-Arena *Owner(const void *p) {
+// (only operator delete uses it, and ASan builds keep their own)
+[[maybe_unused]] Arena *Owner(const void *p) {
   for (int i = 0; i < kMaxArenas; i++) {
     Arena *a = g_arenas[i].load(std::memory_order_acquire);
     if (a && a->Contains(p)) return a;
