@@ -306,16 +306,26 @@ static void process(struct loop *l, const struct frameset *fs)
 	if (rc == -EAGAIN)	/* look-ahead filling: no skeleton yet */
 		return;
 	if (rc == -ENODATA) {
-		/* Nobody tracked by a calibrated camera: a skeleton of
-		 * nothing but NOT_TRACKED joints is not published (a client
-		 * would draw a frozen or collapsed body). Said once per run,
-		 * counted in status. */
+		/* Nobody tracked by a calibrated camera, or a new rig's
+		 * world frame not placed yet: a skeleton of nothing but
+		 * NOT_TRACKED joints, or one in the wrong frame, is not
+		 * published (a client would draw a frozen or collapsed body,
+		 * or a tilted one). Said once per gap, counted in status. */
+		struct fusion_calib_report cr;
+
 		l->stats.unfused++;
 		if (l->unfused_since < 0) {
 			l->unfused_since = fs->frame;
-			log_info("frameset %lld: no calibrated camera tracks "
-				 "anyone; nothing published until one does",
-				 (long long)fs->frame);
+			if (fusion_calibration_report(l->fusion, 0, &cr) == 0 &&
+			    cr.world == 0)	/* a new rig placing itself */
+				log_info("frameset %lld: the world frame (floor, "
+					 "capture centre) is not placed yet; "
+					 "nothing published until it is",
+					 (long long)fs->frame);
+			else
+				log_info("frameset %lld: no calibrated camera "
+					 "tracks anyone; nothing published until "
+					 "one does", (long long)fs->frame);
 		}
 		return;
 	}

@@ -670,6 +670,12 @@ const Vector3f *FeetForward(fusion *f, const frameset *fs,
   return &f->feet_unit;
 }
 
+// A self-calibrated rig whose world frame has not been placed yet.
+bool WorldPending(const fusion *f) {
+  return f->cfg.calibration != FUSION_CALIB_FIXED && !f->calib.HasGiven() &&
+         f->world_how == 0;
+}
+
 // Steps 5 (decision) to 10 on one frameset whose evidence is known.
 // ahead[c]: -1 live, else whether a face comes back within the look-ahead.
 void Process(fusion *f, const frameset *fs, const Evidence *ev,
@@ -1144,6 +1150,17 @@ int Step(fusion *f, const frameset *fs, unified_skeleton *out) {
     for (int j = 0; j < out->layout; j++)
       tracked += out->joint[j].state != JOINT_NOT_TRACKED;
     if (!tracked) ready = -1;
+    // A self-calibrating rig before its world frame is first placed (the
+    // floor, the capture centre: world.h) would publish in the reference
+    // camera's frame, tens of centimetres and a tilt away from the frame
+    // docs/lcm.md promises: nothing rather than that (issue 12).
+    if (WorldPending(f)) {
+      ready = -1;
+      for (int j = 0; j < SKELETON_MAX_JOINTS; j++) {
+        std::memset(&out->joint[j], 0, sizeof(out->joint[j]));
+        out->joint[j].camera = -1;
+      }
+    }
   }
   if (f->cfg.timing) {
     double w = NowUs(CLOCK_MONOTONIC), c = NowUs(CLOCK_THREAD_CPUTIME_ID);

@@ -188,7 +188,8 @@ FUSION_API int fusion_calibration_report(const struct fusion *f, int camera,
  * steps back (its own frame number and utime), and the first L calls
  * return -EAGAIN (*out is then no result). -ENODATA: no calibrated camera
  * tracks anyone in this frameset (*out has every joint NOT_TRACKED, at
- * zero): nothing to publish. fusion_camera_report describes the frameset
+ * zero), or a self-calibrating rig's world frame is not placed yet
+ * (fusion_calibration_report's .world is 0): nothing to publish. fusion_camera_report describes the frameset
  * processed last (its .frame): face_lookahead steps back, not L.
  */
 FUSION_API int fusion_step(struct fusion *f, const struct frameset *fs,

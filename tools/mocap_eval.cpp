@@ -142,9 +142,23 @@ int WritePlots(const mocap::Evaluator &evl, const char *dir, int ncams,
                    cam_pose[c].t[1], cam_pose[c].t[2], cam_pose[c].r[2], cam_pose[c].r[5],
                    cam_pose[c].r[8]);
   std::fclose(fp);
+  // The script: $MOCAP_PLOT_SCRIPT, else the installed one, else the source
+  // tree's beside this binary (build/bin/../../tools), else ./tools.
   const char *script = std::getenv("MOCAP_PLOT_SCRIPT");
   std::string s = MOCAP_PREFIX "/share/mocapd/mocap_plot.py";
-  if (!script) script = access(s.c_str(), R_OK) == 0 ? s.c_str() : "tools/mocap_plot.py";
+  if (!script && access(s.c_str(), R_OK) != 0) {
+    char exe[4096];
+    const ssize_t n = readlink("/proc/self/exe", exe, sizeof(exe) - 1);
+    s = "tools/mocap_plot.py";
+    if (n > 0) {
+      exe[n] = '\0';
+      std::string d(exe);
+      d = d.substr(0, d.rfind('/'));
+      const std::string t = d + "/../../tools/mocap_plot.py";
+      if (access(t.c_str(), R_OK) == 0) s = t;
+    }
+  }
+  if (!script) script = s.c_str();
   const char *py = std::getenv("MOCAP_PYTHON");
   if (!py) py = "/usr/bin/python3";
   std::fflush(nullptr);
