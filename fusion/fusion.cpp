@@ -777,12 +777,12 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
     const bool side_on =
         fs->cam[c].skel.convention != SKELETON_BODY &&
         !(BodyFacingCos(lay, fs->cam[c].skel, &fc) && std::fabs(fc) > kSideOnCos);
-    // And a sensor skeleton pairs only while its feet point at its camera
-    // (FeetForward): one fitted to the actor's back has its joints on the
-    // back surface, and two such cameras agree with each other, mirrored
-    // alike, on joints pushed 4-8 cm toward each: measured on a ring of five
-    // (no images), cameras 6-29 cm off with back views paired, under 1 cm
-    // without (docs/fusion.md). As front, its feet must not point away.
+    // And a sensor skeleton whose feet point away from its camera never
+    // pairs (FeetForward): one fitted to the actor's back has its joints on
+    // the back surface, and two such cameras agree with each other,
+    // mirrored alike, on joints pushed 4-8 cm toward each: measured on a
+    // ring of five (no images), cameras 6-29 cm off with back views paired,
+    // under 1.1 cm without (docs/fusion.md).
     const bool body = fs->cam[c].skel.convention == SKELETON_BODY;
     // A pair needs one camera known to see the front (an anchor: a face, a
     // tracker that names the body's sides, or feet pointing at it); the
