@@ -67,8 +67,11 @@ check "the loss and the return were logged" \
 sed -i 's/^source = .*/source = faulty:stall_camera=1,stall_at=30,stall_frames=30,stall_ms=200;sim/; s/^duration = 7/duration = 4/' "$tmp/d.conf"
 "$BIN/mocapd" --foreground --config "$tmp/d.conf" 2>"$tmp/s.log" &
 pid=$!
-sleep 0.3
-w=$("$BIN/mocap-watch" --lcm-url "$LCM_TEST_URL" --duration 3.5 --quiet --summary)
+# (the stream's first framesets come in a burst up to ~250 ms after their
+# capture, the daemon's start-up, not the stall: measured from the 10th
+# skeleton on; the stall starts at frameset 30)
+"$BIN/mocap-watch" --lcm-url "$LCM_TEST_URL" --duration 2 --count 10 --quiet >/dev/null
+w=$("$BIN/mocap-watch" --lcm-url "$LCM_TEST_URL" --duration 3 --quiet --summary)
 wait "$pid"
 echo "# $w"
 max=$(echo "$w" | tr ' ' '\n' | sed -n 's/^latency_ms_max=//p')
