@@ -293,7 +293,9 @@ static void bvh_joint(FILE *f, const struct skeleton_layout *l,
 		bvh_joint(f, l, p, l->bones[b].child, depth + 1, rigid);
 	}
 	if (leaf) {
-		/* a stub along the bone: where Blender puts the bone's tail */
+		/* BVH's End Site of a leaf joint: 30 % of its own bone further
+		 * along the same direction, in cm (Blender takes the leaf
+		 * bone's tail from it; no joint sits there) */
 		double s = 0.3 * 100.0;
 
 		indent(f, depth + 1);
