@@ -17,6 +17,11 @@
 /* LCM messages (commands) handled per turn of the loop at most */
 #define TAKES_HANDLE_PER_POLL 64
 
+/* kinds of log line, each limited on its own: take events, start-rate
+ * refusals, and one per reason a signature is refused */
+enum { SAY_TAKE, SAY_RATE, SAY_REFUSED, SAY_KINDS = SAY_REFUSED +
+       CMDAUTH_NRESULTS };
+
 struct takes {
 	struct lcm_out *out;		/* borrowed */
 	lcm_subscription_t *sub;	/* MOCAP_TRIGGER requests */
@@ -29,22 +34,23 @@ struct takes {
 	int64_t malformed;
 	struct recorder_status rst;
 	/* requests from the network (issue 13): take starts at most one per
-	 * TAKES_MIN_START_US, their log lines at most one a second */
+	 * TAKES_MIN_START_US, their log lines at most one a second of each
+	 * kind (so a flood of one refusal hides no other reason) */
 	int from_net;		/* handling t->req[] now */
 	int64_t last_net_start;	/* mono µs, 0 never */
-	int64_t next_net_log;	/* mono µs */
-	int64_t net_suppressed;	/* lines not logged since the last */
+	int64_t next_net_log[SAY_KINDS];	/* mono µs */
+	int64_t net_suppressed[SAY_KINDS];	/* not logged since the last */
 	struct cmdauth_key key;	/* requests must be signed when set */
 	struct cmdauth_replay replay;
 	int64_t refused;	/* requests refused: auth, start rate */
 };
 
-/* A log line; caused by a network request, at most one a second, with
- * how many were held back. */
-static void say(struct takes *t, int warn, const char *fmt, ...)
-	__attribute__((format(printf, 3, 4)));
+/* A log line of one kind; caused by a network request, at most one a
+ * second of that kind, with how many were held back. */
+static void say(struct takes *t, int kind, int warn, const char *fmt, ...)
+	__attribute__((format(printf, 4, 5)));
 
-static void say(struct takes *t, int warn, const char *fmt, ...)
+static void say(struct takes *t, int kind, int warn, const char *fmt, ...)
 {
 	char line[300];
 	va_list ap;
@@ -54,19 +60,19 @@ static void say(struct takes *t, int warn, const char *fmt, ...)
 	vsnprintf(line, sizeof(line), fmt, ap);
 	va_end(ap);
 	if (t->from_net) {
-		if (now < t->next_net_log) {
-			t->net_suppressed++;
+		if (now < t->next_net_log[kind]) {
+			t->net_suppressed[kind]++;
 			return;
 		}
-		t->next_net_log = now + 1000000;
-		if (t->net_suppressed) {
+		t->next_net_log[kind] = now + 1000000;
+		if (t->net_suppressed[kind]) {
 			size_t n = strlen(line);
 
 			snprintf(line + n, sizeof(line) - n, " (%lld lines "
 				 "caused by MOCAP_TRIGGER held back: at most "
 				 "one a second)",
-				 (long long)t->net_suppressed);
-			t->net_suppressed = 0;
+				 (long long)t->net_suppressed[kind]);
+			t->net_suppressed[kind] = 0;
 		}
 	}
 	if (warn)
@@ -99,9 +105,9 @@ static void on_request(const lcm_recv_buf_t *rbuf, const char *channel,
 
 		if (a != CMDAUTH_OK) {
 			t->refused++;
-			say(t, 1, "trigger: request on %s refused: %s (a key "
-			    "is configured: requests must carry its HMAC, "
-			    "docs/operations.md)", CH_TRIGGER,
+			say(t, SAY_REFUSED + a, 1, "trigger: request on %s "
+			    "refused: %s (a key is configured: requests "
+			    "must carry its HMAC, docs/operations.md)", CH_TRIGGER,
 			    cmdauth_result_name(a));
 			return;
 		}
@@ -232,8 +238,8 @@ void takes_action(struct takes *t, int action, int source, int64_t utime,
 
 	if (!t->rec) {
 		if (source != MOCAP_TRIGGER_T_SOURCE_SIGNAL)
-			say(t, 1, "trigger: no record_dir configured, %s "
-			    "ignored", action == TRIGGER_ACTION_STOP ? "stop"
+			say(t, SAY_TAKE, 1, "trigger: no record_dir configured, "
+			    "%s ignored", action == TRIGGER_ACTION_STOP ? "stop"
 								  : "start");
 		return;
 	}
@@ -242,15 +248,15 @@ void takes_action(struct takes *t, int action, int source, int64_t utime,
 	    mono_us() - t->last_net_start < TAKES_MIN_START_US) {
 		/* a toggle flood makes no hundreds of takes */
 		t->refused++;
-		say(t, 1, "take: start from MOCAP_TRIGGER refused: the last "
-		    "one began %lld ms ago, expected at most one start per "
+		say(t, SAY_RATE, 1, "take: start from MOCAP_TRIGGER "
+		    "refused: the last one began %lld ms ago, expected at most one start per "
 		    "%d ms", (long long)(mono_us() - t->last_net_start) / 1000,
 		    TAKES_MIN_START_US / 1000);
 		return;
 	}
 	if (a == TRIGGER_ACTION_START) {
 		if (recorder_start(t->rec, utime ? utime : real_us(), &take) < 0) {
-			say(t, 1, "take: cannot start (writer busy)");
+			say(t, SAY_TAKE, 1, "take: cannot start (writer busy)");
 			return;
 		}
 		if (t->from_net)
@@ -260,24 +266,24 @@ void takes_action(struct takes *t, int action, int source, int64_t utime,
 		event(t, a, source, utime, take, frame);
 		if (t->trig)
 			trigger_set_tally(t->trig, 1);
-		say(t, 0, "take %d started", take);
+		say(t, SAY_TAKE, 0, "take %d started", take);
 	} else if (a == TRIGGER_ACTION_STOP) {
 		recorder_status(t->rec, &t->rst);
 		event(t, a, source, utime, t->rst.take, frame);
 		recorder_stop(t->rec);
 		ended(t);
-		say(t, 0, "take %d stopped", t->rst.take);
+		say(t, SAY_TAKE, 0, "take %d stopped", t->rst.take);
 	} else if (source == MOCAP_TRIGGER_T_SOURCE_CLI ||
 		   source == MOCAP_TRIGGER_T_SOURCE_GPIO) {
 		/* asked for what already is: no event; say so (mocapctl
 		 * reads it from the next status) */
 		recorder_status(t->rec, &t->rst);
 		if (recorder_recording(t->rec))
-			say(t, 0, "take: start asked while take %d records: "
-			    "nothing to do", t->rst.take);
+			say(t, SAY_TAKE, 0, "take: start asked while take %d "
+			    "records: nothing to do", t->rst.take);
 		else
-			say(t, 0, "take: stop asked with no take recording: "
-			    "nothing to do");
+			say(t, SAY_TAKE, 0, "take: stop asked with no take "
+			    "recording: nothing to do");
 	}
 }
 

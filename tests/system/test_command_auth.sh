@@ -30,8 +30,9 @@ out=$("$BIN/mocapd" --check-config --config "$tmp/m.conf" 2>&1); rc=$?
 check "--check-config passes the good one (exit $rc)" [ "$rc" -eq 0 ]
 
 ntakes() { ls "$tmp/takes" | grep -c 'lcmlog$'; }
-# (1.1 s apart: the log lines requests cause are at most one a second)
-sign() { python3 tests/system/cmd_sign.py "$URL" "$@"; sleep 1.1; }
+# The log lines requests cause are at most one a second of each kind: the
+# replay below follows the stop by 0.3 s and must still be logged.
+sign() { python3 tests/system/cmd_sign.py "$URL" "$@"; sleep "${GAP:-1.1}"; }
 
 "$BIN/mocapd" --foreground --config "$tmp/m.conf" --lcm-url "$URL" \
 	2>"$tmp/log" &
@@ -45,7 +46,7 @@ sign 1 key="$tmp/key" age=60
 check "a signed start dated a minute ago makes no take ($(ntakes))" [ "$(ntakes)" -eq 0 ]
 sign 1 key="$tmp/key" capture="$tmp/start.bin"
 check "a start signed by another process (Python's hmac) makes a take ($(ntakes))" [ "$(ntakes)" -eq 1 ]
-sign 2 key="$tmp/key"
+GAP=0.3 sign 2 key="$tmp/key"
 sign 1 replay="$tmp/start.bin"
 check "the same signed start, replayed, makes no take ($(ntakes))" [ "$(ntakes)" -eq 1 ]
 out=$("$BIN/mocapctl" --lcm-url "$URL" --key-file "$tmp/key" take start 2>&1); rc=$?
