@@ -82,7 +82,15 @@ struct Cam {
   // FeetFacingCos over the last few framesets (front.h): > 0 the feet point
   // at this camera, < 0 away (a sensor skeleton fitted to the back).
   float feet_cos;
+  float feet_now;  // this frameset's, unsmoothed (feet_age 0)
   int feet_age;  // framesets since the feet were seen
+  // Its torso (shoulders, hips, camera frame) in the last frameset, to see
+  // its own skeleton flip left for right between two framesets; and
+  // whether it is held mirrored: it turned so since the last unified torso
+  // (a Kinect past about 110 degrees) and has not flipped back.
+  Vector3f torso[4];
+  int torso_age;  // framesets since torso[] was set
+  bool mirror_held;
 };
 
 double NowUs(clockid_t clk) {
@@ -217,8 +225,10 @@ int Init(fusion *f, const fusion_config *c, char *err, size_t errlen) {
     k.last_face_value = -1;
     k.last_face_kind = FACE_UNKNOWN;
     k.last_face_frame = -1;
-    k.feet_cos = 0.0f;
+    k.feet_cos = k.feet_now = 0.0f;
     k.feet_age = 1 << 20;
+    k.torso_age = 1 << 20;
+    k.mirror_held = false;
     std::memset(k.terms, 0, sizeof(k.terms));
     std::memset(k.s2, 0, sizeof(k.s2));
     for (auto &w : k.world) w.setZero();
@@ -559,23 +569,64 @@ struct StageClock {
   }
 };
 
-// Camera c's torso (shoulders, hips) against the last unified one, as it
-// came and with left and right exchanged: true when exchanged fits clearly
-// better (mean over 4 joints: under 0.6 x and as it came over 12 cm).
-bool FlippedAgainstLast(const fusion *f, const frameset *fs, int c) {
+// A torso (left shoulder, right shoulder, left hip, right hip) against an
+// earlier one, as it came and with left and right exchanged: true when
+// exchanged fits clearly better (mean over the 4 joints: under 0.6 x, and
+// as it came over 12 cm).
+bool TorsoExchanged(const Vector3f cur[4], const Vector3f ref[4]) {
+  float as_is = 0.0f, mirrored = 0.0f;
+  for (int i = 0; i < 4; i++) {
+    as_is += (cur[i] - ref[i]).norm();
+    mirrored += (cur[i ^ 1] - ref[i]).norm();
+  }
+  return as_is > 4 * 0.12f && mirrored < 0.6f * as_is;
+}
+
+// Camera c's torso (a skeleton's joints: world or camera[c] frame) into
+// out; false when one of them is not tracked.
+bool Torso(const skeleton_layout *lay, const skeleton &s, const Vector3f *world,
+           Vector3f out[4]) {
+  const int torso[4] = {lay->shoulder_left, lay->shoulder_right, lay->hip_left,
+                        lay->hip_right};
+  for (int i = 0; i < 4; i++) {
+    const int j = torso[i];
+    if (s.joint[j].state == JOINT_NOT_TRACKED) return false;
+    out[i] = world ? world[j]
+                   : Vector3f(s.joint[j].pos[0], s.joint[j].pos[1], s.joint[j].pos[2]);
+  }
+  return true;
+}
+
+// Camera c's torso against the last unified one (TorsoExchanged). fresh:
+// only against a torso selected in the frameset just before.
+bool FlippedAgainstLast(const fusion *f, const frameset *fs, int c,
+                        bool fresh = false) {
   const skeleton_layout *lay = f->lay;
   const int torso[4] = {lay->shoulder_left, lay->shoulder_right, lay->hip_left,
                         lay->hip_right};
-  float as_is = 0.0f, mirrored = 0.0f;
-  for (int j : torso) {
-    const int m = lay->mirror[j];
-    if (!f->sel.have[j] || fs->cam[c].skel.joint[j].state == JOINT_NOT_TRACKED ||
-        fs->cam[c].skel.joint[m].state == JOINT_NOT_TRACKED)
-      return false;
-    as_is += (f->cam[c].world[j] - f->sel.pos[j]).norm();
-    mirrored += (f->cam[c].world[m] - f->sel.pos[j]).norm();
+  Vector3f cur[4], last[4];
+  for (int i = 0; i < 4; i++) {
+    const int j = torso[i];
+    if (!f->sel.have[j] || (fresh && !f->sel.fresh[j])) return false;
+    last[i] = f->sel.pos[j];
   }
-  return as_is > 4 * 0.12f && mirrored < 0.6f * as_is;
+  return Torso(lay, fs->cam[c].skel, f->cam[c].world, cur) &&
+         TorsoExchanged(cur, last);
+}
+
+// Whether camera c's own skeleton exchanged left for right since its last
+// frameset (TorsoExchanged in its own frame, no pose needed), keeping its
+// torso for the next.
+bool SelfFlipped(const fusion *f, const frameset *fs, int c, Cam *k) {
+  Vector3f cur[4];
+  if (!Torso(f->lay, fs->cam[c].skel, nullptr, cur)) {
+    if (k->torso_age < (1 << 20)) k->torso_age++;
+    return false;
+  }
+  const bool flipped = k->torso_age <= 2 && TorsoExchanged(cur, k->torso);
+  for (int i = 0; i < 4; i++) k->torso[i] = cur[i];
+  k->torso_age = 0;
+  return flipped;
 }
 
 // A camera's pose in the rig: the reference camera's frame.
@@ -646,6 +697,7 @@ const Vector3f *FeetForward(fusion *f, const frameset *fs,
     Cam &k = f->cam[c];
     if (Tracks(s) && FeetFacingCos(f->lay, f->feet, s, &fc)) {
       k.feet_cos = k.feet_age > kFeetAge ? fc : kKeep * k.feet_cos + (1 - kKeep) * fc;
+      k.feet_now = fc;
       k.feet_age = 0;
     } else if (k.feet_age <= kFeetAge) {
       k.feet_age++;  // a Kinect from behind infers the feet: soon unknown
@@ -694,6 +746,18 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
     if (posed[c]) WorldJoints(f, fs, c);
   }
   const Vector3f *feet_fwd = FeetForward(f, fs, posed);
+  for (int c = 0; c < n; c++) {
+    Cam &k = f->cam[c];
+    if (!fs->present[c] || !Tracks(fs->cam[c].skel)) {
+      k.mirror_held = false;  // it lost the body: it starts afresh
+      continue;
+    }
+    // Flipped back (the actor turned toward it again), or its feet point
+    // at it now: no longer mirrored.
+    if (SelfFlipped(f, fs, c, &k) ||
+        (k.feet_age == 0 && k.feet_now > kFeetFacing))
+      k.mirror_held = false;
+  }
   Evidence e[MOCAP_MAX_CAMERAS];
   for (int c = 0; c < n; c++) e[c] = ev[c];
   // No colour and no hint: cross-view left/right consistency (beyond the
@@ -887,11 +951,27 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   // The sanity check beyond the paper's (its Discussion): a sensor skeleton
   // whose feet point away from its camera was fitted to the actor's back,
   // whatever the face test, the carry-over or the root normal said.
+  // Its own smoothed view of the feet lags a fast spin (about 20 degrees a
+  // frameset at its peak), so this frameset's says so too; and a camera
+  // that sees no feet of its own (a Kinect from behind infers them) is
+  // judged by where the posed cameras see them point in the world.
   for (int c = 0; c < n; c++) {
-    const Cam &k = f->cam[c];
-    if (front[c] && fs->cam[c].skel.convention != SKELETON_BODY &&
-        k.feet_age <= kFeetAge && k.feet_cos < -kFeetFacing)
+    Cam &k = f->cam[c];
+    if (!front[c] || fs->cam[c].skel.convention == SKELETON_BODY) continue;
+    if (k.feet_age <= kFeetAge &&
+        (k.feet_cos < -kFeetFacing || (k.feet_age == 0 && k.feet_now < -kFeetFacing)))
       front[c] = 0;
+    // And one that turned mirrored since the last frameset (a Kinect past
+    // about 110 degrees) no longer fits the unified torso as it is.
+    if (front[c] && posed[c] && FlippedAgainstLast(f, fs, c, true))
+      k.mirror_held = true;
+    if (k.mirror_held) front[c] = 0;
+    if (front[c] && feet_fwd && f->root_ok && posed[c]) {
+      Vector3f v = f->calib.T(c).cast<float>() - f->root_pos;
+      v.y() = 0.0f;
+      const float vn = v.norm();
+      if (vn > 1e-3f && feet_fwd->dot(v / vn) < -kFeetFacing) front[c] = 0;
+    }
   }
 
   // Step 8: normals from the unified cloud of the front cameras.

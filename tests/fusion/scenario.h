@@ -27,6 +27,85 @@ static inline double AngleDeg(const pose &a, const pose &b) {
   return std::acos(c) * 180.0 / M_PI;
 }
 
+// Where a self-placed world frame's origin sits on the floor and which way
+// is +z are conventions (the simulator: its rig's centre, toward camera 0;
+// fusion: under the point nearest the cameras' optical axes, toward the
+// reference camera, docs/lcm.md), and tilted cameras' axes do not meet over
+// the rig's centre. RigToTruth finds the turn about the vertical and the
+// shift along the floor (3 degrees of freedom, least squares over the
+// calibrated cameras' positions: nothing from the body, so a mirrored
+// skeleton cannot pull it) that takes the solved rig onto the truth; the
+// floor's tilt and height and every camera's pose relative to the others
+// stay as solved. have[c] (out, may be NULL): camera c is calibrated; got[c]
+// its solved pose. Returns false with no calibrated camera.
+struct RigFit {
+  double yaw = 0, ox = 0, oz = 0;  // p' = Ry(yaw) p + (ox, 0, oz)
+  void Apply(float p[3]) const {
+    const double c = std::cos(yaw), s = std::sin(yaw), x = p[0], z = p[2];
+    p[0] = static_cast<float>(c * x - s * z + ox);
+    p[2] = static_cast<float>(s * x + c * z + oz);
+  }
+  void Apply(pose *g) const {
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    const pose o = *g;
+    for (int k = 0; k < 3; k++) {  // rows x and z of Ry * R
+      g->r[0 + k] = c * o.r[0 + k] - s * o.r[6 + k];
+      g->r[6 + k] = s * o.r[0 + k] + c * o.r[6 + k];
+    }
+    g->t[0] = c * o.t[0] - s * o.t[2] + ox;
+    g->t[2] = s * o.t[0] + c * o.t[2] + oz;
+  }
+};
+
+static inline bool RigToTruth(fusion *fu, const pose *truth, int ncams,
+                              RigFit *fit, bool *have = nullptr,
+                              pose *got = nullptr) {
+  pose g[MOCAP_MAX_CAMERAS];
+  bool h[MOCAP_MAX_CAMERAS] = {};
+  double sx = 0, sz = 0, tx = 0, tz = 0;
+  int nk = 0;
+  for (int c = 0; c < ncams; c++) {
+    fusion_calib_report cr;
+    float res = 0;
+    int used = 0;
+    fusion_calibration_report(fu, c, &cr);
+    h[c] = cr.state == FUSION_CALIB_CALIBRATED &&
+           fusion_get_extrinsics(fu, c, &g[c], &res, &used) == 0;
+    if (have) have[c] = h[c];
+    if (got) got[c] = g[c];
+    if (!h[c]) continue;
+    sx += g[c].t[0];
+    sz += g[c].t[2];
+    tx += truth[c].t[0];
+    tz += truth[c].t[2];
+    nk++;
+  }
+  *fit = RigFit();
+  if (!nk) return false;
+  sx /= nk, sz /= nk, tx /= nk, tz /= nk;
+  double a = 0, b = 0;
+  for (int c = 0; c < ncams; c++) {
+    if (!h[c]) continue;
+    const double px = g[c].t[0] - sx, pz = g[c].t[2] - sz;
+    const double qx = truth[c].t[0] - tx, qz = truth[c].t[2] - tz;
+    a += px * qx + pz * qz;
+    b += px * qz - pz * qx;
+  }
+  fit->yaw = std::atan2(b, a);
+  if (nk == 1) {
+    // One camera: its own optical axis gives the turn (column 2 of R).
+    for (int c = 0; c < ncams; c++) {
+      if (!h[c]) continue;
+      const double ga = std::atan2(g[c].r[2], g[c].r[8]);
+      const double ta = std::atan2(truth[c].r[2], truth[c].r[8]);
+      fit->yaw = -(ta - ga);
+    }
+  }
+  fit->ox = tx - (std::cos(fit->yaw) * sx - std::sin(fit->yaw) * sz);
+  fit->oz = tz - (std::sin(fit->yaw) * sx + std::cos(fit->yaw) * sz);
+  return true;
+}
+
 struct ScenarioResult {
   bool ok = false;
   char err[256] = "";
@@ -51,7 +130,9 @@ struct ScenarioResult {
 // the world frame from the floor, as a new rig). Frames without a skeleton
 // ([sim] sensor_skeleton = no, as a Kinect on Linux) go through one of
 // mocapd's trackers per camera first, as [tracker] enable = auto does.
-// eval_from: framesets before it are fused but not evaluated.
+// eval_from: framesets before it are fused but not evaluated. With
+// given_poses -1 the unified skeleton is taken into the truth's world by
+// RigToTruth before it is evaluated.
 // width: 320 (x240) or 640 (x480; the real face detector needs it: at
 // 320x240 a face at 2.5 m is 14 px, below the cascades' 20-24 px windows).
 // face_hints: 1 = stand in for a working face detector at the capture node:
@@ -202,6 +283,13 @@ static inline bool RunScenario(const char *scenario, int ncams, int frames,
       break;
     }
     mocap::EvalFrame &e = out->f;
+    if (given_poses < 0) {
+      // A world frame the rig placed itself: the truth's by the fit above,
+      // from the calibration as it stands when this frameset comes out.
+      RigFit fit;
+      RigToTruth(fu, truth_pose, ncams, &fit);
+      for (int j = 0; j < u.layout; j++) fit.Apply(u.joint[j].pos);
+    }
     e.uni = u;
     for (int c = 0; c < ncams; c++) {
       if (e.present[c] && back[static_cast<size_t>(u.frame) * MOCAP_MAX_CAMERAS + c]) {

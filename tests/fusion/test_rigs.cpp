@@ -14,17 +14,21 @@
 //  - every camera reported calibrated is within 3 cm / 2 deg of the truth
 //    (a wrong calibration is never reported as calibrated);
 //  - at least 3 of every 4 cameras are calibrated (a rig mostly unused
-//    fails too).
-// Measured and printed, not yet checked (issue 12 asks for them; they do
+//    fails too);
+//  - no unified frame from 5 s on has left and right swapped (against the
+//    truth, after the solved world is turned and shifted onto the truth's:
+//    scenario.h RigToTruth).
+// Each in both profiles: live, and recording (the look-ahead smoother).
+// Measured and printed, not yet checked (issue 12 asks for it; it does
 // not hold on every rig yet): the framesets from 5 s on that give a unified
-// skeleton (>= 98 % asked), unified frames with left and right swapped (0
-// asked), the unified MPJPE (in the fused world frame, whose origin is a
-// convention: see below).
-// Runs go two at a time, on the machine's two cores. `test_rigs 1s 2i`
-// runs only rig 1 without images and rig 2 with.
+// skeleton (>= 98 % asked); and the unified MPJPE.
+// Runs go two at a time, on the machine's two cores. `test_rigs 1s 2ir`
+// runs only rig 1 without images (both profiles) and rig 2 with images,
+// recording (Wanted below).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string>
 #include <thread>
 #include <vector>
@@ -43,6 +47,7 @@ struct Rig {
   const char *sim;  // [sim] keys, space-separated
   uint64_t seed;
   bool images;
+  bool recording;  // the recording profile (look-ahead), else live
   // results
   mocap::Evaluator ev;
   ScenarioResult res;
@@ -55,16 +60,23 @@ std::string SimOpts(const Rig &r) {
          (r.images ? " render_colour=1" : " render_colour=0 render_depth=1");
 }
 
+// The profiles of docs/operations.md: live, and a box that only records.
+const char *FusionOpts(const Rig &r) {
+  return r.recording ? "smoothing=0 smooth_lookahead=4" : "";
+}
+
 void Go(Rig *r) {
   r->ok = RunScenario(r->scenario, r->ncams, kFrames, r->seed,
-                      SimOpts(*r).c_str(), "", -1, &r->ev, &r->res, &r->fu, 0,
+                      SimOpts(*r).c_str(), FusionOpts(*r), -1, &r->ev, &r->res,
+                      &r->fu, 0,
                       r->images ? 640 : 320, kSettle);
 }
 
 void Check(Rig *r) {
-  char name[96];
-  std::snprintf(name, sizeof(name), "%s, %s, %s", r->name, r->scenario,
-                r->images ? "with images" : "skeletons only");
+  char name[128];
+  std::snprintf(name, sizeof(name), "%s, %s, %s, %s", r->name, r->scenario,
+                r->images ? "with images" : "skeletons only",
+                r->recording ? "recording" : "live");
   if (!CHECK(r->ok && r->fu, "%s: %d framesets fused (%s)", name, kFrames,
              r->res.err))
     return;
@@ -91,59 +103,14 @@ void Check(Rig *r) {
   so.render_colour = so.render_depth = 0;
   sim *sm = set_ok ? sim_create(&so, err, sizeof(err)) : nullptr;
   if (!CHECK(sm, "%s: the truth's rig (%s)", name, err)) return;
-  // Where the world's origin sits on the floor and which way is +z are
-  // conventions (the simulator: its rig's centre, toward camera 0; fusion:
-  // under the point nearest the cameras' optical axes, toward the reference
-  // camera, docs/lcm.md), and tilted cameras' axes do not meet over the
-  // rig's centre. So the solved rig is first turned about the vertical and
-  // shifted along the floor onto the truth (least squares over the
-  // calibrated cameras' positions: 3 degrees of freedom); the floor's tilt
-  // and height and every camera's pose relative to the others stay as
-  // solved. The offset taken out is printed.
+  // The solved rig onto the truth's world (scenario.h RigToTruth: a turn
+  // about the vertical and a shift along the floor, conventions only).
   pose truth_all[MOCAP_MAX_CAMERAS], got_all[MOCAP_MAX_CAMERAS];
   bool have[MOCAP_MAX_CAMERAS] = {};
-  double sx = 0, sz = 0, tx = 0, tz = 0;
-  int nk = 0;
-  for (int c = 0; c < r->ncams; c++) {
-    fusion_calib_report cr;
-    float res = 0;
-    int used = 0;
-    sim_extrinsics(sm, c, &truth_all[c]);
-    fusion_calibration_report(r->fu, c, &cr);
-    have[c] = cr.state == FUSION_CALIB_CALIBRATED &&
-              fusion_get_extrinsics(r->fu, c, &got_all[c], &res, &used) == 0;
-    if (!have[c]) continue;
-    sx += got_all[c].t[0];
-    sz += got_all[c].t[2];
-    tx += truth_all[c].t[0];
-    tz += truth_all[c].t[2];
-    nk++;
-  }
-  double yaw = 0, ox = 0, oz = 0;
-  if (nk) {
-    sx /= nk, sz /= nk, tx /= nk, tz /= nk;
-    double a = 0, b = 0;
-    for (int c = 0; c < r->ncams; c++) {
-      if (!have[c]) continue;
-      const double px = got_all[c].t[0] - sx, pz = got_all[c].t[2] - sz;
-      const double qx = truth_all[c].t[0] - tx, qz = truth_all[c].t[2] - tz;
-      a += px * qx + pz * qz;
-      b += px * qz - pz * qx;
-    }
-    yaw = std::atan2(b, a);
-    if (nk == 1) {
-      // One camera: its own optical axis gives the turn (column 2 of R).
-      for (int c = 0; c < r->ncams; c++) {
-        if (!have[c]) continue;
-        const double ga = std::atan2(got_all[c].r[2], got_all[c].r[8]);
-        const double ta = std::atan2(truth_all[c].r[2], truth_all[c].r[8]);
-        yaw = -(ta - ga);
-      }
-    }
-    // p' = Ry p + o, Ry rotating x toward z by yaw
-    ox = tx - (std::cos(yaw) * sx - std::sin(yaw) * sz);
-    oz = tz - (std::sin(yaw) * sx + std::cos(yaw) * sz);
-  }
+  for (int c = 0; c < r->ncams; c++) sim_extrinsics(sm, c, &truth_all[c]);
+  RigFit fit;
+  RigToTruth(r->fu, truth_all, r->ncams, &fit, have, got_all);
+  const double yaw = fit.yaw, ox = fit.ox, oz = fit.oz;
   std::printf("# %s: the solved rig turned %.2f deg and shifted (%.1f, %.1f) "
               "cm along the floor onto the truth\n", name, yaw * 180 / M_PI,
               100 * ox, 100 * oz);
@@ -156,17 +123,7 @@ void Check(Rig *r) {
     fusion_calib_report cr;
     fusion_calibration_report(r->fu, c, &cr);
     const int rc = fusion_get_extrinsics(r->fu, c, &got, &res, &used);
-    if (rc == 0) {
-      const double cy = std::cos(yaw), sy = std::sin(yaw);
-      pose g = got;
-      for (int k = 0; k < 3; k++) {  // rows x and z of Ry * R
-        g.r[0 + k] = cy * got.r[0 + k] - sy * got.r[6 + k];
-        g.r[6 + k] = sy * got.r[0 + k] + cy * got.r[6 + k];
-      }
-      g.t[0] = cy * got.t[0] - sy * got.t[2] + ox;
-      g.t[2] = sy * got.t[0] + cy * got.t[2] + oz;
-      got = g;
-    }
+    if (rc == 0) fit.Apply(&got);
     char st[64];
     if (cr.state != FUSION_CALIB_CALIBRATED || rc < 0) {
       std::snprintf(st, sizeof(st), " %d:state %d", c, cr.state);
@@ -226,20 +183,30 @@ void Check(Rig *r) {
               cov >= 0.98 ? "" : " (issue 12 asks >= 98 %: not met)");
   std::string frames;
   for (size_t i = 0; i < r->res.swapped_frames.size() && i < 8; i++)
-    frames += (i ? " " : " (") + std::to_string(r->res.swapped_frames[i]) + (i + 1 == std::min<size_t>(8, r->res.swapped_frames.size()) ? ")" : "");
-  std::printf("# %s: %zu unified frames with left and right swapped%s%s\n",
-              name, r->res.swapped_frames.size(), frames.c_str(),
-              r->res.swapped_frames.empty() ? "" : " (issue 12 asks 0: not met)");
+    frames += " " + std::to_string(r->res.swapped_frames[i]);
+  CHECK(r->res.swapped_frames.empty(),
+        "%s: no unified frame has left and right swapped (%zu%s%s)", name,
+        r->res.swapped_frames.size(), frames.empty() ? "" : ":",
+        frames.c_str());
   const double u = r->ev.Mpjpe(r->ev.unified(), -1, false);
   std::printf("# %s: unified MPJPE %.2f cm, cameras%s\n", name, 100 * u,
               states.c_str());
   fusion_destroy(r->fu);
 }
 
+// Arguments pick runs by the start of their key, rig, images (s: skeletons
+// only, i: with), profile (l: live, r: recording): "2s" is rig 2 without
+// images in both profiles, "1ir" rig 1 with images, recording.
+bool Wanted(int argc, char **argv, const std::string &key) {
+  if (argc < 2) return true;
+  for (int i = 1; i < argc; i++)
+    if (key.compare(0, std::strlen(argv[i]), argv[i]) == 0) return true;
+  return false;
+}
+
 }  // namespace
 
 int main(int argc, char **argv) {
-  const std::string only = argc > 1 ? argv[1] : "";  // e.g. "2s" = rig 2, skeletons only
   struct Spec {
     const char *name, *scenario;
     int ncams;
@@ -259,12 +226,11 @@ int main(int argc, char **argv) {
   };
   std::vector<Rig *> rigs;
   for (const Spec &s : specs)
-    for (int images = 0; images < 2; images++) {
-      if (!only.empty()) {
-        const char want = images ? 'i' : 's';
-        const std::string key = std::to_string(&s - specs) + want;
-        if (only.find(key) == std::string::npos) continue;
-      }
+    for (int k = 0; k < 4; k++) {
+      const int images = k & 1, recording = k >> 1;
+      const std::string key = std::to_string(&s - specs) +
+                              (images ? 'i' : 's') + (recording ? 'r' : 'l');
+      if (!Wanted(argc, argv, key)) continue;
       Rig *r = new Rig;
       r->name = s.name;
       r->scenario = s.scenario;
@@ -272,6 +238,7 @@ int main(int argc, char **argv) {
       r->sim = s.sim;
       r->seed = s.seed;
       r->images = images != 0;
+      r->recording = recording != 0;
       rigs.push_back(r);
     }
   for (size_t i = 0; i < rigs.size(); i += 2) {
