@@ -282,6 +282,8 @@ void loop_get_stats(const struct loop *l, struct loop_stats *out)
 	}
 }
 
+static void publish(struct loop *l, int rc, int64_t frame, int64_t t0);
+
 /* Fuse one frameset and publish what it gives. No allocation. */
 static void process(struct loop *l, const struct frameset *fs)
 {
@@ -305,6 +307,16 @@ static void process(struct loop *l, const struct frameset *fs)
 	rc = fusion_step(l->fusion, fs, &l->unified);
 	if (rc == -EAGAIN)	/* look-ahead filling: no skeleton yet */
 		return;
+	publish(l, rc, fs->frame, t0);
+}
+
+/*
+ * What fusion gave for a frameset (rc of fusion_step or fusion_drain,
+ * l->unified; frame: the newest frameset, for the log): published, or
+ * said why not. No allocation.
+ */
+static void publish(struct loop *l, int rc, int64_t frame, int64_t t0)
+{
 	if (rc == -ENODATA) {
 		/* Nobody tracked by a calibrated camera, or a new rig's
 		 * world frame not placed yet: a skeleton of nothing but
@@ -315,24 +327,24 @@ static void process(struct loop *l, const struct frameset *fs)
 
 		l->stats.unfused++;
 		if (l->unfused_since < 0) {
-			l->unfused_since = fs->frame;
+			l->unfused_since = frame;
 			if (fusion_calibration_report(l->fusion, 0, &cr) == 0 &&
 			    cr.world == 0)	/* a new rig placing itself */
 				log_info("frameset %lld: the world frame (floor, "
 					 "capture centre) is not placed yet; "
 					 "nothing published until it is",
-					 (long long)fs->frame);
+					 (long long)frame);
 			else
 				log_info("frameset %lld: no calibrated camera "
 					 "tracks anyone; nothing published until "
-					 "one does", (long long)fs->frame);
+					 "one does", (long long)frame);
 		}
 		return;
 	}
 	if (l->unfused_since >= 0) {
 		log_info("frameset %lld: fused again after %lld framesets "
-			 "with nobody tracked", (long long)fs->frame,
-			 (long long)(fs->frame - l->unfused_since));
+			 "with nobody tracked", (long long)frame,
+			 (long long)(frame - l->unfused_since));
 		l->unfused_since = -1;
 	}
 	if (rc < 0) {
@@ -344,7 +356,7 @@ static void process(struct loop *l, const struct frameset *fs)
 		l->stats.fusion_errors++;
 		if (why[0] && strcmp(why, l->fusion_error)) {
 			log_err("frameset %lld dropped: %s",
-				(long long)fs->frame, why);
+				(long long)frame, why);
 			snprintf(l->fusion_error, sizeof(l->fusion_error), "%s",
 				 why);
 		}
@@ -365,6 +377,24 @@ static void process(struct loop *l, const struct frameset *fs)
 		if (pose_builder_step(l->pose, &l->unified, &l->posebuf) == 0)
 			lcm_out_pose(l->out, &l->posebuf);
 	}
+}
+
+/* At the end of a replay: what fusion's look-ahead still holds (the last
+ * face_lookahead + smooth_lookahead framesets) is fused and published too. */
+static void drain(struct loop *l)
+{
+	int rc, n = 0;
+
+	if (l->conf.role == ROLE_CAPTURE)
+		return;
+	while ((rc = fusion_drain(l->fusion, &l->unified)) != -ENOENT) {
+		publish(l, rc, l->unified.frame, mono_us());
+		if (rc < 0 && rc != -ENODATA)
+			break;
+		n++;
+	}
+	if (n)
+		log_debug("the look-ahead's last %d framesets fused", n);
 }
 
 /* Read what the source has ready and complete framesets. */
@@ -503,6 +533,7 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 			log_info("source %s ended after %lld framesets",
 				 l->conf.source,
 				 (long long)l->stats.framesets);
+			drain(l);
 			break;
 		}
 		if (end && now >= end) {

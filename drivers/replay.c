@@ -3,8 +3,12 @@
  *
  * Reads MOCAP_CAMERA (camera_frame_t), MOCAP_TRUTH (skeleton_t) and
  * MOCAP_CALIBRATION (calibration_t) events from a log written by mocapd's
- * recorder, mocap-sim or any LCM tool (lcm-logger). Other channels are
- * skipped. A malformed camera frame is dropped and counted; a corrupt
+ * recorder, mocap-sim or any LCM tool (lcm-logger). Camera frames may come
+ * on capture nodes' channels too (MOCAP_CAMERA/<node>, a log of the LAN):
+ * as on the wire, each camera belongs to the first channel that carries
+ * it, and the same camera on another channel (a node's frames republished
+ * by a fusion node, publish_camera) is skipped and counted. Other channels
+ * are skipped. A malformed camera frame is dropped and counted; a corrupt
  * record ends the replay with an error naming the file and byte offset.
  * All buffers are allocated at open.
  *
@@ -39,6 +43,9 @@
 #define REPLAY_JUMP_US 1000000
 /* The longest gap in a recording that real-time replay waits through. */
 #define REPLAY_MAX_WAIT_US 30000000
+/* Channel names kept per camera to tell its owner (longer ones compare
+ * on their first bytes). */
+#define REPLAY_CHANNEL_LEN 64
 
 struct replay {
 	struct lcmlog *log;
@@ -55,6 +62,7 @@ struct replay {
 					   once, and not paced by */
 	int ended;
 	int64_t malformed;
+	char owner[MOCAP_MAX_CAMERAS][REPLAY_CHANNEL_LEN];  /* "" none yet */
 	struct pose extr[MOCAP_MAX_CAMERAS];
 	int have_extr[MOCAP_MAX_CAMERAS];
 	struct { int64_t utime; struct skeleton s; } truth[TRUTH_RING];
@@ -110,6 +118,24 @@ static void take_truth(struct replay *r, const struct lcmlog_event *ev)
 		r->ntruth++;
 }
 
+/* MOCAP_CAMERA, or a capture node's MOCAP_CAMERA/<node>. */
+static int camera_channel(const char *ch)
+{
+	return strncmp(ch, "MOCAP_CAMERA", 12) == 0 &&
+	       (ch[12] == '\0' || (ch[12] == '/' && ch[13] != '\0'));
+}
+
+/* Whether camera c's frame on channel ch is its owner's (the first channel
+ * that carried it; set on first sight). */
+static int owned(struct replay *r, int c, const char *ch)
+{
+	if (!r->owner[c][0]) {
+		snprintf(r->owner[c], sizeof(r->owner[c]), "%s", ch);
+		return 1;
+	}
+	return strncmp(r->owner[c], ch, REPLAY_CHANNEL_LEN - 1) == 0;
+}
+
 /* Learn the cameras and the first calibration from the head of the log. */
 static int scan(struct replay *r, struct frame_buf *scratch, char *err,
 		size_t errlen)
@@ -117,7 +143,8 @@ static int scan(struct replay *r, struct frame_buf *scratch, char *err,
 	struct lcmlog_event ev;
 	int64_t first = 0, prev[MOCAP_MAX_CAMERAS] = { 0 };
 	int64_t best_period = 0;
-	int rc = 0, n = 0, maxcam = -1;
+	int rc = 0, n = 0, maxcam = -1, nwhy = 0;
+	char why[160] = "", why_ch[REPLAY_CHANNEL_LEN] = "";
 
 	while (n++ < SCAN_EVENTS &&
 	       (rc = lcmlog_next(r->log, &ev, err, errlen)) > 0) {
@@ -125,11 +152,18 @@ static int scan(struct replay *r, struct frame_buf *scratch, char *err,
 			take_calibration(r, &ev);
 			continue;
 		}
-		if (strcmp(ev.channel, "MOCAP_CAMERA") != 0)
+		if (!camera_channel(ev.channel))
 			continue;
-		if (camera_msg_decode(ev.data, ev.len, scratch, NULL, 0) < 0)
+		if (camera_msg_decode(ev.data, ev.len, scratch,
+				      nwhy ? NULL : why, sizeof(why)) < 0) {
+			if (!nwhy++)
+				snprintf(why_ch, sizeof(why_ch), "%s",
+					 ev.channel);
 			continue;
+		}
 		int c = scratch->f.camera;
+		if (!owned(r, c, ev.channel))
+			continue;
 		if (c > maxcam)
 			maxcam = c;
 		if (!r->layout && scratch->f.skel.layout)
@@ -144,8 +178,12 @@ static int scan(struct replay *r, struct frame_buf *scratch, char *err,
 		prev[c] = scratch->f.utime;
 	}
 	if (maxcam < 0) {
-		if (!err[0] || rc >= 0)
+		if ((!err[0] || rc >= 0) && nwhy)
 			snprintf(err, errlen, "no valid MOCAP_CAMERA event in "
+				 "the first %d events (%d refused; the first, "
+				 "on %s: %s)", SCAN_EVENTS, nwhy, why_ch, why);
+		else if (!err[0] || rc >= 0)
+			snprintf(err, errlen, "no MOCAP_CAMERA event in "
 				 "the first %d events", SCAN_EVENTS);
 		return -ENODATA;
 	}
@@ -264,11 +302,15 @@ static int next_camera(struct replay *r, struct frame_buf *fb)
 			take_calibration(r, &ev);
 			continue;
 		}
-		if (strcmp(ev.channel, "MOCAP_CAMERA") != 0)
+		if (!camera_channel(ev.channel))
 			continue;
 		if (camera_msg_decode(ev.data, ev.len, fb, NULL, 0) < 0 ||
 		    fb->f.camera >= r->ncameras) {
 			r->malformed++;
+			continue;
+		}
+		if (!owned(r, fb->f.camera, ev.channel)) {
+			r->malformed++;	/* another sender's copy */
 			continue;
 		}
 		return 1;

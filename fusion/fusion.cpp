@@ -150,6 +150,7 @@ struct fusion {
   Held *held;
   int nheld;
   int64_t steps;
+  int64_t drained;  // held framesets processed by fusion_drain()
   fusion_timing timing;
   bool timing_valid;
   // What the last failed call without an err buffer of its own (fusion_step,
@@ -715,7 +716,12 @@ const Vector3f *FeetForward(fusion *f, const frameset *fs,
     }
   }
   if (sum.norm() > 1e-3f) sum.normalize();
-  f->feet_fwd = kKeep * f->feet_fwd + (1 - kKeep) * sum;
+  // (first sight, or after the feet were lost for long: at once, so that
+  // the stream's first framesets have the feet to decide by too)
+  if (f->feet_fwd.norm() < 0.1f)
+    f->feet_fwd = sum;
+  else
+    f->feet_fwd = kKeep * f->feet_fwd + (1 - kKeep) * sum;
   const float agree = f->feet_fwd.norm();
   if (!(agree > 0.5f)) return nullptr;
   f->feet_unit = f->feet_fwd / agree;
@@ -1152,6 +1158,45 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   }
 }
 
+// The held frameset of step index `index` through steps 5-10, with the
+// faces of those held after it known (up to face_lookahead of them).
+void ProcessHeld(fusion *f, int64_t index, unified_skeleton *out,
+                 StageClock *clk) {
+  const int64_t L = f->nheld - 1;
+  Held &o = f->held[index % f->nheld];
+  int ahead[MOCAP_MAX_CAMERAS];
+  for (int c = 0; c < f->cfg.ncameras; c++) {
+    ahead[c] = 0;
+    for (int64_t k = 1; k <= L && index + k < f->steps; k++)
+      if (f->held[(index + k) % f->nheld].ev[c].value == 1) ahead[c] = 1;
+  }
+  std::memset(out, 0, sizeof(*out));
+  Process(f, &o.fs, o.ev, ahead, out, clk);
+}
+
+// What comes out of a step (ready: 1 a skeleton, 0 none yet): -1 when it
+// has nobody tracked or the world frame is not placed yet.
+int Finish(fusion *f, int ready, unified_skeleton *out) {
+  if (ready) {
+    int tracked = 0;
+    for (int j = 0; j < out->layout; j++)
+      tracked += out->joint[j].state != JOINT_NOT_TRACKED;
+    if (!tracked) ready = -1;
+    // A self-calibrating rig before its world frame is first placed (the
+    // floor, the capture centre: world.h) would publish in the reference
+    // camera's frame, tens of centimetres and a tilt away from the frame
+    // docs/lcm.md promises: nothing rather than that (issue 12).
+    if (WorldPending(f)) {
+      ready = -1;
+      for (int j = 0; j < SKELETON_MAX_JOINTS; j++) {
+        std::memset(&out->joint[j], 0, sizeof(out->joint[j]));
+        out->joint[j].camera = -1;
+      }
+    }
+  }
+  return ready;
+}
+
 // fusion_step()'s body.
 int Step(fusion *f, const frameset *fs, unified_skeleton *out) {
   int rc = ValidateFrameset(f, fs);
@@ -1206,16 +1251,7 @@ int Step(fusion *f, const frameset *fs, unified_skeleton *out) {
     }
     const int L = f->nheld - 1;
     if (f->steps <= L) return -EAGAIN;
-    int64_t oldest = f->steps - 1 - L;
-    Held &o = f->held[oldest % f->nheld];
-    int ahead[MOCAP_MAX_CAMERAS];
-    for (int c = 0; c < f->cfg.ncameras; c++) {
-      ahead[c] = 0;
-      for (int k = 1; k <= L; k++)
-        if (f->held[(oldest + k) % f->nheld].ev[c].value == 1) ahead[c] = 1;
-    }
-    std::memset(out, 0, sizeof(*out));
-    Process(f, &o.fs, o.ev, ahead, out, &clk);
+    ProcessHeld(f, f->steps - 1 - L, out, &clk);
   }
   // The fixed-lag smoother (smooth.h), after everything else.
   int ready = 1;
@@ -1225,23 +1261,7 @@ int Step(fusion *f, const frameset *fs, unified_skeleton *out) {
   }
   clk.Lap(&f->timing, FUSION_STAGE_SMOOTH);
   f->timing.face_cascades = cascades;
-  if (ready) {
-    int tracked = 0;
-    for (int j = 0; j < out->layout; j++)
-      tracked += out->joint[j].state != JOINT_NOT_TRACKED;
-    if (!tracked) ready = -1;
-    // A self-calibrating rig before its world frame is first placed (the
-    // floor, the capture centre: world.h) would publish in the reference
-    // camera's frame, tens of centimetres and a tilt away from the frame
-    // docs/lcm.md promises: nothing rather than that (issue 12).
-    if (WorldPending(f)) {
-      ready = -1;
-      for (int j = 0; j < SKELETON_MAX_JOINTS; j++) {
-        std::memset(&out->joint[j], 0, sizeof(out->joint[j]));
-        out->joint[j].camera = -1;
-      }
-    }
-  }
+  ready = Finish(f, ready, out);
   if (f->cfg.timing) {
     double w = NowUs(CLOCK_MONOTONIC), c = NowUs(CLOCK_THREAD_CPUTIME_ID);
     f->timing.wall_us[FUSION_STAGE_TOTAL] = w - total.w0;
@@ -1251,6 +1271,33 @@ int Step(fusion *f, const frameset *fs, unified_skeleton *out) {
   return ready > 0 ? 0 : ready < 0 ? -ENODATA : -EAGAIN;
 }
 
+// fusion_drain()'s body: the held framesets after the newest processed
+// (the face look-ahead's, their faces ahead known as far as they go), then
+// the smoother's.
+int Drain(fusion *f, unified_skeleton *out) {
+  StageClock clk;
+  clk.Start(false);
+  while (f->held) {
+    const int64_t L = f->nheld - 1;
+    const int64_t next = (f->steps > L ? f->steps - L : 0) + f->drained;
+    if (next >= f->steps) break;
+    f->drained++;
+    ProcessHeld(f, next, out, &clk);
+    int ready = 1;
+    if (f->smoother.lag() > 0) {
+      const unified_skeleton fused = *out;
+      ready = f->smoother.Push(fused, out);
+    }
+    if (!ready) continue;  // the smoother filling: the next one
+    ready = Finish(f, ready, out);
+    return ready > 0 ? 0 : -ENODATA;
+  }
+  if (f->smoother.lag() > 0 && f->smoother.Flush(out))
+    return Finish(f, 1, out) > 0 ? 0 : -ENODATA;
+  return -ENOENT;
+}
+
+
 }  // namespace
 
 extern "C" int fusion_step(fusion *f, const frameset *fs,
@@ -1259,6 +1306,13 @@ extern "C" int fusion_step(fusion *f, const frameset *fs,
   f->error[0] = '\0';
   return Guard("fusion_step", f->error, sizeof(f->error),
                [&] { return Step(f, fs, out); });
+}
+
+extern "C" int fusion_drain(fusion *f, unified_skeleton *out) {
+  if (!f || !out) return -EINVAL;
+  f->error[0] = '\0';
+  return Guard("fusion_drain", f->error, sizeof(f->error),
+               [&] { return Drain(f, out); });
 }
 
 extern "C" const char *fusion_last_error(const fusion *f) {

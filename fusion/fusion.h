@@ -196,6 +196,15 @@ FUSION_API int fusion_step(struct fusion *f, const struct frameset *fs,
 			   struct unified_skeleton *out);
 
 /*
+ * At the end of the input (a replay's last frameset): the skeletons the
+ * look-ahead still holds, one per call, oldest first, each fused with the
+ * framesets after it that there are. 0 with *out, -ENODATA for one with
+ * nothing to publish (as fusion_step), -ENOENT when none is left. Call
+ * fusion_step no more after it.
+ */
+FUSION_API int fusion_drain(struct fusion *f, struct unified_skeleton *out);
+
+/*
  * What the last failed fusion_step() (or other call without an err buffer)
  * caught, "fusion_step: OpenCV(...) ... error: ...", one printable line;
  * "" after a fusion_step() that threw nothing. Valid until the next call on

@@ -16,7 +16,7 @@ int FixedLagSmoother::Init(int lag, int njoints, float reset_m, float outlier_m)
   njoints_ = njoints;
   reset_m_ = reset_m;
   outlier_m_ = outlier_m;
-  n_ = 0;
+  n_ = next_ = 0;
   return 0;
 }
 
@@ -29,9 +29,21 @@ int FixedLagSmoother::Push(const unified_skeleton &in, unified_skeleton *out) {
   ring_[n_ % size] = in;
   n_++;
   if (n_ <= lag_) return 0;
-  // The centre is lag_ back from the newest; the window reaches lag_ on
-  // either side, the past clipped at the first skeleton.
-  const long newest = n_ - 1, centre = newest - lag_;
+  // The centre is lag_ back from the newest.
+  next_ = n_ - lag_;
+  return Emit(n_ - 1 - lag_, n_ - 1, out);
+}
+
+int FixedLagSmoother::Flush(unified_skeleton *out) {
+  if (lag_ == 0 || next_ >= n_) return 0;
+  const long centre = next_++;
+  return Emit(centre, n_ - 1, out);
+}
+
+// The window reaches lag_ on either side of the centre, the past clipped
+// at the first skeleton, the future at the newest.
+int FixedLagSmoother::Emit(long centre, long newest, unified_skeleton *out) {
+  const int size = 2 * lag_ + 1;
   const long first = centre - lag_ < 0 ? 0 : centre - lag_;
   const unified_skeleton &c = ring_[centre % size];
   *out = c;

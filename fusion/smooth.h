@@ -37,13 +37,20 @@ class FixedLagSmoother {
   // the one lag() framesets back, or 0 while fewer than lag() + 1 have
   // arrived (nothing written).
   int Push(const unified_skeleton &in, unified_skeleton *out);
-  void Reset() { n_ = 0; }
+  // At the end of the input: the next skeleton still held, smoothed over
+  // the window that remains (the future clipped at the newest). Returns 1
+  // with *out, or 0 when every one has come out.
+  int Flush(unified_skeleton *out);
+  void Reset() { n_ = next_ = 0; }
 
  private:
+  // The smoothed skeleton at index centre, its window clipped at newest.
+  int Emit(long centre, long newest, unified_skeleton *out);
   int lag_ = 0, njoints_ = 0;
   float reset_m_ = 0.25f;
   float outlier_m_ = 0.08f;
   long n_ = 0;  // skeletons pushed
+  long next_ = 0;  // index of the next to come out
   unified_skeleton ring_[2 * kMaxLag + 1];
 };
 

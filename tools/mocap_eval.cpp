@@ -40,6 +40,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -51,6 +52,16 @@
 #include "fusion/front.h"
 #include "fusion/fusion.h"
 #include "mocap_calibration_t.h"
+
+namespace {
+
+// MOCAP_CAMERA, or a capture node's MOCAP_CAMERA/<node> (a log of the LAN).
+bool CameraChannel(const char *ch) {
+  return std::strncmp(ch, "MOCAP_CAMERA", 12) == 0 &&
+         (ch[12] == '\0' || (ch[12] == '/' && ch[13] != '\0'));
+}
+
+}  // namespace
 
 namespace {
 
@@ -247,13 +258,16 @@ int main(int argc, char **argv) {
   int rc;
   {
     uint8_t seen[MOCAP_MAX_CAMERAS] = {};
+    std::string scan_owner[MOCAP_MAX_CAMERAS];
     int64_t group_utime = 0;
     bool open_group = false;
     while ((rc = lcmlog_next(log, &ev, err, sizeof(err))) == 1) {
-      if (!std::strcmp(ev.channel, "MOCAP_CAMERA")) {
+      if (CameraChannel(ev.channel)) {
         if (camera_msg_decode(ev.data, ev.len, &scratch.fb, why, sizeof(why)) < 0)
           continue;  // counted again (and reported) in pass 2
         const camera_frame &cf = scratch.fb.f;
+        if (scan_owner[cf.camera].empty()) scan_owner[cf.camera] = ev.channel;
+        if (scan_owner[cf.camera] != ev.channel) continue;
         sc.camera_events++;
         if (cf.camera + 1 > sc.ncams) sc.ncams = cf.camera + 1;
         if (cf.skel.layout)  // 0: a depth-only camera, no skeleton
@@ -395,6 +409,8 @@ int main(int argc, char **argv) {
 
   mocap::EvalHold hold;
   hold.Init(do_fuse ? fc.face_lookahead + fc.smooth_lookahead : 0);
+  std::string owner[MOCAP_MAX_CAMERAS];
+  std::function<void(unified_skeleton &)> take;
   auto flush = [&]() {
     if (!open_group) return;
     open_group = false;
@@ -443,6 +459,11 @@ int main(int argc, char **argv) {
     }
     hold.Hold(fs->frame, f, fs->cam, cam_pose);
     if (r == -EAGAIN) return;  // the look-ahead filling
+    take(u);
+  };
+  // A unified skeleton out of fusion (or the recording) against the data
+  // its frameset left in `hold`.
+  take = [&](unified_skeleton &u) {
     if (do_fuse) {
       // The report is of the frameset fusion processed last (cr.frame).
       for (int c = 0; c < sc.ncams; c++) {
@@ -488,7 +509,7 @@ int main(int argc, char **argv) {
   };
 
   while ((rc = lcmlog_next(log, &ev, err, sizeof(err))) == 1) {
-    if (std::strcmp(ev.channel, "MOCAP_CAMERA")) continue;
+    if (!CameraChannel(ev.channel)) continue;
     if (camera_msg_decode(ev.data, ev.len, &scratch.fb, why, sizeof(why)) < 0) {
       if (bad++ < 5)
         std::fprintf(stderr, "mocap-eval: %s: byte offset %lld: MOCAP_CAMERA: %s\n",
@@ -497,6 +518,10 @@ int main(int argc, char **argv) {
     }
     const int c = scratch.fb.f.camera;
     if (c < 0 || c >= sc.ncams) continue;
+    // each camera its first channel's (a fusion node's republished copy
+    // of a capture node's frames skipped), as mocapd's replay does
+    if (owner[c].empty()) owner[c] = ev.channel;
+    if (owner[c] != ev.channel) continue;
     if (open_group && (fs->present[c] || std::llabs(scratch.fb.f.utime - group_utime) > 20000))
       flush();
     if (!open_group) {
@@ -514,6 +539,15 @@ int main(int argc, char **argv) {
     fs->present[c] = 1;
   }
   flush();
+  if (do_fuse) {
+    // The look-ahead's last framesets (as mocapd does at a replay's end).
+    unified_skeleton u;
+    int r;
+    while ((r = fusion_drain(fu, &u)) != -ENOENT) {
+      if (r < 0 && r != -ENODATA) break;
+      take(u);
+    }
+  }
   if (rc < 0) std::fprintf(stderr, "mocap-eval: warning: %s\n", err);
   if (bad) std::fprintf(stderr, "mocap-eval: %lld malformed camera frames skipped\n",
                         static_cast<long long>(bad));

@@ -481,6 +481,23 @@ static void TestSmoother() {
         "(%d early, %d wrong)", early, wrong_frame);
   CHECK(exact < 1e-4, "smoother: a quadratic path comes out as it went in "
         "(worst %.2g m)", exact);
+  // At the end of the input the last 4 come out too, in order, on the path.
+  {
+    long next = 36, flushed = 0;
+    double worst = 0.0;
+    bool order = true;
+    while (sm.Flush(&out)) {
+      order &= out.frame == next++;
+      flushed++;
+      for (int j = 0; j < 20; j++) {
+        Vector3f q(out.joint[j].pos[0], out.joint[j].pos[1], out.joint[j].pos[2]);
+        worst = std::max(worst, static_cast<double>((q - path(out.frame, j)).norm()));
+      }
+    }
+    CHECK(flushed == 4 && order && worst < 1e-4 && !sm.Flush(&out),
+          "smoother: Flush gives framesets 36-39 after the last Push, on the "
+          "path (%ld, worst %.2g m), then nothing", flushed, worst);
+  }
 
   // Jitter: 1 cm per axis; a 5-frameset failure of 30 cm on joint 7; joint
   // 9 missing every third frameset.

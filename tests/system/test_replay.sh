@@ -108,11 +108,90 @@ printf '[sim]\nlayout = 25\nframes = 60\n' >"$tmp/l25.conf"
 rc=$?
 check "a 25-joint recording replays without any layout key (exit $rc): $(grep -m1 'recording' "$tmp/l25.log")" \
 	sh -c "[ $rc -eq 0 ] && grep -q 'skeletons of 25 joints' '$tmp/l25.log' && grep -q 'stopped: 60 framesets, 60 skeletons published' '$tmp/l25.log'"
+# ... and none of them with left and right swapped, the first included
+# (the actor starts with two cameras behind, two in front: the feet decide)
+sw=$("$BIN/mocap-eval" "$tmp/l25.lcmlog" 2>/dev/null | grep 'left/right swapped')
+check "the 25-joint recording fused has no swapped frame: $sw" \
+	sh -c "echo '$sw' | grep -q 'swapped: 0 of 60'"
 printf '[mocapd]\nlayout = 20\n' >"$tmp/m20.conf"
 "$BIN/mocapd" --foreground --config "$tmp/m20.conf" --source "replay:$tmp/l25.lcmlog" \
 	--lcm-url "$URL" --as-fast-as-possible 2>"$tmp/m20.log"
 rc=$?
 check "... with [mocapd] layout = 20 it is refused, saying both layouts (exit $rc): $(head -c 200 "$tmp/m20.log")" \
 	sh -c "[ $rc -ne 0 ] && grep -q 'have 25 joints, but \[mocapd\] layout = 20' '$tmp/m20.log'"
+
+# The look-ahead flushes at the end of a replay: the recording profile
+# (smoother) and the face look-ahead publish every frameset, as live does.
+for prof in "smooth_lookahead = 4\nsmoothing = 0" "face_lookahead = 6"; do
+	printf "[fusion]\n$prof\n" >"$tmp/prof.conf"
+	"$BIN/mocapd" --foreground --config "$tmp/prof.conf" \
+		--source "replay:$tmp/l25.lcmlog" --lcm-url "$URL" \
+		--as-fast-as-possible 2>"$tmp/prof.log"
+	rc=$?
+	check "with $(echo -e "$prof" | tr '\n' ' ')the replay's last framesets come out too (exit $rc): $(grep -m1 'stopped' "$tmp/prof.log")" \
+		sh -c "[ $rc -eq 0 ] && grep -q 'stopped: 60 framesets, 60 skeletons published' '$tmp/prof.log'"
+done
+
+# A log of capture nodes' channels (lcm-logger on the LAN): cameras 0-1 on
+# MOCAP_CAMERA/left, 2-3 on MOCAP_CAMERA/right, and camera 0 republished
+# on MOCAP_CAMERA after its owner (a fusion node's publish_camera), which
+# is skipped: the same skeletons come out as from the plain log.
+python3 - "$tmp/take.lcmlog" "$tmp/nodes.lcmlog" <<'PY'
+import os, struct, sys
+sys.path.insert(0, os.path.join(os.environ.get("BUILD", "build"), "py"))
+from mocap import camera_frame_t
+out = open(sys.argv[2], 'wb'); seq = 0
+def put(ch, data):
+    global seq
+    c = ch.encode()
+    out.write(struct.pack('>IqqII', 0xEDA1DA01, seq, ut, len(c), len(data)) + c + data)
+    seq += 1
+with open(sys.argv[1], 'rb') as f:
+    while True:
+        h = f.read(28)
+        if len(h) < 28: break
+        _, _, ut, cl, dl = struct.unpack('>IqqII', h)
+        ch = f.read(cl).decode(); data = f.read(dl)
+        if ch != 'MOCAP_CAMERA':
+            put(ch, data); continue
+        cam = camera_frame_t.decode(data).camera
+        put('MOCAP_CAMERA/' + ('left' if cam < 2 else 'right'), data)
+        if cam == 0:
+            put('MOCAP_CAMERA', data)
+PY
+"$BIN/mocap-watch" --lcm-url "$URL" --duration 6 --summary --quiet >"$tmp/watch2" &
+watch=$!
+sleep 0.5
+"$BIN/mocapd" --foreground --source "replay:$tmp/nodes.lcmlog" --lcm-url "$URL" \
+	--as-fast-as-possible 2>"$tmp/nodes.log"
+rc=$?
+wait "$watch"
+got2=$(sed -n 's/^summary.* received=\([0-9]*\).*/\1/p' "$tmp/watch2")
+check "a log of capture nodes' channels replays (exit $rc) with the plain log's skeletons ($got2 vs $got)" \
+	sh -c "[ $rc -eq 0 ] && [ ${got2:-0} -ge $((got - 2)) ] && [ ${got2:-0} -le $((got + 2)) ]"
+check "... and camera 0's copy on another channel is counted, not fused: $(grep -m1 'stopped' "$tmp/nodes.log")" \
+	grep -q 'stopped: [0-9]* framesets, [0-9]* skeletons published, [1-9][0-9]* malformed' "$tmp/nodes.log"
+
+# A log whose every camera frame is refused says which field and value.
+python3 - "$tmp/take.lcmlog" "$tmp/badlay.lcmlog" <<'PY'
+import os, struct, sys
+sys.path.insert(0, os.path.join(os.environ.get("BUILD", "build"), "py"))
+from mocap import camera_frame_t
+out = open(sys.argv[2], 'wb')
+with open(sys.argv[1], 'rb') as f:
+    while True:
+        h = f.read(28)
+        if len(h) < 28: break
+        sync, seq, ut, cl, dl = struct.unpack('>IqqII', h)
+        ch = f.read(cl); data = f.read(dl)
+        if ch == b'MOCAP_CAMERA':
+            m = camera_frame_t.decode(data); m.skeleton.layout = 7; data = m.encode()
+        out.write(struct.pack('>IqqII', sync, seq, ut, len(ch), len(data)) + ch + data)
+PY
+"$BIN/mocapd" --foreground --source "replay:$tmp/badlay.lcmlog" --lcm-url "$URL" \
+	--as-fast-as-possible 2>"$tmp/badlay.log"
+rc=$?
+check "a log of refused camera frames is an error naming the field and value (exit $rc): $(grep -m1 'MOCAP_CAMERA' "$tmp/badlay.log" | head -c 240)" \
+	sh -c "[ $rc -ne 0 ] && grep -q 'skeleton.layout = 7, expected' '$tmp/badlay.log'"
 rm -rf "$tmp"
 done_testing
