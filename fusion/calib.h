@@ -69,7 +69,7 @@ struct CalibParams {
   bool any_pair = true;
   float consensus_gate_m = 0.03f;  // a frameset agrees: its RMS under the
                                    // consensus at most this above its own
-  int calibrated_frames = 25;      // agreeing framesets on a camera's link
+  int calibrated_frames = 15;      // agreeing framesets on a camera's link
   float stable_m = 0.02f;          // the pose moved less over kStableSpan
   float stable_deg = 1.0f;
 };

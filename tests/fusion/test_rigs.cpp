@@ -17,7 +17,9 @@
 //    fails too);
 //  - no unified frame from 5 s on has left and right swapped (against the
 //    truth, after the solved world is turned and shifted onto the truth's:
-//    scenario.h RigToTruth).
+//    scenario.h RigToTruth);
+//  - skeletons only cost at most 10 % in unified MPJPE against the same
+//    run with images.
 // Each in both profiles: live, and recording (the look-ahead smoother).
 // Measured and printed, not yet checked (issue 12 asks for it; it does
 // not hold on every rig yet): the framesets from 5 s on that give a unified
@@ -53,6 +55,8 @@ struct Rig {
   ScenarioResult res;
   fusion *fu = nullptr;
   bool ok = false;
+  double mpjpe = -1;  // unified, m (after Check)
+  int spec = 0;
 };
 
 std::string SimOpts(const Rig &r) {
@@ -189,6 +193,7 @@ void Check(Rig *r) {
         r->res.swapped_frames.size(), frames.empty() ? "" : ":",
         frames.c_str());
   const double u = r->ev.Mpjpe(r->ev.unified(), -1, false);
+  r->mpjpe = u;
   std::printf("# %s: unified MPJPE %.2f cm, cameras%s\n", name, 100 * u,
               states.c_str());
   fusion_destroy(r->fu);
@@ -239,6 +244,7 @@ int main(int argc, char **argv) {
       r->seed = s.seed;
       r->images = images != 0;
       r->recording = recording != 0;
+      r->spec = static_cast<int>(&s - specs);
       rigs.push_back(r);
     }
   for (size_t i = 0; i < rigs.size(); i += 2) {
@@ -249,9 +255,19 @@ int main(int argc, char **argv) {
     }
     a.join();
   }
-  for (Rig *r : rigs) {
-    Check(r);
-    delete r;
-  }
+  for (Rig *r : rigs) Check(r);
+  // Skeleton-only input costs at most 10 % in MPJPE against the same scene
+  // with images (issue 12), per rig and profile.
+  for (Rig *a : rigs)
+    for (Rig *b : rigs)
+      if (a->spec == b->spec && a->recording == b->recording && !a->images &&
+          b->images && a->mpjpe > 0 && b->mpjpe > 0)
+        CHECK(a->mpjpe <= 1.10 * b->mpjpe,
+              "%s, %s, %s: skeletons only cost at most 10 %% in unified MPJPE "
+              "against images (%.2f vs %.2f cm: %+.0f %%)", a->name,
+              a->scenario, a->recording ? "recording" : "live",
+              100 * a->mpjpe, 100 * b->mpjpe,
+              100 * (a->mpjpe / b->mpjpe - 1));
+  for (Rig *r : rigs) delete r;
   return test_done();
 }
