@@ -197,10 +197,13 @@ int tracking_frame(struct tracking *t, struct camera_frame *f,
 		/* a frame beyond its bounds, or a failure inside: the
 		 * skeleton it wrote has every joint NOT_TRACKED */
 		if (!k->errors++)
-			log_warnx("camera %d: tracker: %s (frame %dx%d); such "
+			log_warnx("camera %d: tracker: %s (frame %dx%d, "
+				  "fx %g fy %g: expected depth, at most "
+				  "1024x1024, focal lengths in 0..1e5 px); such "
 				  "frames give no skeleton and are counted",
 				  f->camera, rc == -EINVAL ? "frame refused"
-				  : "failed", f->k.width, f->k.height);
+				  : "failed", f->k.width, f->k.height,
+				  (double)f->k.fx, (double)f->k.fy);
 	}
 	was = k->state;
 	k->state = rep.state;

@@ -1049,6 +1049,20 @@ TRACKER_API void tracker_reset(struct tracker *t) {
   t->app_mismatch = 0;
 }
 
+namespace {
+
+// Focal lengths and centre a sensor could have: finite, the focal lengths
+// positive and under 10^5 px (a NaN or an infinity would reach the plan
+// view's cells as an integer, undefined).
+bool IntrinsicsOk(const intrinsics &k) {
+  const float v[4] = {k.fx, k.fy, k.cx, k.cy};
+  for (float x : v)
+    if (!std::isfinite(x) || std::fabs(x) > 1e5f) return false;
+  return k.fx > 0.0f && k.fy > 0.0f;
+}
+
+}  // namespace
+
 TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
                              struct skeleton *out,
                              struct tracker_report *rep) {
@@ -1057,7 +1071,7 @@ TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
   try {
     if (!in || !in->depth || in->k.width <= 0 || in->k.height <= 0 ||
         in->k.width > TRACKER_MAX_WIDTH || in->k.height > TRACKER_MAX_HEIGHT ||
-        !t->scene.Prepare(*in)) {
+        !IntrinsicsOk(in->k) || !t->scene.Prepare(*in)) {
       NotTracked(t, out);
       rc = -EINVAL;
     } else {

@@ -124,8 +124,9 @@ struct tracker_report {
  * frame, layout = the configured layout, convention SKELETON_BODY, every
  * joint NOT_TRACKED when no person is tracked. `out` may be &in->skel.
  * *rep (may be NULL) says what happened. Returns 0, or -EINVAL for a frame
- * without depth or of a size beyond the bounds (then *out is a skeleton
- * with every joint NOT_TRACKED). Never allocates.
+ * without depth, of a size beyond the bounds, or with intrinsics no
+ * sensor has (focal lengths not finite and positive, or beyond 10^5 px)
+ * (then *out is a skeleton with every joint NOT_TRACKED). Never allocates.
  */
 TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
 			     struct skeleton *out, struct tracker_report *rep);
