@@ -6,6 +6,14 @@
  *   mocapctl take start|stop        ask for a take to start or stop
  *                                   (trigger_t request on MOCAP_TRIGGER)
  *                                   and wait for mocapd's trigger event
+ *   mocapctl calibrate FILE         follow mocapd's self-calibration on
+ *                                   MOCAP_CALIBRATION (someone walks the
+ *                                   volume) until every camera is
+ *                                   calibrated, then write the poses to
+ *                                   FILE (calibration_file's format,
+ *                                   fusion/calib_file.h) and print each
+ *                                   camera's residual; at the timeout
+ *                                   (default 30 s here) nothing is written
  *   options: --lcm-url URL (default $LCM_DEFAULT_URL, else mocapd's
  *            default), --timeout SECONDS (default 3), --node NAME (only
  *            the status of the mocapd with [mocapd] node = NAME; "" for
@@ -13,7 +21,8 @@
  *            with the key mocapd's [mocapd] command_key_file names:
  *            HMAC-SHA256 and a growing counter, daemon/cmdauth.h)
  *
- * Exit status: 0 done, 1 no (valid) answer within the timeout, 2 usage,
+ * Exit status: 0 done, 1 no (valid) answer within the timeout (calibrate:
+ * a camera still not calibrated, or FILE not written), 2 usage,
  * 3 nothing to do: a take start while a take records, or a take stop with
  * none recording (said at once, from mocapd's next status).
  *
@@ -25,29 +34,34 @@
  */
 #include <errno.h>
 #include <inttypes.h>
+#include <math.h>
 #include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <lcm/lcm.h>
 
 #include "daemon/conf.h"
 #include "util/num.h"
 #include "util/text.h"
+#include "mocap_calibration_t.h"
 #include "mocap_status_t.h"
 #include "mocap_trigger_t.h"
 #include "drivers/status_msg.h"
 
 #define CH_STATUS "MOCAP_STATUS"
 #define CH_TRIGGER "MOCAP_TRIGGER"
+#define CH_CALIBRATION "MOCAP_CALIBRATION"
 
 /* Bounds on status_t strings (bytes including the NUL). */
 #define NODE_MAX 64
 
 struct ctl {
-	int want;		/* what we wait for: 's' status, 't' trigger */
+	int want;		/* what we wait for: 's' status, 't' trigger,
+				   'c' a calibrated rig */
 	int action;		/* trigger action waited for */
 	int done;
 	int bad;		/* malformed messages seen */
@@ -57,6 +71,9 @@ struct ctl {
 	int nothing;		/* a status said the take is as asked already */
 	int take_state, take_number;
 	char take_file[256];
+	mocap_calibration_t cal;	/* calibrate: the last solved one */
+	int have_cal;
+	char cal_line[128];	/* its states as last printed */
 };
 
 static int64_t now_us(clockid_t c)
@@ -235,6 +252,106 @@ static void on_trigger(const lcm_recv_buf_t *rb, const char *channel,
 	mocap_trigger_t_decode_cleanup(&t);
 }
 
+/* The camera states of a calibration, one word each, into out. */
+static void cal_states(const mocap_calibration_t *m, char *out, size_t len)
+{
+	static const char *const st[] = { "uncalibrated", "converging",
+					  "calibrated", "drifted" };
+	size_t n = 0;
+
+	out[0] = '\0';
+	for (int i = 0; i < m->ncameras && n < len; i++) {
+		const mocap_camera_pose_t *p = &m->cameras[i];
+
+		n += (size_t)snprintf(out + n, len - n, "%scamera %d %s",
+				      i ? ", " : "", p->camera,
+				      p->state >= 0 && p->state <= 3 ?
+				      st[p->state] : "?");
+	}
+}
+
+/* MOCAP_CALIBRATION: fusion's solved poses (source SKELETON; the
+ * simulator's truth and a file's are not a calibration of this rig by
+ * fusion). Fixed size: the generated decoder allocates nothing. */
+static void on_calibration(const lcm_recv_buf_t *rb, const char *channel,
+			   void *user)
+{
+	struct ctl *c = user;
+	mocap_calibration_t m;
+	char line[sizeof(c->cal_line)];
+	int all = 1;
+
+	if (c->want != 'c' || c->done)
+		return;
+	if (rb->data_size > INT32_MAX ||
+	    mocap_calibration_t_decode(rb->data, 0, (int)rb->data_size, &m) < 0 ||
+	    m.ncameras < 1 || m.ncameras > 8) {
+		c->bad++;
+		return;
+	}
+	if (m.source != MOCAP_CALIBRATION_T_SOURCE_SKELETON)
+		return;
+	for (int i = 0; i < m.ncameras; i++) {
+		const mocap_camera_pose_t *p = &m.cameras[i];
+		int ok = p->valid && p->state == MOCAP_CAMERA_POSE_T_STATE_CALIBRATED;
+
+		for (int k = 0; ok && k < 9; k++)
+			ok = isfinite(p->rotation[k]);
+		for (int k = 0; ok && k < 3; k++)
+			ok = isfinite(p->translation[k]);
+		all &= ok;
+	}
+	c->cal = m;
+	c->have_cal = 1;
+	cal_states(&m, line, sizeof(line));
+	if (strcmp(line, c->cal_line)) {
+		printf("%s\n", line);
+		fflush(stdout);
+		snprintf(c->cal_line, sizeof(c->cal_line), "%s", line);
+	}
+	if (all)
+		c->done = 1;
+}
+
+/* The calibrated rig into path (fusion/calib_file.h's format), written to
+ * a temporary file and renamed: a reader never sees half of one. */
+static int write_calibration(const mocap_calibration_t *m, const char *path)
+{
+	char tmp[4200];
+	FILE *f;
+	int bad = 0;
+
+	if (snprintf(tmp, sizeof(tmp), "%s.tmp", path) >= (int)sizeof(tmp))
+		return -ENAMETOOLONG;
+	f = fopen(tmp, "w");
+	if (!f)
+		return -errno;
+	fprintf(f, "# mocapctl calibrate: world from camera, row-major "
+		"rotation, translation (m), residual (m), joints used\n");
+	for (int i = 0; i < m->ncameras; i++) {
+		const mocap_camera_pose_t *p = &m->cameras[i];
+
+		fprintf(f, "camera %d", p->camera);
+		for (int k = 0; k < 9; k++)
+			fprintf(f, " %.9f", p->rotation[k]);
+		for (int k = 0; k < 3; k++)
+			fprintf(f, " %.6f", p->translation[k]);
+		fprintf(f, " %.4f %d\n", (double)p->residual_m, p->joints_used);
+	}
+	bad = ferror(f);
+	if (fclose(f) != 0 || bad) {
+		unlink(tmp);
+		return -EIO;
+	}
+	if (rename(tmp, path) < 0) {
+		int e = -errno;
+
+		unlink(tmp);
+		return e;
+	}
+	return 0;
+}
+
 /* Handle LCM until c->done or the deadline (CLOCK_MONOTONIC µs). */
 static int wait_for(lcm_t *lcm, struct ctl *c, int64_t deadline)
 {
@@ -255,6 +372,50 @@ static int wait_for(lcm_t *lcm, struct ctl *c, int64_t deadline)
 	return 0;
 }
 
+/* After calibrate's wait: the file and each camera's residual, or why
+ * not (nothing written). The exit status. */
+static int calibrate_done(const struct ctl *c, int rc, const char *path,
+			  const char *url, double timeout)
+{
+	int e;
+
+	if (rc < 0) {
+		if (!c->have_cal)
+			fprintf(stderr, "mocapctl: no calibration solved from "
+				"skeletons on %s at '%s' within %.1f s (is "
+				"mocapd running there, calibrating itself: no "
+				"extrinsics given, [fusion] calibration not "
+				"fixed?); %s not written\n", CH_CALIBRATION,
+				url, timeout, path);
+		else
+			fprintf(stderr, "mocapctl: not every camera calibrated "
+				"within %.1f s (%s): walk the volume, facing "
+				"each camera in turn, and try again; %s not "
+				"written\n", timeout, c->cal_line, path);
+		return 1;
+	}
+	e = write_calibration(&c->cal, path);
+	if (e < 0) {
+		fprintf(stderr, "mocapctl: %s: cannot write: %s\n", path,
+			strerror(-e));
+		return 1;
+	}
+	for (int i = 0; i < c->cal.ncameras; i++) {
+		const mocap_camera_pose_t *p = &c->cal.cameras[i];
+
+		if (p->camera == c->cal.reference)
+			printf("camera %d: the reference camera\n", p->camera);
+		else
+			printf("camera %d: residual %.1f cm over %d joints, %d "
+			       "agreeing framesets\n", p->camera,
+			       100.0 * p->residual_m, p->joints_used,
+			       p->frames);
+	}
+	printf("wrote %s: set [mocapd] calibration_file to it (and [fusion] "
+	       "calibration = fixed to keep it as it is)\n", path);
+	return 0;
+}
+
 static void usage(FILE *f)
 {
 	fprintf(f,
@@ -263,6 +424,12 @@ static void usage(FILE *f)
 		"  status       wait for one MOCAP_STATUS message and print it\n"
 		"  take start   ask mocapd to start a take, wait for its event\n"
 		"  take stop    ask mocapd to stop the take, wait for its event\n"
+		"  calibrate FILE  follow mocapd's self-calibration while "
+		"someone walks the volume;\n"
+		"               when every camera is calibrated, write FILE "
+		"(for calibration_file)\n"
+		"               and print each camera's residual (--timeout "
+		"default 30 s here)\n"
 		"--node NAME: only that mocapd's status ([mocapd] node; \"\" "
 		"for the unnamed one)\n"
 		"--key-file FILE: sign take requests with the key of mocapd's "
@@ -278,6 +445,7 @@ int main(int argc, char **argv)
 	const char *url = getenv("LCM_DEFAULT_URL");
 	const char *cmd = NULL, *sub = NULL;
 	double timeout = 3.0;
+	int timeout_set = 0;
 	struct ctl c;
 	struct cmdauth_key key = { 0 };
 	lcm_t *lcm;
@@ -295,6 +463,7 @@ int main(int argc, char **argv)
 					argv[i]);
 				return 2;
 			}
+			timeout_set = 1;
 		} else if (!strcmp(argv[i], "--node") && i + 1 < argc) {
 			c.node = argv[++i];
 		} else if (!strcmp(argv[i], "--key-file") && i + 1 < argc) {
@@ -325,6 +494,10 @@ int main(int argc, char **argv)
 		c.want = 't';
 		c.action = !strcmp(sub, "start") ? MOCAP_TRIGGER_T_ACTION_START :
 			   MOCAP_TRIGGER_T_ACTION_STOP;
+	} else if (cmd && !strcmp(cmd, "calibrate") && sub && sub[0]) {
+		c.want = 'c';
+		if (!timeout_set)
+			timeout = 30.0;
 	} else {
 		if (cmd)
 			fprintf(stderr, "mocapctl: unknown command '%s%s%s'\n",
@@ -341,7 +514,10 @@ int main(int argc, char **argv)
 	}
 	/* a take request listens to status too: a take already as asked
 	 * gets no event, and the next status says so */
-	lcm_subscribe(lcm, CH_STATUS, on_status, &c);
+	if (c.want == 'c')
+		lcm_subscribe(lcm, CH_CALIBRATION, on_calibration, &c);
+	else
+		lcm_subscribe(lcm, CH_STATUS, on_status, &c);
 	if (c.want == 't')
 		lcm_subscribe(lcm, CH_TRIGGER, on_trigger, &c);
 
@@ -376,6 +552,8 @@ int main(int argc, char **argv)
 	rc = wait_for(lcm, &c, now_us(CLOCK_MONOTONIC) +
 		      (int64_t)(timeout * 1e6));
 	lcm_destroy(lcm);
+	if (c.want == 'c')
+		return calibrate_done(&c, rc, sub, url, timeout);
 	if (rc == 0 && c.want == 't' && c.nothing) {
 		if (c.action == MOCAP_TRIGGER_T_ACTION_START)
 			printf("take %d is already recording (%s): nothing to "
