@@ -20,7 +20,8 @@
 //    scenario.h RigToTruth);
 //  - skeletons only cost at most 10 % in unified MPJPE against the same
 //    run with images.
-// Each in both profiles: live, and recording (the look-ahead smoother).
+// Each in both profiles, with the [fusion] keys etc/mocapd.conf ships: live,
+// and recording (the look-ahead smoother).
 // Measured and printed, not yet checked (issue 12 asks for it; it does
 // not hold on every rig yet): the framesets from 5 s on that give a unified
 // skeleton (>= 98 % asked); and the unified MPJPE.
@@ -64,9 +65,14 @@ std::string SimOpts(const Rig &r) {
          (r.images ? " render_colour=1" : " render_colour=0 render_depth=1");
 }
 
-// The profiles of docs/operations.md: live, and a box that only records.
+// The [fusion] keys etc/mocapd.conf ships, live, and for a box that only
+// records (docs/operations.md).
+#define SHIPPED_KEYS                                                   \
+  "blend=1 blend_margin=1 hysteresis=0.3 smoothing=0.4 relative_filter=1 " \
+  "coherence=0.6 all_views=1"
 const char *FusionOpts(const Rig &r) {
-  return r.recording ? "smoothing=0 smooth_lookahead=4" : "";
+  return r.recording ? SHIPPED_KEYS " smoothing=0 smooth_lookahead=4"
+                     : SHIPPED_KEYS;
 }
 
 void Go(Rig *r) {
