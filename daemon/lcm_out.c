@@ -10,6 +10,7 @@
 
 #include "../drivers/camera_msg.h"
 #include "../drivers/lcm_poll.h"
+#include "../drivers/lcm_rx.h"
 #include "../drivers/pose_msg.h"
 
 #define SMALL_BUF 8192	/* status, trigger, calibration: bounded well below */
@@ -59,7 +60,12 @@ struct lcm_out *lcm_out_open(const char *url, int flags, char *err,
 		return NULL;
 	}
 	o->lcm = lcm_create(url);
-	if (lcm_poll_usable(o->lcm, url, err, errlen) < 0) {
+	/* On udpm this instance only publishes (its input is read by
+	 * drivers/lcm_rx): asking for its fd would start liblcm's receive
+	 * thread, which joins the group and keeps a record of every channel
+	 * name it hears, for ever (issue 13). */
+	if ((!o->lcm || !lcm_rx_url_supported(url)) &&
+	    lcm_poll_usable(o->lcm, url, err, errlen) < 0) {
 		lcm_out_close(o);
 		return NULL;
 	}

@@ -524,7 +524,7 @@ int loop_run(struct loop *l, volatile sig_atomic_t *sig)
 			pfd[nfd].fd = fd;
 			pfd[nfd++].events = POLLIN;
 		}
-		pfd[nfd].fd = lcm_get_fileno(lcm_out_lcm(l->out));
+		pfd[nfd].fd = takes_net_fd(l->takes);
 		pfd[nfd++].events = POLLIN;
 		if (takes_fd(l->takes) >= 0) {
 			pfd[nfd].fd = takes_fd(l->takes);

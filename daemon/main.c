@@ -27,6 +27,7 @@
 #include <unistd.h>
 
 #include "../drivers/lcm_poll.h"
+#include "../drivers/lcm_rx.h"
 #include "../drivers/lcm_source.h"
 #include "../util/num.h"
 #include "../util/text.h"
@@ -166,6 +167,15 @@ static int check_lcm_url(const char *url, char *err, size_t errlen)
 
 	if (lcm)
 		lcm_destroy(lcm);
+	/* udpm is received by mocapd itself (drivers/lcm_rx.h) */
+	if (rc == 0 && lcm_rx_url_supported(url)) {
+		struct lcm_rx_options ro = { .url = url, .channel = "X" };
+		struct lcm_rx *rx = lcm_rx_open(&ro, err, errlen);
+
+		if (!rx)
+			return -EINVAL;
+		lcm_rx_close(rx);
+	}
 	return rc;
 }
 

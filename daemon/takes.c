@@ -11,6 +11,7 @@
 
 #include "../drivers/clock.h"
 #include "../drivers/lcm_poll.h"
+#include "../drivers/lcm_rx.h"
 #include "log.h"
 #include "trigger.h"
 
@@ -24,7 +25,10 @@ enum { SAY_TAKE, SAY_RATE, SAY_REFUSED, SAY_KINDS = SAY_REFUSED +
 
 struct takes {
 	struct lcm_out *out;		/* borrowed */
-	lcm_subscription_t *sub;	/* MOCAP_TRIGGER requests */
+	lcm_subscription_t *sub;	/* MOCAP_TRIGGER requests (liblcm) */
+	struct lcm_rx *rx;	/* the same on udpm, read by us (lcm_rx.h):
+				   lcm_out's liblcm instance never receives,
+				   so it keeps no record of channel names */
 	struct recorder *rec;		/* NULL without record_dir */
 	struct trigger *trig;		/* NULL without [trigger] */
 	int active;		/* we started a take that has not stopped */
@@ -87,14 +91,12 @@ static void say(struct takes *t, int kind, int warn, const char *fmt, ...)
  * trigger_t is fixed-size, so the generated decoder allocates nothing, and
  * every field is checked before use.
  */
-static void on_request(const lcm_recv_buf_t *rbuf, const char *channel,
-		       void *user)
+static void request(struct takes *t, const void *data, size_t len)
 {
-	struct takes *t = user;
 	mocap_trigger_t m;
 
-	if (mocap_trigger_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) !=
-	    (int)rbuf->data_size) {
+	if (len > 65536 || mocap_trigger_t_decode(data, 0, (int)len, &m) !=
+	    (int)len) {
 		t->malformed++;
 		return;
 	}
@@ -127,6 +129,17 @@ static void on_request(const lcm_recv_buf_t *rbuf, const char *channel,
 	t->req[t->nreq].source = m.source;
 	t->req[t->nreq].utime = m.utime;
 	t->nreq++;
+}
+
+static void on_request(const lcm_recv_buf_t *rbuf, const char *channel,
+		       void *user)
+{
+	request(user, rbuf->data, rbuf->data_size);
+}
+
+static void on_rx(void *user, const struct lcm_rx_msg *m)
+{
+	request(user, m->data, m->len);
 }
 
 static struct trigger *open_trigger(const struct conf *c, char *err,
@@ -183,6 +196,19 @@ struct takes *takes_open(const struct conf *c, struct lcm_out *out, char *err,
 		goto fail;
 	if (c->trigger_enabled && !(t->trig = open_trigger(c, err, errlen)))
 		goto fail;
+	if (lcm_rx_url_supported(c->lcm_url)) {
+		/* no per-address budget: a start is limited to one a second
+		 * below, and every request is decoded and counted */
+		struct lcm_rx_options ro = {
+			.url = c->lcm_url, .channel = CH_TRIGGER,
+			.max_msg = 65536, .frag_slots = 1,
+		};
+
+		t->rx = lcm_rx_open(&ro, err, errlen);
+		if (!t->rx)
+			goto fail;
+		return t;
+	}
 	t->sub = lcm_subscribe(lcm_out_lcm(out), CH_TRIGGER, on_request, t);
 	return t;
 fail:
@@ -196,6 +222,7 @@ void takes_close(struct takes *t)
 		return;
 	if (t->sub)
 		lcm_unsubscribe(lcm_out_lcm(t->out), t->sub);
+	lcm_rx_close(t->rx);
 	trigger_close(t->trig);
 	recorder_close(t->rec);	/* drains, syncs and closes a running take */
 	free(t);
@@ -310,7 +337,10 @@ void takes_poll(struct takes *t, int64_t frame)
 
 	/* only what is readable now: poll(), never liblcm's select() */
 	t->from_net = 1;
-	lcm_poll_handle(lcm_out_lcm(t->out), TAKES_HANDLE_PER_POLL);
+	if (t->rx)
+		lcm_rx_handle(t->rx, on_rx, t, TAKES_HANDLE_PER_POLL);
+	else
+		lcm_poll_handle(lcm_out_lcm(t->out), TAKES_HANDLE_PER_POLL);
 	for (int i = 0; i < t->nreq; i++)
 		takes_action(t, t->req[i].action, t->req[i].source,
 			     t->req[i].utime, frame);
@@ -384,6 +414,12 @@ int takes_reconfigure(struct takes *t, const struct conf *old,
 		t->active = 0;
 	}
 	return 0;
+}
+
+int takes_net_fd(struct takes *t)
+{
+	return t->rx ? lcm_rx_fileno(t->rx)
+		     : lcm_get_fileno(lcm_out_lcm(t->out));
 }
 
 int takes_fd(const struct takes *t)

@@ -79,6 +79,10 @@ void takes_poll(struct takes *t, int64_t frame);
 int takes_reconfigure(struct takes *t, const struct conf *old,
 		      const struct conf *next, char *err, size_t errlen);
 
+/* The fd MOCAP_TRIGGER requests arrive on, for the loop's ppoll()
+ * (our own udpm socket, or liblcm's for other URLs). Never fails. */
+int takes_net_fd(struct takes *t);
+
 /* The trigger line's fd for the loop's ppoll(), or -1. Never fails. */
 int takes_fd(const struct takes *t);
 

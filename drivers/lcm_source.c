@@ -21,6 +21,7 @@
 #include "camera_msg.h"
 #include "clock_offset.h"
 #include "lcm_poll.h"
+#include "lcm_rx.h"
 
 /* Messages dispatched per read() at most, so one read stays short. */
 #define HANDLE_PER_READ 256
@@ -28,6 +29,8 @@
  * overflows within a millisecond of a flood, and then drops good frames
  * with the bad: bench_flood) */
 #define LCM_QUEUE 256
+/* Fragmented messages reassembled at once (one per capture node sending) */
+#define FRAG_SLOTS 4
 
 /* A token bucket per sender and claimed camera id. */
 struct bucket {
@@ -37,8 +40,12 @@ struct bucket {
 
 struct lcm_source {
 	struct lcm_source_options o;
-	lcm_t *lcm;
+	lcm_t *lcm;		/* non-udpm URLs: liblcm */
 	lcm_subscription_t *sub;
+	struct lcm_rx *rx;	/* udpm: our own receiver (lcm_rx.h) */
+	/* sender address per sender index, network order (0: injected) */
+	uint32_t sender_addr[LCM_SOURCE_MAX_SENDERS];
+	uint16_t sender_port[LCM_SOURCE_MAX_SENDERS];
 	struct frame_buf *slot;	/* o.ring + 1: one is always free */
 	int nslots, head, count;
 	struct lcm_source_stats st;
@@ -226,25 +233,48 @@ static int malformed_reason(const uint8_t *b, size_t len, const char *why)
 }
 
 /* The sender's counters: a fixed table filled in order of first message,
- * no allocation; past LCM_SOURCE_MAX_SENDERS the shared "(other)". The
+ * no allocation; past LCM_SOURCE_MAX_SENDERS the shared "(other)". A
+ * sender is a channel and the address it comes from (0 when injected or
+ * heard through liblcm, which does not say): a forger of a node's channel
+ * from another address is another sender, named CHANNEL@ADDR:PORT. The
  * name comes off the network and goes into logs: anything but printable
  * ASCII becomes '?'. */
-static int sender_of(struct lcm_source *s, const char *channel)
+static int sender_of(struct lcm_source *s, const char *channel,
+		     uint32_t addr, uint16_t port)
 {
 	struct lcm_source_stats *st = &s->st;
 	char name[LCM_SOURCE_CHANNEL_LEN];
 	size_t n = 0;
+	int same_name = 0;
 
 	for (; channel[n] && n < sizeof(name) - 1; n++)
 		name[n] = channel[n] >= 0x20 && channel[n] < 0x7f ? channel[n]
 								  : '?';
 	name[n] = '\0';
-	for (int i = 0; i < st->nsenders; i++)
-		if (!strcmp(st->sender[i].channel, name))
+	for (int i = 0; i < st->nsenders; i++) {
+		if (strncmp(st->sender[i].channel, name, n) ||
+		    (st->sender[i].channel[n] && st->sender[i].channel[n] != '@'))
+			continue;
+		if (s->sender_addr[i] == addr && s->sender_port[i] == port)
 			return i;
+		same_name = 1;
+	}
 	if (st->nsenders < LCM_SOURCE_MAX_SENDERS) {
-		memcpy(st->sender[st->nsenders].channel, name, n + 1);
-		return st->nsenders++;
+		int i = st->nsenders++;
+
+		if (same_name) {
+			char a[32];
+
+			lcm_rx_addr_name(addr, port, a, sizeof(a));
+			snprintf(st->sender[i].channel, LCM_SOURCE_CHANNEL_LEN,
+				 "%.*s@%s", (int)(LCM_SOURCE_CHANNEL_LEN - 2 -
+						 strlen(a)), name, a);
+		} else {
+			memcpy(st->sender[i].channel, name, n + 1);
+		}
+		s->sender_addr[i] = addr;
+		s->sender_port[i] = port;
+		return i;
 	}
 	return LCM_SOURCE_MAX_SENDERS;
 }
@@ -295,10 +325,17 @@ void lcm_source_inject_channel(struct lcm_source *s, const char *channel,
 			       const void *data, size_t len,
 			       int64_t recv_utime)
 {
+	lcm_source_inject_from(s, channel, 0, 0, data, len, recv_utime);
+}
+
+void lcm_source_inject_from(struct lcm_source *s, const char *channel,
+			    uint32_t addr, uint16_t port, const void *data,
+			    size_t len, int64_t recv_utime)
+{
 	const uint8_t *b = data;
 	const int slot = (s->head + s->count) % s->nslots;
 	struct frame_buf *fb = &s->slot[slot];
-	const int who = sender_of(s, channel ? channel : "");
+	const int who = sender_of(s, channel ? channel : "", addr, port);
 	char why[200];
 	int c, rc;
 
@@ -404,6 +441,12 @@ static void handler(const lcm_recv_buf_t *rbuf, const char *channel,
 				  rbuf->recv_utime);
 }
 
+static void rx_handler(void *user, const struct lcm_rx_msg *m)
+{
+	lcm_source_inject_from(user, m->channel, m->addr, m->port, m->data,
+			       m->len, m->recv_utime);
+}
+
 void lcm_source_close(struct lcm_source *s)
 {
 	if (!s)
@@ -413,6 +456,7 @@ void lcm_source_close(struct lcm_source *s)
 			lcm_unsubscribe(s->lcm, s->sub);
 		lcm_destroy(s->lcm);
 	}
+	lcm_rx_close(s->rx);
 	for (int i = 0; s->slot && i < s->nslots; i++) {
 		free(s->slot[i].depth_buf);
 		free(s->slot[i].colour_buf);
@@ -450,6 +494,27 @@ struct lcm_source *lcm_source_open(const struct lcm_source_options *o,
 		if (!s->slot[i].depth_buf || !s->slot[i].colour_buf)
 			goto nomem;
 	}
+	if (lcm_rx_url_supported(o->url)) {
+		/* udpm: read the group ourselves, so that no channel name we
+		 * do not want leaves a trace and a flood is refused per
+		 * sender address before it is queued (lcm_rx.h) */
+		struct lcm_rx_options ro = {
+			.url = o->url,
+			.channel = o->channel,
+			.max_msg = CAMERA_MSG_MAX_SIZE,
+			.frag_slots = FRAG_SLOTS,
+			.peer_rate = s->rate_per_s * o->cameras,
+			.peer_burst = LCM_SOURCE_RATE_BURST * o->cameras,
+		};
+
+		s->rx = lcm_rx_open(&ro, why, sizeof(why));
+		if (!s->rx) {
+			snprintf(err, errlen, "lcm source: %s", why);
+			lcm_source_close(s);
+			return NULL;
+		}
+		return s;
+	}
 	s->lcm = lcm_create(o->url[0] ? o->url : NULL);
 	if (lcm_poll_usable(s->lcm, o->url[0] ? o->url : "(default)", why,
 			    sizeof(why)) < 0) {
@@ -475,7 +540,7 @@ nomem:
 
 int lcm_source_fileno(struct lcm_source *s)
 {
-	return lcm_get_fileno(s->lcm);
+	return s->rx ? lcm_rx_fileno(s->rx) : lcm_get_fileno(s->lcm);
 }
 
 int lcm_source_read(struct lcm_source *s, struct frame_buf *out)
@@ -484,7 +549,10 @@ int lcm_source_read(struct lcm_source *s, struct frame_buf *out)
 	size_t pixels;
 
 	/* only what is readable now: poll(), never liblcm's select() */
-	lcm_poll_handle(s->lcm, HANDLE_PER_READ);
+	if (s->rx)
+		lcm_rx_handle(s->rx, rx_handler, s, HANDLE_PER_READ);
+	else
+		lcm_poll_handle(s->lcm, HANDLE_PER_READ);
 	if (!s->count)
 		return 0;
 	in = &s->slot[s->head];
@@ -629,18 +697,42 @@ static int op_camera_status(void *impl, int camera,
 	return 0;
 }
 
+/* What our udpm receiver refused before any frame was decoded (lcm_rx.h):
+ * one more line in the sender list, "(udpm)". */
+static int rx_status(const struct lcm_source *s,
+		     struct source_sender_status *out)
+{
+	struct lcm_rx_stats rs;
+
+	if (!s->rx)
+		return -ENOENT;
+	lcm_rx_get_stats(s->rx, &rs);
+	if (!rs.datagrams)
+		return -ENOENT;
+	snprintf(out->name, sizeof(out->name), "(udpm)");
+	out->received = rs.datagrams;
+	out->accepted = rs.delivered;
+	out->dropped = rs.other + rs.over_budget + rs.bad + rs.lost;
+	snprintf(out->why, sizeof(out->why), "other channel %lld, over a "
+		 "sender's budget %lld, not LCM %lld, fragments lost %lld",
+		 (long long)rs.other, (long long)rs.over_budget,
+		 (long long)rs.bad, (long long)rs.lost);
+	return 0;
+}
+
 static int op_sender_status(void *impl, int i,
 			    struct source_sender_status *out)
 {
 	const struct lcm_source *s = impl;
 	const struct lcm_sender_stats *ss;
 	size_t used = 0;
-
 	/* the "(other)" bucket follows the named ones once it has traffic */
-	if (i < 0 || i > s->st.nsenders ||
-	    (i == s->st.nsenders &&
-	     (i < LCM_SOURCE_MAX_SENDERS ||
-	      !s->st.sender[LCM_SOURCE_MAX_SENDERS].received)))
+	const int other = s->st.nsenders == LCM_SOURCE_MAX_SENDERS &&
+			  s->st.sender[LCM_SOURCE_MAX_SENDERS].received;
+
+	if (i == s->st.nsenders + other)
+		return rx_status(s, out);
+	if (i < 0 || i > s->st.nsenders || (i == s->st.nsenders && !other))
 		return -ENOENT;
 	ss = &s->st.sender[i == s->st.nsenders ? LCM_SOURCE_MAX_SENDERS : i];
 	snprintf(out->name, sizeof(out->name), "%s", ss->channel);

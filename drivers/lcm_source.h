@@ -181,6 +181,10 @@ void lcm_source_inject_channel(struct lcm_source *s, const char *channel,
 			       int64_t recv_utime);
 void lcm_source_inject(struct lcm_source *s, const void *data, size_t len,
 		       int64_t recv_utime);
+/* The same from a sender's address (IPv4 and UDP port, network order). */
+void lcm_source_inject_from(struct lcm_source *s, const char *channel,
+			    uint32_t addr, uint16_t port, const void *data,
+			    size_t len, int64_t recv_utime);
 
 void lcm_source_get_stats(const struct lcm_source *s,
 			  struct lcm_source_stats *out);

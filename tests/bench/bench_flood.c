@@ -12,6 +12,13 @@
  * >= 95 %), the median and p99 latency (last camera frame published ->
  * MOCAP_SKELETON received) and its ratio to the quiet phase's p99, measured
  * in the same run (target <= 2), and the node's RSS before and after.
+ *
+ * The bench's own listener for MOCAP_SKELETON reads the group with
+ * drivers/lcm_rx (kernel receive stamps, no per-channel table), so that
+ * what is measured is the node, not liblcm in the bench drowning in the
+ * same flood. The flooder paces itself with sleeps, not a busy loop: a
+ * hostile host on the LAN spends its own CPU, not the node's; here it
+ * shares the node's two cores, so its sending cost is still paid.
  */
 #include <errno.h>
 #include <poll.h>
@@ -27,6 +34,7 @@
 
 #include "drivers/camera_msg.h"
 #include "drivers/clock.h"
+#include "drivers/lcm_rx.h"
 #include "drivers/sim/sim.h"
 #include "fusion/fusion.h"
 #include "mocap_skeleton_t.h"
@@ -56,32 +64,32 @@ static int cmp(const void *a, const void *b)
 	return x < y ? -1 : x > y;
 }
 
-static void on_skeleton(const lcm_recv_buf_t *rb, const char *ch, void *u)
+static void on_skeleton(void *u, const struct lcm_rx_msg *m)
 {
 	struct bench *b = u;
 	mocap_skeleton_t s;
 
-	if (mocap_skeleton_t_decode(rb->data, 0, (int)rb->data_size, &s) < 0)
+	if (mocap_skeleton_t_decode(m->data, 0, (int)m->len, &s) < 0)
 		return;
 	for (int i = 0; i < NMAX; i++)
 		if (b->utime[i] == s.utime && b->last[i] && !b->got[i]) {
-			b->lat[i] = (double)(rb->recv_utime - b->last[i]);
+			b->lat[i] = (double)(m->recv_utime - b->last[i]);
 			b->got[i] = 1;
 			break;
 		}
 	mocap_skeleton_t_decode_cleanup(&s);
 }
 
-static void pump(lcm_t *lcm, int64_t until)
+static void pump(struct lcm_rx *rx, struct bench *b, int64_t until)
 {
 	for (;;) {
 		int64_t left = until - real_us();
-		struct pollfd p = { lcm_get_fileno(lcm), POLLIN, 0 };
+		struct pollfd p = { lcm_rx_fileno(rx), POLLIN, 0 };
 
 		if (left <= 0)
 			return;
 		if (poll(&p, 1, (int)(left / 1000) + 1) > 0)
-			lcm_handle(lcm);
+			lcm_rx_handle(rx, on_skeleton, b, 1024);
 	}
 }
 
@@ -133,9 +141,13 @@ static void flood(int form, const uint8_t *frame, int len)
 			lcm_publish(lcm, ch, frame, (unsigned)len);
 			break;
 		}
-		while (real_us() < t0 + (int64_t)(i + 1) * 1000000 / FLOOD &&
-		       (i & 63) == 63)
-			;
+		if ((i & 63) == 63) {
+			int64_t due = t0 + (int64_t)(i + 1) * 1000000 / FLOOD,
+				now = real_us();
+
+			if (due > now)
+				usleep((useconds_t)(due - now));
+		}
 	}
 	lcm_destroy(lcm);
 	_exit(0);
@@ -155,6 +167,9 @@ int main(void)
 	struct sim *sim;
 	struct fusion *fu;
 	lcm_t *lcm;
+	struct lcm_rx *rx;
+	struct lcm_rx_options ro = { .url = URL, .channel = "MOCAP_SKELETON",
+				     .max_msg = 65536, .frag_slots = 1 };
 	pid_t pid, fl = -1;
 	FILE *f;
 	int64_t t0;
@@ -200,13 +215,17 @@ int main(void)
 		printf("cannot open %s (run inside tools/bench.sh)\n", URL);
 		return 1;
 	}
-	lcm_subscribe(lcm, "MOCAP_SKELETON", on_skeleton, &b);
+	rx = lcm_rx_open(&ro, err, sizeof(err));
+	if (!rx) {
+		printf("%s\n", err);
+		return 1;
+	}
 	pid = fork();
 	if (pid == 0) {
 		execl(bin, bin, "--foreground", "--config", conf, (char *)NULL);
 		_exit(127);
 	}
-	pump(lcm, real_us() + 1500000);
+	pump(rx, &b, real_us() + 1500000);
 
 	t0 = real_us();
 	for (int i = 0; i < NMAX; i++) {
@@ -248,15 +267,16 @@ int main(void)
 			}
 		}
 		b.last[i] = real_us();
-		pump(lcm, t0 + (int64_t)(i + 1) * 33333);
+		pump(rx, &b, t0 + (int64_t)(i + 1) * 33333);
 	}
 	if (fl > 0)
 		waitpid(fl, NULL, 0);
-	pump(lcm, real_us() + 300000);
+	pump(rx, &b, real_us() + 300000);
 	rss[NPHASES] = rss_kb(pid);
 	kill(pid, SIGTERM);
 	waitpid(pid, NULL, 0);
 	lcm_destroy(lcm);
+	lcm_rx_close(rx);
 	sim_destroy(sim);
 	unlink(calib);
 	unlink(conf);

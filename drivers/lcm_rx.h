@@ -1,0 +1,118 @@
+/*
+ * lcm_rx.h - LCM's udpm wire, received by mocapd itself (issue 13).
+ *
+ * liblcm keeps a record (a strdup and an array entry, ~220 bytes) for every
+ * channel name a subscribed instance ever hears, and queues every packet
+ * through its own thread, a ring and a malloc per message before a handler
+ * can refuse it: a stream of fresh channel names grows memory without
+ * bound, and a flood delays the good messages behind it. This module reads
+ * the multicast group's UDP socket itself and speaks the same wire as
+ * liblcm 1.3 (short "LC02" packets and "LC03" fragments, the channel name
+ * NUL-terminated in front of the payload), so lcm-gen clients, lcm-logger
+ * and mocapd's own publisher need not change. What it does before any
+ * handler runs, in this order, at a cost of about a microsecond a packet:
+ *   1. the header: magic, channel name length (LCM's limit, 63);
+ *   2. the channel: an LCM channel regex (anchored, as liblcm's), matched
+ *      on the packet; a name that does not match is dropped and leaves no
+ *      trace (nothing per name is ever stored);
+ *   3. the sender's budget: a token bucket per source address (IP and UDP
+ *      port, from recvmmsg), `peer_rate` messages a second with a burst of
+ *      `peer_burst`, charged per message (a fragmented message's first
+ *      fragment). The table holds LCM_RX_MAX_PEERS addresses; one silent
+ *      for LCM_RX_PEER_IDLE_US is replaced; beyond that, new addresses
+ *      share one last bucket;
+ *   4. fragments: reassembled into `frag_slots` buffers of `max_msg` bytes
+ *      allocated at open, keyed by address and sequence number; the oldest
+ *      unfinished one is given up for a new one.
+ * Arrival times are the kernel's (SO_TIMESTAMP, CLOCK_REALTIME µs), as
+ * liblcm's recv_utime.
+ *
+ * URLs: udpm://ADDR:PORT?ttl=N&recv_buf_size=N (other keys ignored, as
+ * liblcm does), or "" for $LCM_DEFAULT_URL or LCM's default
+ * udpm://239.255.76.67:7667?ttl=0. Other providers (memq://, file://,
+ * tcpq://) are not this module's: lcm_rx_url_supported() says 0 and the
+ * caller uses liblcm.
+ *
+ * Ownership: lcm_rx_open() returns an object freed by lcm_rx_close(); it
+ * owns its socket and buffers. Nothing allocates after open. One thread.
+ * Error convention: 0 or a negative errno; constructors NULL + message.
+ */
+#ifndef MOCAP_LCM_RX_H
+#define MOCAP_LCM_RX_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define LCM_RX_MAX_PEERS 64		/* addresses with their own bucket */
+#define LCM_RX_PEER_IDLE_US 2000000	/* silent this long: replaceable */
+#define LCM_RX_CHANNEL_MAX 63		/* LCM_MAX_CHANNEL_NAME_LENGTH */
+#define LCM_RX_BATCH 16			/* datagrams per recvmmsg */
+
+struct lcm_rx_options {
+	const char *url;	/* see above; NULL or "" = default */
+	const char *channel;	/* LCM channel regex, e.g. "MOCAP_TRIGGER" */
+	size_t max_msg;		/* largest message reassembled, bytes */
+	int frag_slots;		/* messages reassembled at once, >= 1 */
+	double peer_rate;	/* messages a second per address, 0 = any */
+	double peer_burst;	/* bucket size, messages */
+};
+
+/* One message, as a handler sees it; valid during the call only. */
+struct lcm_rx_msg {
+	const char *channel;
+	const uint8_t *data;
+	size_t len;
+	int64_t recv_utime;	/* CLOCK_REALTIME µs (the kernel's stamp) */
+	uint32_t addr;		/* sender's IPv4 address, network order */
+	uint16_t port;		/* sender's UDP port, network order */
+};
+
+typedef void (*lcm_rx_fn)(void *user, const struct lcm_rx_msg *m);
+
+struct lcm_rx_stats {
+	int64_t datagrams;	/* UDP packets read */
+	int64_t delivered;	/* messages handed to the handler */
+	int64_t bad;		/* not LCM: magic, length, channel, fragment */
+	int64_t other;		/* channel not subscribed */
+	int64_t over_budget;	/* sender above peer_rate */
+	int64_t lost;		/* fragmented messages given up */
+};
+
+/* 1 if url is udpm (or "" / NULL: the default, if that is udpm). */
+int lcm_rx_url_supported(const char *url);
+
+/* Open the socket, join the group, allocate the buffers. NULL + err. */
+struct lcm_rx *lcm_rx_open(const struct lcm_rx_options *o, char *err,
+			   size_t errlen);
+void lcm_rx_close(struct lcm_rx *rx);	/* accepts NULL */
+
+/* The socket: readable when a datagram waits. Never fails. */
+int lcm_rx_fileno(const struct lcm_rx *rx);
+
+/*
+ * Read what is there now, without blocking, at most max datagrams, and
+ * call fn for each complete message that passes the checks above.
+ * Returns the number of messages delivered, or a negative errno from the
+ * socket (never for bad input).
+ */
+int lcm_rx_handle(struct lcm_rx *rx, lcm_rx_fn fn, void *user, int max);
+
+/* Feed one datagram as if it had been read (tests, the fuzz target). */
+void lcm_rx_inject(struct lcm_rx *rx, const void *pkt, size_t len,
+		   uint32_t addr, uint16_t port, int64_t recv_utime,
+		   lcm_rx_fn fn, void *user);
+
+void lcm_rx_get_stats(const struct lcm_rx *rx, struct lcm_rx_stats *out);
+
+/* "a.b.c.d:port" of an address and port in network order. Never fails. */
+void lcm_rx_addr_name(uint32_t addr, uint16_t port, char *buf, size_t len);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* MOCAP_LCM_RX_H */
