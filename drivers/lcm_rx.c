@@ -6,6 +6,7 @@
 
 #include <arpa/inet.h>
 #include <errno.h>
+#include <linux/filter.h>
 #include <netinet/in.h>
 #include <regex.h>
 #include <stdio.h>
@@ -30,6 +31,14 @@ struct peer {
 	int used;
 	double tokens;
 	int64_t last;		/* recv_utime of the last message */
+	int refused;		/* refused in a row */
+};
+
+/* A sender dropped in the kernel by the socket's filter. */
+struct block {
+	uint32_t addr;
+	uint16_t port;
+	int64_t until;		/* CLOCK_REALTIME µs; 0: free */
 };
 
 struct frag {
@@ -50,6 +59,8 @@ struct lcm_rx {
 	char prefix[LCM_RX_CHANNEL_MAX + 1];	/* the regex's literal head */
 	size_t prefix_len;
 	struct peer peer[LCM_RX_MAX_PEERS + 1];	/* last: everyone else */
+	struct block block[LCM_RX_MAX_BLOCKED];
+	int nblocked, filter_dirty;
 	struct frag *frag;
 	uint8_t *dgram;				/* LCM_RX_BATCH x DGRAM_MAX */
 	struct mmsghdr mm[LCM_RX_BATCH];
@@ -58,6 +69,8 @@ struct lcm_rx {
 	char ctl[LCM_RX_BATCH][64];
 	struct lcm_rx_stats st;
 };
+
+static void apply_filter(struct lcm_rx *rx);
 
 static uint32_t be32(const uint8_t *b)
 {
@@ -136,6 +149,11 @@ static void literal_prefix(const char *re, char *out, size_t outlen)
 {
 	size_t n = 0;
 
+	/* an alternation anywhere may put another head first: none */
+	if (strchr(re, '|')) {
+		out[0] = '\0';
+		return;
+	}
 	for (; re[n] && n < outlen - 1; n++) {
 		if (strchr(".[]()*+?{}|^$\\", re[n]))
 			break;
@@ -259,6 +277,7 @@ struct lcm_rx *lcm_rx_open(const struct lcm_rx_options *o, char *err,
 	}
 	if (open_socket(rx, url, err, errlen) < 0)
 		goto fail;
+	apply_filter(rx);	/* the channel's head, in the kernel */
 	return rx;
 nomem:
 	snprintf(err, errlen, "lcm_rx: out of memory for %d buffers of %zu "
@@ -291,6 +310,152 @@ static int channel_wanted(const struct lcm_rx *rx, const char *ch)
 	if (rx->prefix_len && strncmp(ch, rx->prefix, rx->prefix_len))
 		return 0;
 	return regexec(&rx->re, ch, 0, NULL, 0) == 0;
+}
+
+/*
+ * The socket filter (classic BPF, which needs no privilege on one's own
+ * socket), so that what we would drop anyway is dropped in the kernel,
+ * before it wakes us or is copied (that copy, not our checks, is most of a
+ * hostile datagram's cost: bench_flood):
+ *   - datagrams from the blocked senders (address and UDP port);
+ *   - short messages ("LC02") whose channel does not begin with the
+ *     subscription's literal head (whole 4-byte words of it).
+ * Loads are relative to the IP header (SKF_NET_OFF), whatever the
+ * filter's own data offset; a header with options (IHL != 5) and every
+ * fragment ("LC03") go on to the checks in user space.
+ */
+enum { TO_NEXT = -1, TO_ACCEPT = -2, TO_DROP = -3 };
+
+struct asm_insn {
+	struct sock_filter f;
+	int jt, jf;	/* TO_*, or 0: fall through */
+};
+
+static void emit(struct asm_insn *a, int *n, uint16_t code, uint32_t k,
+		 int jt, int jf)
+{
+	a[*n].f = (struct sock_filter)BPF_STMT(code, k);
+	a[*n].jt = jt;
+	a[*n].jf = jf;
+	(*n)++;
+}
+
+static void apply_filter(struct lcm_rx *rx)
+{
+	enum { MAXI = 8 + 4 * LCM_RX_MAX_BLOCKED + 2 * 4 + 2 };
+	struct asm_insn a[MAXI];
+	struct sock_filter f[MAXI];
+	struct sock_fprog prog;
+	const int words = (int)(rx->prefix_len / 4 < 4 ? rx->prefix_len / 4 : 4);
+	int n = 0, accept, drop;
+
+	rx->filter_dirty = 0;
+	if (rx->fd < 0)
+		return;
+	if (!rx->nblocked && !words) {
+		int unused = 0;	/* the kernel wants an int's length */
+
+		if (setsockopt(rx->fd, SOL_SOCKET, SO_DETACH_FILTER, &unused,
+			       sizeof(unused)) < 0)
+			rx->st.filter_errors++;
+		return;
+	}
+	emit(a, &n, BPF_LD | BPF_B | BPF_ABS, SKF_NET_OFF + 0, 0, 0);
+	emit(a, &n, BPF_ALU | BPF_AND | BPF_K, 0x0f, 0, 0);
+	emit(a, &n, BPF_JMP | BPF_JEQ | BPF_K, 5, 0, TO_ACCEPT);
+	for (int i = 0; i < LCM_RX_MAX_BLOCKED; i++) {
+		const struct block *b = &rx->block[i];
+
+		if (!b->until)
+			continue;
+		/* source address, then UDP source port (IHL 5: at 20) */
+		emit(a, &n, BPF_LD | BPF_W | BPF_ABS, SKF_NET_OFF + 12, 0, 0);
+		emit(a, &n, BPF_JMP | BPF_JEQ | BPF_K, ntohl(b->addr), 0,
+		     n + 3);
+		emit(a, &n, BPF_LD | BPF_H | BPF_ABS, SKF_NET_OFF + 20, 0, 0);
+		emit(a, &n, BPF_JMP | BPF_JEQ | BPF_K, ntohs(b->port),
+		     TO_DROP, 0);
+	}
+	if (words) {
+		/* payload at 28: magic, seqno, then the channel at 36 */
+		emit(a, &n, BPF_LD | BPF_W | BPF_ABS, SKF_NET_OFF + 28, 0, 0);
+		emit(a, &n, BPF_JMP | BPF_JEQ | BPF_K, MAGIC_SHORT, 0,
+		     TO_ACCEPT);
+		for (int w = 0; w < words; w++) {
+			emit(a, &n, BPF_LD | BPF_W | BPF_ABS,
+			     SKF_NET_OFF + 36 + 4 * (uint32_t)w, 0, 0);
+			emit(a, &n, BPF_JMP | BPF_JEQ | BPF_K,
+			     be32((const uint8_t *)rx->prefix + 4 * w), 0,
+			     TO_DROP);
+		}
+	}
+	accept = n;
+	emit(a, &n, BPF_RET | BPF_K, 0xffffffffu, 0, 0);
+	drop = n;
+	emit(a, &n, BPF_RET | BPF_K, 0, 0, 0);
+	for (int i = 0; i < n; i++) {
+		int t[2] = { a[i].jt, a[i].jf };
+
+		f[i] = a[i].f;
+		for (int j = 0; j < 2; j++) {
+			int to = t[j] == TO_ACCEPT ? accept
+				 : t[j] == TO_DROP ? drop
+				 : t[j] > 0 ? t[j] : i + 1;
+			uint8_t off = (uint8_t)(to - i - 1);
+
+			if (j == 0)
+				f[i].jt = off;
+			else
+				f[i].jf = off;
+		}
+	}
+	prog.len = (unsigned short)n;
+	prog.filter = f;
+	if (setsockopt(rx->fd, SOL_SOCKET, SO_ATTACH_FILTER, &prog,
+		       sizeof(prog)) < 0)
+		rx->st.filter_errors++;
+}
+
+/* A sender far over its budget: dropped in the kernel for a while (then
+ * heard again; still flooding, it is blocked again within its burst). */
+static void block(struct lcm_rx *rx, uint32_t addr, uint16_t port,
+		  int64_t now)
+{
+	struct block *free_b = NULL;
+
+	for (int i = 0; i < LCM_RX_MAX_BLOCKED; i++) {
+		struct block *b = &rx->block[i];
+
+		if (b->until && b->addr == addr && b->port == port)
+			return;
+		if (!b->until && !free_b)
+			free_b = b;
+	}
+	if (!free_b)
+		return;	/* full: the user-space budget still holds */
+	free_b->addr = addr;
+	free_b->port = port;
+	free_b->until = now + LCM_RX_BLOCK_US;
+	rx->nblocked++;
+	rx->st.blocked++;
+	rx->filter_dirty = 1;
+}
+
+/* Blocks whose time is up are lifted (the clock may step: both ways). */
+static void expire(struct lcm_rx *rx, int64_t now)
+{
+	for (int i = 0; i < LCM_RX_MAX_BLOCKED; i++) {
+		struct block *b = &rx->block[i];
+
+		if (b->until && (now >= b->until ||
+				 b->until - now > LCM_RX_BLOCK_US)) {
+			b->until = 0;
+			rx->nblocked--;
+			rx->filter_dirty = 1;
+		}
+	}
+	if (rx->filter_dirty)
+		apply_filter(rx);
 }
 
 /* The sender's bucket: 1 if it may send one more message now. */
@@ -330,8 +495,13 @@ static int budget(struct lcm_rx *rx, uint32_t addr, uint16_t port,
 			p->tokens = rx->o.peer_burst;
 	}
 	p->last = now;
-	if (p->tokens < 1.0)
+	if (p->tokens < 1.0) {
+		if (++p->refused == LCM_RX_BLOCK_AFTER &&
+		    p != &rx->peer[LCM_RX_MAX_PEERS])
+			block(rx, p->addr, p->port, now);
 		return 0;
+	}
+	p->refused = 0;
 	p->tokens -= 1.0;
 	return 1;
 }
@@ -508,6 +678,8 @@ int lcm_rx_handle(struct lcm_rx *rx, lcm_rx_fn fn, void *user, int max)
 
 	if (rx->fd < 0)
 		return -EBADF;
+	if (rx->nblocked || rx->filter_dirty)
+		expire(rx, now_us());
 	while (max > 0) {
 		int want = max < LCM_RX_BATCH ? max : LCM_RX_BATCH, n;
 
@@ -540,6 +712,8 @@ int lcm_rx_handle(struct lcm_rx *rx, lcm_rx_fn fn, void *user, int max)
 				 stamp(&rx->mm[i].msg_hdr), fn, user);
 		}
 		max -= n;
+		if (rx->filter_dirty)
+			apply_filter(rx);
 		if (n < want)
 			break;
 	}

@@ -21,6 +21,16 @@
  *      fragment). The table holds LCM_RX_MAX_PEERS addresses; one silent
  *      for LCM_RX_PEER_IDLE_US is replaced; beyond that, new addresses
  *      share one last bucket;
+ *      A sender refused LCM_RX_BLOCK_AFTER times in a row is dropped in
+ *      the kernel for LCM_RX_BLOCK_US: a classic BPF socket filter
+ *      (SO_ATTACH_FILTER, no privilege needed) matching its address and
+ *      port, so that its flood no longer wakes this process nor is
+ *      copied to it (that copy, not our checks, is most of a hostile
+ *      datagram's cost: bench_flood). Then it is heard again, and blocked
+ *      again within its burst if it still floods. A sender that forges a
+ *      node's own address and port (raw sockets) can get that node
+ *      blocked, as it can use up its budget: frame authentication
+ *      (docs/operations.md) is the answer to forged addresses;
  *   4. fragments: reassembled into `frag_slots` buffers of `max_msg` bytes
  *      allocated at open, keyed by address and sequence number; the oldest
  *      unfinished one is given up for a new one.
@@ -51,6 +61,9 @@ extern "C" {
 #define LCM_RX_PEER_IDLE_US 2000000	/* silent this long: replaceable */
 #define LCM_RX_CHANNEL_MAX 63		/* LCM_MAX_CHANNEL_NAME_LENGTH */
 #define LCM_RX_BATCH 16			/* datagrams per recvmmsg */
+#define LCM_RX_BLOCK_AFTER 64		/* refused in a row: blocked */
+#define LCM_RX_BLOCK_US 1000000		/* for this long, in the kernel */
+#define LCM_RX_MAX_BLOCKED 16		/* senders blocked at once */
 
 struct lcm_rx_options {
 	const char *url;	/* see above; NULL or "" = default */
@@ -80,6 +93,8 @@ struct lcm_rx_stats {
 	int64_t other;		/* channel not subscribed */
 	int64_t over_budget;	/* sender above peer_rate */
 	int64_t lost;		/* fragmented messages given up */
+	int64_t blocked;	/* times a sender was blocked in the kernel */
+	int64_t filter_errors;	/* the socket filter could not be set */
 };
 
 /* 1 if url is udpm (or "" / NULL: the default, if that is udpm). */

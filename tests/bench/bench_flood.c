@@ -26,6 +26,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -93,6 +94,28 @@ static void pump(struct lcm_rx *rx, struct bench *b, int64_t until)
 	}
 }
 
+/* CPU time (user + system) a process has used, ms. */
+static double cpu_ms(pid_t pid)
+{
+	char path[64], buf[1024], *p;
+	unsigned long ut = 0, st = 0;
+	FILE *f;
+	size_t n;
+
+	snprintf(path, sizeof(path), "/proc/%d/stat", (int)pid);
+	f = fopen(path, "r");
+	if (!f)
+		return -1;
+	n = fread(buf, 1, sizeof(buf) - 1, f);
+	fclose(f);
+	buf[n] = '\0';
+	p = strrchr(buf, ')');	/* after the command name */
+	if (!p || sscanf(p + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u "
+			 "%lu %lu", &ut, &st) != 2)
+		return -1;
+	return (double)(ut + st) * 1000.0 / (double)sysconf(_SC_CLK_TCK);
+}
+
 static long rss_kb(pid_t pid)
 {
 	char path[64], line[256];
@@ -110,6 +133,12 @@ static long rss_kb(pid_t pid)
 }
 
 /* The flooder: FLOOD messages of one form spread over 1 s. */
+/* How many the flooder of each phase sent (shared with it). */
+static long *sent;
+
+/* The flooder: FLOOD messages of one form spread over 1 s; it stops at
+ * 1.1 s whatever it has sent (on a loaded machine it may fall behind),
+ * so that the good stream never waits for it. */
 static void flood(int form, const uint8_t *frame, int len)
 {
 	lcm_t *lcm = lcm_create(URL);
@@ -121,6 +150,9 @@ static void flood(int form, const uint8_t *frame, int len)
 	if (!lcm)
 		_exit(1);
 	for (int i = 0; i < FLOOD; i++) {
+		if ((i & 63) == 0 && real_us() > t0 + 1100000)
+			break;
+		sent[form] = i + 1;
 		switch (form) {
 		case 1:
 			lcm_publish(lcm, "MOCAP_CAMERA/evil", frame,
@@ -175,9 +207,14 @@ int main(void)
 	int64_t t0;
 	int evil_len = 0, fail = 0;
 	long rss[NPHASES + 1];
+	double cpu[NPHASES + 1];
 	double quiet_p99 = 0;
 
 	if (!mkdtemp(dir))
+		return 1;
+	sent = mmap(NULL, sizeof(long) * NPHASES, PROT_READ | PROT_WRITE,
+		    MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+	if (sent == MAP_FAILED)
 		return 1;
 	sim_options_default(&so);
 	sim_options_set(&so, "resolution", "320x240", why, sizeof(why));
@@ -233,10 +270,14 @@ int main(void)
 		int phase = i < WARMUP ? -1 : (i - WARMUP) / PHASE;
 
 		if (i >= WARMUP && (i - WARMUP) % PHASE == 0) {
-			if (fl > 0)
+			if (fl > 0 && waitpid(fl, NULL, WNOHANG) == 0) {
+				kill(fl, SIGKILL);	/* never happens: it
+							   stops at 1.1 s */
 				waitpid(fl, NULL, 0);
+			}
 			fl = -1;
 			rss[phase] = rss_kb(pid);
+			cpu[phase] = cpu_ms(pid);
 			if (phase > 0) {
 				fl = fork();
 				if (fl == 0)
@@ -273,6 +314,7 @@ int main(void)
 		waitpid(fl, NULL, 0);
 	pump(rx, &b, real_us() + 300000);
 	rss[NPHASES] = rss_kb(pid);
+	cpu[NPHASES] = cpu_ms(pid);
 	kill(pid, SIGTERM);
 	waitpid(pid, NULL, 0);
 	lcm_destroy(lcm);
@@ -292,6 +334,13 @@ int main(void)
 		     i++)
 			if (b.got[i])
 				v[n++] = b.lat[i];
+		if (getenv("BENCH_FLOOD_DUMP")) {
+			printf("  %s:", phase_name[p]);
+			for (int i = WARMUP + p * PHASE;
+			     i < WARMUP + (p + 1) * PHASE; i++)
+				printf(" %.1f", b.got[i] ? b.lat[i] / 1000 : -1);
+			printf("\n");
+		}
 		qsort(v, (size_t)n, sizeof(*v), cmp);
 		p50 = n ? v[n / 2] / 1000 : 0;
 		p99 = n ? v[n * 99 / 100] / 1000 : 0;
@@ -299,9 +348,11 @@ int main(void)
 			quiet_p99 = p99;
 		printf("  %-9s skeletons %3d of %d (%5.1f %%)  median %7.3f ms "
 		       " p99 %7.3f ms  p99 / quiet %5.2f  node RSS %ld -> %ld "
-		       "kB\n", phase_name[p], n, PHASE, 100.0 * n / PHASE, p50,
-		       p99, quiet_p99 > 0 ? p99 / quiet_p99 : 0, rss[p],
-		       rss[p + 1]);
+		       "kB  node CPU %4.0f ms  flood sent %ld\n",
+		       phase_name[p], n, PHASE,
+		       100.0 * n / PHASE, p50, p99,
+		       quiet_p99 > 0 ? p99 / quiet_p99 : 0, rss[p],
+		       rss[p + 1], cpu[p + 1] - cpu[p], sent[p]);
 		fail |= n < PHASE * 95 / 100 ||
 			(quiet_p99 > 0 && p99 > 2 * quiet_p99);
 	}

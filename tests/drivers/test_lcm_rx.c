@@ -29,7 +29,7 @@
 #define BIG (300 * 1024)
 
 struct got {
-	int n, short_ok;
+	int n, short_ok, good, evil;
 	char channel[64];
 	size_t len;
 	uint8_t data[BIG];
@@ -45,6 +45,8 @@ static void on_msg(void *u, const struct lcm_rx_msg *m)
 	g->len = m->len < BIG ? m->len : BIG;
 	memcpy(g->data, m->data, g->len);
 	g->port = m->port;
+	g->good += !strcmp(m->channel, "MOCAP_CAMERA/good");
+	g->evil += !strcmp(m->channel, "MOCAP_CAMERA/evil");
 	/* the wire test's short message, before a later one overwrites it */
 	if (!strcmp(m->channel, "MOCAP_CAMERA/node1") && m->len == 500) {
 		g->short_ok = 1;
@@ -245,6 +247,74 @@ static void test_wire(void)
 	lcm_rx_close(rx);
 }
 
+/* A sender far over its budget is dropped in the kernel (the socket's BPF
+ * filter): the flood is no longer read at all, another sender still is,
+ * and after LCM_RX_BLOCK_US the blocked one is heard again. */
+static void test_block(void)
+{
+	static struct got g;
+	struct lcm_rx_options o = { .url = URL, .channel = "MOCAP_CAMERA(/.+)?",
+				    .max_msg = 65536, .frag_slots = 1,
+				    .peer_rate = 300, .peer_burst = 10 };
+	struct lcm_rx_stats st;
+	char err[256];
+	struct lcm_rx *rx = lcm_rx_open(&o, err, sizeof(err));
+	int status = -1, evil_early = 0;
+	int64_t end, t_late = mono_us() + 1700000;
+	pid_t pid;
+
+	if (!CHECK(rx != NULL, "open with a budget (%s)", rx ? "ok" : err))
+		return;
+	pid = fork();
+	if (pid == 0) {
+		lcm_t *flood = lcm_create(URL), *node = lcm_create(URL);
+		uint8_t b[100] = { 0 };
+		struct timespec gap = { 0, 1000000 };
+
+		usleep(100000);
+		/* 20 000 in 0.2 s or more from one socket; the node, 50 in
+		 * the same time: 250 a second at most */
+		for (int i = 0; flood && node && i < 20000; i++) {
+			lcm_publish(flood, "MOCAP_CAMERA/evil", b, sizeof(b));
+			if (i % 400 == 0)
+				lcm_publish(node, "MOCAP_CAMERA/good", b, 10);
+			if (i % 100 == 0)	/* 0.2 s of flood at least */
+				nanosleep(&gap, NULL);
+		}
+		usleep(1500000);	/* the block is lifted ... */
+		for (int i = 0; flood && i < 5; i++)	/* ... it is heard */
+			lcm_publish(flood, "MOCAP_CAMERA/evil", b, sizeof(b));
+		_exit(flood && node ? 0 : 1);
+	}
+	end = mono_us() + 4000000;
+	while (mono_us() < end) {
+		struct pollfd p = { lcm_rx_fileno(rx), POLLIN, 0 };
+
+		poll(&p, 1, 50);
+		lcm_rx_handle(rx, on_msg, &g, 256);
+		if (mono_us() > t_late && !evil_early)
+			evil_early = g.evil;
+		if (waitpid(pid, &status, WNOHANG) == pid) {
+			usleep(100000);
+			lcm_rx_handle(rx, on_msg, &g, 256);
+			break;
+		}
+	}
+	lcm_rx_get_stats(rx, &st);
+	CHECK(WIFEXITED(status) && WEXITSTATUS(status) == 0,
+	      "the flooding process ran");
+	CHECK(st.blocked >= 1 && !st.filter_errors, "the flooder was blocked "
+	      "in the kernel (%lld times, %lld filter errors)",
+	      (long long)st.blocked, (long long)st.filter_errors);
+	CHECK(st.datagrams < 20000 / 2, "so most of its 20 000 datagrams were "
+	      "never read (%lld read)", (long long)st.datagrams);
+	CHECK(g.good >= 45, "the other sender's 50 messages got through (%d)",
+	      g.good);
+	CHECK(g.evil == evil_early + 5, "after the block's second, the "
+	      "flooder is heard again (%d of its last 5)", g.evil - evil_early);
+	lcm_rx_close(rx);
+}
+
 static void test_forger(void)
 {
 	struct lcm_source_options o;
@@ -311,6 +381,7 @@ int main(int argc, char **argv)
 	}
 	test_injected();
 	test_wire();
+	test_block();
 	test_forger();
 	return test_done();
 }
