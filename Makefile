@@ -7,7 +7,8 @@
 #   make bench   deps, build, run the benchmarks
 #   make sweep   the scenario tests over twelve seeds: figures for docs
 #   make asan    ASan+UBSan build under build/asan and its test run
-#   make fuzz    run each fuzz target longer than make test does
+#   make fuzz    libFuzzer (clang, ASan+UBSan) on every fuzz target, 10^7
+#                executions each (FUZZ_EXECS=N), under build/libfuzzer
 #   make soak-web  mocap-web's RSS over 30 min of clients (tools/soak_web.sh)
 #   make fuzz-corpus  remake the camera-frame fuzz seeds (after an LCM change)
 #   make install PREFIX=/usr DESTDIR=/tmp/stage
@@ -36,6 +37,16 @@ ifeq ($(SAN),1)
 OPT := -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer \
 	-fno-sanitize-recover=undefined
 SANLD := -fsanitize=address,undefined
+endif
+# FUZZER=1: clang with libFuzzer's coverage on every object (make fuzz).
+ifeq ($(FUZZER),1)
+CC := clang-14
+CXX := clang++-14
+OPT := -O1 -g -fsanitize=fuzzer-no-link,address,undefined \
+	-fno-omit-frame-pointer -fno-sanitize-recover=undefined
+SANLD := -fsanitize=address,undefined
+# clang also flags static functions used only where gcc sees a use
+WARN += -Wno-unused-function
 endif
 
 # -isystem: third-party headers are not ours to warn about.
@@ -148,11 +159,19 @@ $(foreach t,$(BENCH_SRC),$(eval $(call bench_rule,$(t))))
 
 # Fuzz targets: a libFuzzer-style entry point driven by a small main of ours
 # (fixed iteration count in make test, longer in make fuzz).
+ifeq ($(FUZZER),1)
+define fuzz_rule
+$(BUILD)/fuzz/$(basename $(notdir $(1))): $(call obj,$(1)) $(LIB)
+	@mkdir -p $$(dir $$@)
+	$$(CXX) $$(LDFLAGS) -fsanitize=fuzzer $$^ $$(LDLIBS) -o $$@
+endef
+else
 define fuzz_rule
 $(BUILD)/fuzz/$(basename $(notdir $(1))): $(call obj,$(1)) $(call obj,tests/fuzz/driver.c) $(LIB)
 	@mkdir -p $$(dir $$@)
 	$$(CXX) $$(LDFLAGS) $$^ $$(LDLIBS) -o $$@
 endef
+endif
 $(foreach t,$(FUZZ_SRC),$(eval $(call fuzz_rule,$(t))))
 # Their seed corpora of camera frames, made by our own encoder: make
 # fuzz-corpus after camera_frame_t changes (test_fuzz.sh checks them).
@@ -222,10 +241,11 @@ asan: deps
 	$(MAKE) BUILD=build/asan SAN=1 all-tests
 	SAN=1 BUILD=build/asan ASAN_OPTIONS=detect_leaks=1 bash tests/run.sh
 
+# libFuzzer: every target built with clang under build/libfuzzer, then run
+# one at a time (nice 19) for FUZZ_EXECS executions (tools/fuzz.sh).
 fuzz: deps
-	$(MAKE) all-tests
-	for f in $(FUZZ); do n=200000; case $$f in *_tracker) n=20000;; esac; \
-		FUZZ_RUNS=$$n $$f tests/fuzz/corpus || exit 1; done
+	$(MAKE) BUILD=build/libfuzzer FUZZER=1 $(subst $(BUILD)/,build/libfuzzer/,$(FUZZ))
+	BUILD=build/libfuzzer bash tools/fuzz.sh
 
 # Like a Debian package: the config is a conffile (tools/install-conf.sh
 # never overwrites one that was edited), every document is installed.

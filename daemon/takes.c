@@ -17,6 +17,9 @@
 
 /* LCM messages (commands) handled per turn of the loop at most */
 #define TAKES_HANDLE_PER_POLL 64
+/* datagrams read per turn from our own socket (lcm_rx): all there are,
+ * within reason; an address over 2000 a second is cut off anyway */
+#define TAKES_DRAIN_PER_POLL 8192
 
 /* kinds of log line, each limited on its own: take events, start-rate
  * refusals, and one per reason a signature is refused */
@@ -197,11 +200,18 @@ struct takes *takes_open(const struct conf *c, struct lcm_out *out, char *err,
 	if (c->trigger_enabled && !(t->trig = open_trigger(c, err, errlen)))
 		goto fail;
 	if (lcm_rx_url_supported(c->lcm_url)) {
-		/* no per-address budget: a start is limited to one a second
-		 * below, and every request is decoded and counted */
+		/* no budget for requests: a start is limited to one a second
+		 * below, and every request is decoded and counted; but every
+		 * datagram on the group passes this socket (no kernel filter
+		 * on the channel's head here: with one, the fusion node of
+		 * test_tracker_nodes lost a third of a capture node's frames,
+		 * reason not found), so an address sending more than 2000 a
+		 * second, of anything, is dropped (in the kernel when it
+		 * keeps on) */
 		struct lcm_rx_options ro = {
 			.url = c->lcm_url, .channel = CH_TRIGGER,
 			.max_msg = 65536, .frag_slots = 1,
+			.any_rate = 2000, .no_head_filter = 1,
 		};
 
 		t->rx = lcm_rx_open(&ro, err, errlen);
@@ -338,7 +348,10 @@ void takes_poll(struct takes *t, int64_t frame)
 	/* only what is readable now: poll(), never liblcm's select() */
 	t->from_net = 1;
 	if (t->rx)
-		lcm_rx_handle(t->rx, on_rx, t, TAKES_HANDLE_PER_POLL);
+		/* everything there now: requests beyond TAKES_REQUESTS are
+		 * dropped and counted, not left for later turns (a flood
+		 * would go on making takes after it ended) */
+		lcm_rx_handle(t->rx, on_rx, t, TAKES_DRAIN_PER_POLL);
 	else
 		lcm_poll_handle(lcm_out_lcm(t->out), TAKES_HANDLE_PER_POLL);
 	for (int i = 0; i < t->nreq; i++)

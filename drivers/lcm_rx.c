@@ -24,6 +24,7 @@
 #define DGRAM_MAX 65536
 #define DEFAULT_URL "udpm://239.255.76.67:7667?ttl=0"
 #define MAX_FRAGS 1024		/* 64 MB of 64 kB fragments: plenty */
+#define NAME_CACHE 32		/* channel names whose match is known */
 
 struct peer {
 	uint32_t addr;
@@ -32,6 +33,7 @@ struct peer {
 	double tokens;
 	int64_t last;		/* recv_utime of the last message */
 	int refused;		/* refused in a row */
+	double any_tokens;	/* any_rate's bucket */
 };
 
 /* A sender dropped in the kernel by the socket's filter. */
@@ -58,6 +60,13 @@ struct lcm_rx {
 	int have_re;
 	char prefix[LCM_RX_CHANNEL_MAX + 1];	/* the regex's literal head */
 	size_t prefix_len;
+	/* glibc's regexec() allocates on every call: the answer for the
+	 * names heard lately is kept, so a steady stream allocates nothing */
+	struct {
+		char name[LCM_RX_CHANNEL_MAX + 1];
+		int wanted;
+	} cache[NAME_CACHE];
+	int cache_next;
 	struct peer peer[LCM_RX_MAX_PEERS + 1];	/* last: everyone else */
 	struct block block[LCM_RX_MAX_BLOCKED];
 	int nblocked, filter_dirty;
@@ -305,11 +314,21 @@ void lcm_rx_addr_name(uint32_t addr, uint16_t port, char *buf, size_t len)
 		 (unsigned)ntohs(port));
 }
 
-static int channel_wanted(const struct lcm_rx *rx, const char *ch)
+static int channel_wanted(struct lcm_rx *rx, const char *ch)
 {
+	int i;
+
 	if (rx->prefix_len && strncmp(ch, rx->prefix, rx->prefix_len))
 		return 0;
-	return regexec(&rx->re, ch, 0, NULL, 0) == 0;
+	for (i = 0; i < NAME_CACHE; i++)
+		if (rx->cache[i].name[0] && !strcmp(rx->cache[i].name, ch))
+			return rx->cache[i].wanted;
+	i = rx->cache_next;
+	rx->cache_next = (i + 1) % NAME_CACHE;
+	/* ch is at most LCM_RX_CHANNEL_MAX long (channel_len()) */
+	snprintf(rx->cache[i].name, sizeof(rx->cache[i].name), "%s", ch);
+	rx->cache[i].wanted = regexec(&rx->re, ch, 0, NULL, 0) == 0;
+	return rx->cache[i].wanted;
 }
 
 /*
@@ -346,7 +365,8 @@ static void apply_filter(struct lcm_rx *rx)
 	struct asm_insn a[MAXI];
 	struct sock_filter f[MAXI];
 	struct sock_fprog prog;
-	const int words = (int)(rx->prefix_len / 4 < 4 ? rx->prefix_len / 4 : 4);
+	const int words = rx->o.no_head_filter ? 0 :
+			  (int)(rx->prefix_len / 4 < 4 ? rx->prefix_len / 4 : 4);
 	int n = 0, accept, drop;
 
 	rx->filter_dirty = 0;
@@ -460,12 +480,13 @@ static void expire(struct lcm_rx *rx, int64_t now)
 
 /* The sender's bucket: 1 if it may send one more message now. */
 static int budget(struct lcm_rx *rx, uint32_t addr, uint16_t port,
-		  int64_t now)
+		  int64_t now, int any)
 {
 	struct peer *p = NULL, *idle = NULL;
-	double dt;
+	const double rate = any ? rx->o.any_rate : rx->o.peer_rate;
+	double dt, *tokens;
 
-	if (rx->o.peer_rate <= 0)
+	if (rate <= 0)
 		return 1;
 	for (int i = 0; i < LCM_RX_MAX_PEERS; i++) {
 		struct peer *q = &rx->peer[i];
@@ -485,6 +506,7 @@ static int budget(struct lcm_rx *rx, uint32_t addr, uint16_t port,
 			p->addr = addr;
 			p->port = port;
 			p->tokens = rx->o.peer_burst;
+			p->any_tokens = rx->o.any_rate;
 			p->last = now;
 		}
 	}
@@ -493,16 +515,20 @@ static int budget(struct lcm_rx *rx, uint32_t addr, uint16_t port,
 		p->tokens += dt * rx->o.peer_rate;
 		if (p->tokens > rx->o.peer_burst)
 			p->tokens = rx->o.peer_burst;
+		p->any_tokens += dt * rx->o.any_rate;
+		if (p->any_tokens > rx->o.any_rate)
+			p->any_tokens = rx->o.any_rate;
 	}
 	p->last = now;
-	if (p->tokens < 1.0) {
+	tokens = any ? &p->any_tokens : &p->tokens;
+	if (*tokens < 1.0) {
 		if (++p->refused == LCM_RX_BLOCK_AFTER &&
 		    p != &rx->peer[LCM_RX_MAX_PEERS])
 			block(rx, p->addr, p->port, now);
 		return 0;
 	}
 	p->refused = 0;
-	p->tokens -= 1.0;
+	*tokens -= 1.0;
 	return 1;
 }
 
@@ -571,7 +597,7 @@ static void fragment(struct lcm_rx *rx, const uint8_t *b, size_t n,
 			rx->st.bad++;
 			return;
 		}
-		if (!budget(rx, addr, port, t)) {
+		if (!budget(rx, addr, port, t, 0)) {
 			rx->st.over_budget++;
 			return;
 		}
@@ -619,6 +645,10 @@ static void datagram(struct lcm_rx *rx, uint8_t *b, size_t n, uint32_t addr,
 	int cl;
 
 	rx->st.datagrams++;
+	if (rx->o.any_rate > 0 && !budget(rx, addr, port, t, 1)) {
+		rx->st.over_budget++;
+		return;
+	}
 	if (n < HDR_SHORT) {
 		rx->st.bad++;
 		return;
@@ -641,7 +671,7 @@ static void datagram(struct lcm_rx *rx, uint8_t *b, size_t n, uint32_t addr,
 		rx->st.other++;
 		return;
 	}
-	if (!budget(rx, addr, port, t)) {
+	if (!budget(rx, addr, port, t, 0)) {
 		rx->st.over_budget++;
 		return;
 	}

@@ -44,7 +44,9 @@
  * caller uses liblcm.
  *
  * Ownership: lcm_rx_open() returns an object freed by lcm_rx_close(); it
- * owns its socket and buffers. Nothing allocates after open. One thread.
+ * owns its socket and buffers. Nothing allocates after open but glibc's
+ * regexec(), which mallocs and frees within the call, for a channel name
+ * not among the last 32 heard (a steady stream: nothing). One thread.
  * Error convention: 0 or a negative errno; constructors NULL + message.
  */
 #ifndef MOCAP_LCM_RX_H
@@ -72,6 +74,11 @@ struct lcm_rx_options {
 	int frag_slots;		/* messages reassembled at once, >= 1 */
 	double peer_rate;	/* messages a second per address, 0 = any */
 	double peer_burst;	/* bucket size, messages */
+	/* every datagram an address sends, on any channel, datagrams a
+	 * second (0 = no limit; a burst of the same): for a receiver of a
+	 * quiet channel that every node's traffic passes through */
+	double any_rate;
+	int no_head_filter;	/* 1: no kernel filter on the channel's head */
 };
 
 /* One message, as a handler sees it; valid during the call only. */

@@ -4,6 +4,7 @@
 set -e
 PKGS="build-essential pkg-config liblcm-dev liblcm-bin libglib2.0-dev
 libinih-dev libsystemd-dev libeigen3-dev libopencv-dev opencv-data opencv-doc
+clang-14 libclang-rt-14-dev
 libflann-dev liblz4-dev libgpiod-dev gpiod libusb-1.0-0-dev libfreenect-dev
 libfreenect-bin libopenni2-dev openni2-utils libsodium-dev iproute2 util-linux
 systemd liblo-dev blender godot3-server mono-mcs mono-runtime

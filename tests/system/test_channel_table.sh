@@ -6,9 +6,11 @@
 # RSS (source = lcm, with takes listening on MOCAP_TRIGGER) moves by less
 # than 1 MB over 10^6 fresh names from another process, half of them on
 # the camera channels the node subscribes to (MOCAP_CAMERA/<n>), half on
-# names nobody wants. The control: a liblcm listener (Python's lcm,
-# subscribed to one channel) on the same group grows by tens of MB, so the
-# names did arrive.
+# names nobody wants, from 64 sockets in turn (so that most of the camera
+# names get past the kernel filter, which blocks at most 16 senders, and
+# into mocapd's own matching: that is the path under test). The control:
+# a liblcm listener (Python's lcm, subscribed to one channel) on the same
+# group grows by tens of MB, so the names did arrive.
 cd "$(dirname "$0")/../.."
 . tests/lib.sh
 in_private_netns "$0"
@@ -36,13 +38,14 @@ send() {
 	python3 - "$1" "$2" <<'PY'
 import socket, struct, sys, time
 first, n = int(sys.argv[1]), int(sys.argv[2])
-s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, 0)
+socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(64)]
+for s in socks:
+    s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, 0)
 dst = ("239.255.76.67", 7667)
 t0 = time.monotonic()
 for i in range(first, first + n):
     name = (b"MOCAP_CAMERA/%d" if i & 1 else b"FRESH_%d") % i
-    s.sendto(struct.pack(">II", 0x4c433032, i) + name + b"\0" + b"12345678", dst)
+    socks[i % 64].sendto(struct.pack(">II", 0x4c433032, i) + name + b"\0" + b"12345678", dst)
     if i % 1000 == 999:
         late = t0 + (i - first + 1) / 100000.0 - time.monotonic()
         if late > 0:
@@ -61,8 +64,8 @@ udpm=$(grep 'sender (udpm)' "$tmp/log" | tail -n 1)
 echo "# ${udpm#*: }"
 heard=$(echo "$udpm" | sed -n 's/.* of \([0-9]*\) frames dropped.*/\1/p')
 check "mocapd ran and stopped cleanly (exit $rc)" [ "$rc" -eq 0 ]
-check "its receiver heard at least 90 % of the $((N + N / 10)) names (${heard:-none})" \
-	[ "${heard:-0}" -ge $(( (N + N / 10) * 9 / 10 )) ]
+check "its receiver read at least half of the $(( (N + N / 10) / 2 )) camera names, past the kernel filter (${heard:-none})" \
+	[ "${heard:-0}" -ge $(( (N + N / 10) / 4 )) ]
 check "mocapd's RSS moved by less than 1 MB over $N fresh names ($((after - before)) kB)" \
 	[ $((after - before)) -lt 1024 -a $((before - after)) -lt 1024 ]
 check "the control, a liblcm listener, grew by more than 50 MB ($(( (ctl_after - ctl_before) / 1024 )) MB): the names arrived" \

@@ -38,16 +38,20 @@ for i in range(n):
     if secs:
         while time.monotonic() < t0 + secs * (i + 1) / n:
             pass
+print("%d" % int((time.monotonic() - t0) * 1000))
 PY
 }
-send 5000 3 1.0
+# how long the flood really took (a loaded machine stretches it): at most
+# one start a second means at most 1 + that many whole seconds of takes
+flood_ms=$(send 5000 3 1.0)
+max_takes=$(( 1 + flood_ms / 1000 ))
 sleep 1.2
-send 1 2	# whatever the flood left, stopped
+send 1 2 >/dev/null	# whatever the flood left, stopped
 sleep 0.3
 takes=$(ls "$tmp/takes" | grep -c 'lcmlog$')
-send 1 1
+send 1 1 >/dev/null
 sleep 0.5
-send 1 2
+send 1 2 >/dev/null
 sleep 0.3
 wait "$pid"
 rc=$?
@@ -55,7 +59,8 @@ after=$(ls "$tmp/takes" | grep -c 'lcmlog$')
 lines=$(grep -c 'take' "$tmp/log")
 grep 'take' "$tmp/log" | head -8 | sed 's/^/# /'
 check "mocapd ran through the flood (exit $rc)" [ "$rc" -eq 0 ]
-check "5000 toggles in 1 s made at most 2 takes ($takes)" [ "$takes" -ge 1 -a "$takes" -le 2 ]
+check "5000 toggles in ${flood_ms} ms made at most $max_takes takes, one a second ($takes)" \
+	[ "$takes" -ge 1 -a "$takes" -le "$max_takes" ]
 check "and at most ~one log line a second about takes ($lines lines over 6 s)" [ "$lines" -le 10 ]
 check "the refusals are said, with how many lines were held back" \
 	grep -q 'refused.*at most one start per 1000 ms\|held back' "$tmp/log"
