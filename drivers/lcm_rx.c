@@ -32,7 +32,8 @@ struct peer {
 	int used;
 	double tokens;
 	int64_t last;		/* recv_utime of the last message */
-	int refused;		/* refused in a row */
+	int refused;		/* refused since win */
+	int64_t win;		/* start of the second refusals count in */
 	double any_tokens;	/* any_rate's bucket */
 };
 
@@ -522,12 +523,17 @@ static int budget(struct lcm_rx *rx, uint32_t addr, uint16_t port,
 	p->last = now;
 	tokens = any ? &p->any_tokens : &p->tokens;
 	if (*tokens < 1.0) {
+		/* refusals counted per second, not in a row: a sender at ten
+		 * times its budget still gets one in ten through */
+		if (now - p->win > 1000000 || now < p->win) {
+			p->win = now;
+			p->refused = 0;
+		}
 		if (++p->refused == LCM_RX_BLOCK_AFTER &&
 		    p != &rx->peer[LCM_RX_MAX_PEERS])
 			block(rx, p->addr, p->port, now);
 		return 0;
 	}
-	p->refused = 0;
 	*tokens -= 1.0;
 	return 1;
 }

@@ -21,7 +21,7 @@
  *      fragment). The table holds LCM_RX_MAX_PEERS addresses; one silent
  *      for LCM_RX_PEER_IDLE_US is replaced; beyond that, new addresses
  *      share one last bucket;
- *      A sender refused LCM_RX_BLOCK_AFTER times in a row is dropped in
+ *      A sender refused LCM_RX_BLOCK_AFTER times in a second is dropped in
  *      the kernel for LCM_RX_BLOCK_US: a classic BPF socket filter
  *      (SO_ATTACH_FILTER, no privilege needed) matching its address and
  *      port, so that its flood no longer wakes this process nor is
@@ -63,7 +63,7 @@ extern "C" {
 #define LCM_RX_PEER_IDLE_US 2000000	/* silent this long: replaceable */
 #define LCM_RX_CHANNEL_MAX 63		/* LCM_MAX_CHANNEL_NAME_LENGTH */
 #define LCM_RX_BATCH 16			/* datagrams per recvmmsg */
-#define LCM_RX_BLOCK_AFTER 64		/* refused in a row: blocked */
+#define LCM_RX_BLOCK_AFTER 64		/* refused within a second: blocked */
 #define LCM_RX_BLOCK_US 1000000		/* for this long, in the kernel */
 #define LCM_RX_MAX_BLOCKED 16		/* senders blocked at once */
 
