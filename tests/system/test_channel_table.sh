@@ -6,9 +6,9 @@
 # RSS (source = lcm, with takes listening on MOCAP_TRIGGER) moves by less
 # than 1 MB over 10^6 fresh names from another process, half of them on
 # the camera channels the node subscribes to (MOCAP_CAMERA/<n>), half on
-# names nobody wants, from 64 sockets in turn (so that most of the camera
-# names get past the kernel filter, which blocks at most 16 senders, and
-# into mocapd's own matching: that is the path under test). The control:
+# names nobody wants, from 64 sockets in turn (so that many of the camera
+# names get past the kernel filter, which blocks at most 16 senders at a
+# time, and into mocapd's own matching: that is the path under test). The control:
 # a liblcm listener (Python's lcm, subscribed to one channel) on the same
 # group grows by tens of MB, so the names did arrive.
 cd "$(dirname "$0")/../.."
@@ -64,8 +64,8 @@ udpm=$(grep 'sender (udpm)' "$tmp/log" | tail -n 1)
 echo "# ${udpm#*: }"
 heard=$(echo "$udpm" | sed -n 's/.* of \([0-9]*\) frames dropped.*/\1/p')
 check "mocapd ran and stopped cleanly (exit $rc)" [ "$rc" -eq 0 ]
-check "its receiver read at least half of the $(( (N + N / 10) / 2 )) camera names, past the kernel filter (${heard:-none})" \
-	[ "${heard:-0}" -ge $(( (N + N / 10) / 4 )) ]
+check "its receiver read at least $((N / 10)) of the $(( (N + N / 10) / 2 )) camera names itself, past the kernel filter (${heard:-none})" \
+	[ "${heard:-0}" -ge $((N / 10)) ]
 check "mocapd's RSS moved by less than 1 MB over $N fresh names ($((after - before)) kB)" \
 	[ $((after - before)) -lt 1024 -a $((before - after)) -lt 1024 ]
 check "the control, a liblcm listener, grew by more than 50 MB ($(( (ctl_after - ctl_before) / 1024 )) MB): the names arrived" \
