@@ -11,10 +11,13 @@
  * within [-stale, +future] of the host clock, the expected layout. A frame
  * that fails is dropped and counted per camera id and reason.
  *
- * Per sender: LCM 1.3.1's lcm_recv_buf_t carries no sender address
- * (data, data_size, recv_utime, lcm only), and what a message claims about
- * itself cannot be trusted, so a sender is known by the channel it
- * publishes on: a capture node with `node = NAME` publishes on
+ * Per sender: on udpm:// the source reads the group itself
+ * (drivers/lcm_rx.h: LCM's wire, a budget per source address and port,
+ * floods dropped in the kernel) and a sender is the channel it publishes
+ * on *and* the address it comes from (a second address on a known channel
+ * is named CHANNEL@ADDR:PORT); through liblcm (other URLs), whose
+ * lcm_recv_buf_t carries no sender address, the channel alone. What a
+ * message claims about itself cannot be trusted. Channels: a capture node with `node = NAME` publishes on
  * MOCAP_CAMERA/NAME, and the default subscription (an LCM channel regex,
  * MOCAP_CAMERA(/.+)?) hears every node. Counters are kept per channel (the
  * first LCM_SOURCE_MAX_SENDERS channels heard; later ones share the last
@@ -59,8 +62,8 @@
  *
  * Memory: the ring of `ring` frame buffers (with images when the caller
  * wants them) is allocated at open; the LCM handler decodes into it, read()
- * copies out. LCM itself allocates once per new channel name heard (we
- * subscribe to one exact channel). One thread: the one that opened it.
+ * copies out. On udpm nothing is kept per channel name heard (lcm_rx.h);
+ * through liblcm, LCM allocates once per new channel name heard. One thread: the one that opened it.
  * Error convention: 0 or a negative errno; constructors NULL + message.
  */
 #ifndef MOCAP_LCM_SOURCE_H
