@@ -23,7 +23,8 @@ for f in "$BUILD"/fuzz/fuzz_*; do
 	start=$(date +%s)
 	nice -n 19 "$f" -runs="$EXECS" ${FUZZ_SECS:+-max_total_time=$FUZZ_SECS} \
 		-print_final_stats=1 \
-		-rss_limit_mb=4096 -artifact_prefix="$out/" "$out" "$seeds" \
+		-rss_limit_mb=4096 -artifact_prefix="$out/" "$out" \
+		$( [ -d "$seeds" ] && echo "$seeds" ) \
 		$( [ -d "$BAD" ] && echo "$BAD" ) >"$out.log" 2>&1
 	rc=$?
 	secs=$(( $(date +%s) - start ))
