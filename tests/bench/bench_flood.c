@@ -12,6 +12,13 @@
  * >= 95 %), the median and p99 latency (last camera frame published ->
  * MOCAP_SKELETON received) and its ratio to the quiet phase's p99, measured
  * in the same run (target <= 2), and the node's RSS before and after.
+ *
+ * The bench's own listener for MOCAP_SKELETON reads the group with
+ * drivers/lcm_rx (kernel receive stamps, no per-channel table), so that
+ * what is measured is the node, not liblcm in the bench drowning in the
+ * same flood. The flooder paces itself with sleeps, not a busy loop: a
+ * hostile host on the LAN spends its own CPU, not the node's; here it
+ * shares the node's two cores, so its sending cost is still paid.
  */
 #include <errno.h>
 #include <poll.h>
@@ -19,6 +26,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -27,6 +35,7 @@
 
 #include "drivers/camera_msg.h"
 #include "drivers/clock.h"
+#include "drivers/lcm_rx.h"
 #include "drivers/sim/sim.h"
 #include "fusion/fusion.h"
 #include "mocap_skeleton_t.h"
@@ -56,33 +65,55 @@ static int cmp(const void *a, const void *b)
 	return x < y ? -1 : x > y;
 }
 
-static void on_skeleton(const lcm_recv_buf_t *rb, const char *ch, void *u)
+static void on_skeleton(void *u, const struct lcm_rx_msg *m)
 {
 	struct bench *b = u;
 	mocap_skeleton_t s;
 
-	if (mocap_skeleton_t_decode(rb->data, 0, (int)rb->data_size, &s) < 0)
+	if (mocap_skeleton_t_decode(m->data, 0, (int)m->len, &s) < 0)
 		return;
 	for (int i = 0; i < NMAX; i++)
 		if (b->utime[i] == s.utime && b->last[i] && !b->got[i]) {
-			b->lat[i] = (double)(rb->recv_utime - b->last[i]);
+			b->lat[i] = (double)(m->recv_utime - b->last[i]);
 			b->got[i] = 1;
 			break;
 		}
 	mocap_skeleton_t_decode_cleanup(&s);
 }
 
-static void pump(lcm_t *lcm, int64_t until)
+static void pump(struct lcm_rx *rx, struct bench *b, int64_t until)
 {
 	for (;;) {
 		int64_t left = until - real_us();
-		struct pollfd p = { lcm_get_fileno(lcm), POLLIN, 0 };
+		struct pollfd p = { lcm_rx_fileno(rx), POLLIN, 0 };
 
 		if (left <= 0)
 			return;
 		if (poll(&p, 1, (int)(left / 1000) + 1) > 0)
-			lcm_handle(lcm);
+			lcm_rx_handle(rx, on_skeleton, b, 1024);
 	}
+}
+
+/* CPU time (user + system) a process has used, ms. */
+static double cpu_ms(pid_t pid)
+{
+	char path[64], buf[1024], *p;
+	unsigned long ut = 0, st = 0;
+	FILE *f;
+	size_t n;
+
+	snprintf(path, sizeof(path), "/proc/%d/stat", (int)pid);
+	f = fopen(path, "r");
+	if (!f)
+		return -1;
+	n = fread(buf, 1, sizeof(buf) - 1, f);
+	fclose(f);
+	buf[n] = '\0';
+	p = strrchr(buf, ')');	/* after the command name */
+	if (!p || sscanf(p + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u "
+			 "%lu %lu", &ut, &st) != 2)
+		return -1;
+	return (double)(ut + st) * 1000.0 / (double)sysconf(_SC_CLK_TCK);
 }
 
 static long rss_kb(pid_t pid)
@@ -102,6 +133,12 @@ static long rss_kb(pid_t pid)
 }
 
 /* The flooder: FLOOD messages of one form spread over 1 s. */
+/* How many the flooder of each phase sent (shared with it). */
+static long *sent;
+
+/* The flooder: FLOOD messages of one form spread over 1 s; it stops at
+ * 1.1 s whatever it has sent (on a loaded machine it may fall behind),
+ * so that the good stream never waits for it. */
 static void flood(int form, const uint8_t *frame, int len)
 {
 	lcm_t *lcm = lcm_create(URL);
@@ -113,6 +150,9 @@ static void flood(int form, const uint8_t *frame, int len)
 	if (!lcm)
 		_exit(1);
 	for (int i = 0; i < FLOOD; i++) {
+		if ((i & 63) == 0 && real_us() > t0 + 1100000)
+			break;
+		sent[form] = i + 1;
 		switch (form) {
 		case 1:
 			lcm_publish(lcm, "MOCAP_CAMERA/evil", frame,
@@ -133,9 +173,13 @@ static void flood(int form, const uint8_t *frame, int len)
 			lcm_publish(lcm, ch, frame, (unsigned)len);
 			break;
 		}
-		while (real_us() < t0 + (int64_t)(i + 1) * 1000000 / FLOOD &&
-		       (i & 63) == 63)
-			;
+		if ((i & 63) == 63) {
+			int64_t due = t0 + (int64_t)(i + 1) * 1000000 / FLOOD,
+				now = real_us();
+
+			if (due > now)
+				usleep((useconds_t)(due - now));
+		}
 	}
 	lcm_destroy(lcm);
 	_exit(0);
@@ -155,14 +199,22 @@ int main(void)
 	struct sim *sim;
 	struct fusion *fu;
 	lcm_t *lcm;
+	struct lcm_rx *rx;
+	struct lcm_rx_options ro = { .url = URL, .channel = "MOCAP_SKELETON",
+				     .max_msg = 65536, .frag_slots = 1 };
 	pid_t pid, fl = -1;
 	FILE *f;
 	int64_t t0;
 	int evil_len = 0, fail = 0;
 	long rss[NPHASES + 1];
+	double cpu[NPHASES + 1];
 	double quiet_p99 = 0;
 
 	if (!mkdtemp(dir))
+		return 1;
+	sent = mmap(NULL, sizeof(long) * NPHASES, PROT_READ | PROT_WRITE,
+		    MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+	if (sent == MAP_FAILED)
 		return 1;
 	sim_options_default(&so);
 	sim_options_set(&so, "resolution", "320x240", why, sizeof(why));
@@ -200,13 +252,17 @@ int main(void)
 		printf("cannot open %s (run inside tools/bench.sh)\n", URL);
 		return 1;
 	}
-	lcm_subscribe(lcm, "MOCAP_SKELETON", on_skeleton, &b);
+	rx = lcm_rx_open(&ro, err, sizeof(err));
+	if (!rx) {
+		printf("%s\n", err);
+		return 1;
+	}
 	pid = fork();
 	if (pid == 0) {
 		execl(bin, bin, "--foreground", "--config", conf, (char *)NULL);
 		_exit(127);
 	}
-	pump(lcm, real_us() + 1500000);
+	pump(rx, &b, real_us() + 1500000);
 
 	t0 = real_us();
 	for (int i = 0; i < NMAX; i++) {
@@ -214,10 +270,14 @@ int main(void)
 		int phase = i < WARMUP ? -1 : (i - WARMUP) / PHASE;
 
 		if (i >= WARMUP && (i - WARMUP) % PHASE == 0) {
-			if (fl > 0)
+			if (fl > 0 && waitpid(fl, NULL, WNOHANG) == 0) {
+				kill(fl, SIGKILL);	/* never happens: it
+							   stops at 1.1 s */
 				waitpid(fl, NULL, 0);
+			}
 			fl = -1;
 			rss[phase] = rss_kb(pid);
+			cpu[phase] = cpu_ms(pid);
 			if (phase > 0) {
 				fl = fork();
 				if (fl == 0)
@@ -248,15 +308,17 @@ int main(void)
 			}
 		}
 		b.last[i] = real_us();
-		pump(lcm, t0 + (int64_t)(i + 1) * 33333);
+		pump(rx, &b, t0 + (int64_t)(i + 1) * 33333);
 	}
 	if (fl > 0)
 		waitpid(fl, NULL, 0);
-	pump(lcm, real_us() + 300000);
+	pump(rx, &b, real_us() + 300000);
 	rss[NPHASES] = rss_kb(pid);
+	cpu[NPHASES] = cpu_ms(pid);
 	kill(pid, SIGTERM);
 	waitpid(pid, NULL, 0);
 	lcm_destroy(lcm);
+	lcm_rx_close(rx);
 	sim_destroy(sim);
 	unlink(calib);
 	unlink(conf);
@@ -272,6 +334,13 @@ int main(void)
 		     i++)
 			if (b.got[i])
 				v[n++] = b.lat[i];
+		if (getenv("BENCH_FLOOD_DUMP")) {
+			printf("  %s:", phase_name[p]);
+			for (int i = WARMUP + p * PHASE;
+			     i < WARMUP + (p + 1) * PHASE; i++)
+				printf(" %.1f", b.got[i] ? b.lat[i] / 1000 : -1);
+			printf("\n");
+		}
 		qsort(v, (size_t)n, sizeof(*v), cmp);
 		p50 = n ? v[n / 2] / 1000 : 0;
 		p99 = n ? v[n * 99 / 100] / 1000 : 0;
@@ -279,9 +348,11 @@ int main(void)
 			quiet_p99 = p99;
 		printf("  %-9s skeletons %3d of %d (%5.1f %%)  median %7.3f ms "
 		       " p99 %7.3f ms  p99 / quiet %5.2f  node RSS %ld -> %ld "
-		       "kB\n", phase_name[p], n, PHASE, 100.0 * n / PHASE, p50,
-		       p99, quiet_p99 > 0 ? p99 / quiet_p99 : 0, rss[p],
-		       rss[p + 1]);
+		       "kB  node CPU %4.0f ms  flood sent %ld\n",
+		       phase_name[p], n, PHASE,
+		       100.0 * n / PHASE, p50, p99,
+		       quiet_p99 > 0 ? p99 / quiet_p99 : 0, rss[p],
+		       rss[p + 1], cpu[p + 1] - cpu[p], sent[p]);
 		fail |= n < PHASE * 95 / 100 ||
 			(quiet_p99 > 0 && p99 > 2 * quiet_p99);
 	}
