@@ -50,6 +50,8 @@ void ConfigDefault(fusion_config *c, int ncameras, int layout) {
   c->timing = 0;
   c->face_keep_deg = 70.0f;
   c->face_arena_kb = 512;
+  c->align = 1;
+  c->align_max_ms = 20.0f;
 }
 
 // Numbers: util/num.h, the one parser.
@@ -101,6 +103,7 @@ int ConfigSet(fusion_config *c, const char *key, const char *value, char *why,
        "an Eq. 1 score, 0 to 4 (paper: 2)"},
       {"face_keep_deg", &c->face_keep_deg, 0.0f, 90.0f, "degrees, 0 to 90"},
       {"coherence", &c->coherence, 0.0f, 5.0f, "a score margin, 0 (off) to 5"},
+      {"align_max_ms", &c->align_max_ms, 0.0f, 50.0f, "milliseconds, 0 to 50"},
   };
   for (const FloatKey &k : fkeys) {
     if (std::strcmp(key, k.name)) continue;
@@ -133,6 +136,7 @@ int ConfigSet(fusion_config *c, const char *key, const char *value, char *why,
       {"face_budget", &c->face_budget, 3, 60,
        "cascade runs per frameset, 3 to 60"},
       {"timing", &c->timing, 0, 1, "0 or 1"},
+      {"align", &c->align, 0, 1, "0 or 1"},
       {"face_arena_kb", &c->face_arena_kb, 0, 65536,
        "KiB for the face test's OpenCV allocations, 0 (the heap) to 65536"},
   };
@@ -207,7 +211,7 @@ int ConfigSet(fusion_config *c, const char *key, const char *value, char *why,
                 "face_keep_deg, calibration, reference_camera, "
                 "calib_min_score, normals, normal_radius_m, hysteresis, "
                 "blend, blend_margin, smoothing, coherence, relative_filter, all_views, "
-                "smooth_lookahead, timing, face_arena_kb)",
+                "smooth_lookahead, timing, face_arena_kb, align, align_max_ms)",
                 key);
   return -ENOENT;
 }
@@ -252,6 +256,13 @@ int ConfigCheck(const fusion_config *c, char *why, size_t whylen) {
     std::snprintf(why, whylen,
                   "all_views = 1 with blend = 0: side and back views join "
                   "the blend; expected blend = 1 or all_views = 0");
+    return -EINVAL;
+  }
+  if ((c->align != 0 && c->align != 1) ||
+      !(c->align_max_ms >= 0.0f && c->align_max_ms <= 50.0f)) {
+    std::snprintf(why, whylen,
+                  "align = %d, align_max_ms = %g: expected 0 or 1, and 0 to "
+                  "50 ms", c->align, c->align_max_ms);
     return -EINVAL;
   }
   if (c->learn_frames < 1) {
@@ -314,6 +325,8 @@ const DiffKey kDiffKeys[] = {
     KEY("all_views", all_views, true),
     KEY("smooth_lookahead", smooth_lookahead, false),
     KEY("face_arena_kb", face_arena_kb, false),
+    KEY("align", align, true),
+    KEY("align_max_ms", align_max_ms, true),
 };
 #undef KEY
 

@@ -34,6 +34,7 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 
+#include "align.h"
 #include "bones.h"
 #include "calib.h"
 #include "calib_file.h"
@@ -138,6 +139,14 @@ struct fusion {
   // A frameset whose depth-only cameras (layout 0) were given a skeleton
   // of every joint NOT_TRACKED (Step()).
   frameset none_fs;
+  // align: the frameset with every camera's skeleton at its instant, the
+  // unified skeleton's velocities, and the interval each camera was moved
+  // over, by frameset (the report is of a frameset up to face_lookahead
+  // back).
+  frameset aligned_fs;
+  AlignParams alp;
+  Aligner aligner;
+  int shift_us[16][MOCAP_MAX_CAMERAS];
   // Look-ahead ring.
   Held *held;
   int nheld;
@@ -156,6 +165,7 @@ namespace {
 // The parameters read per frameset, from the configuration (at create and
 // on fusion_reconfigure).
 void SetParams(fusion *f, const fusion_config *c) {
+  f->alp.max_s = c->align_max_ms * 1e-3f;
   f->sp.sigma = c->sigma;
   f->sp.rho = c->rho;
   f->sp.still_m = c->still_m;
@@ -224,6 +234,8 @@ int Init(fusion *f, const fusion_config *c, char *err, size_t errlen) {
     for (auto &w : k.world) w.setZero();
   }
   f->sel.Reset();
+  f->aligner.Reset();
+  std::memset(f->shift_us, 0, sizeof(f->shift_us));
   const bool bones_ok = f->bones.Init(f->lay, *c);
   f->root_ok = f->fwd_ok = false;
   f->root_age = 0;
@@ -1068,11 +1080,33 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
     r.front = fs->present[c] && front[c];
     r.face = ev[c].face;
     r.view = view[c];
+    r.shift_us = f->shift_us[fs->frame & 15][c];
     for (int j = 0; j < SKELETON_MAX_JOINTS; j++) r.score[j] = f->cam[c].s2[j];
   }
 }
 
 // fusion_step()'s body.
+// align (align.h): each posed camera's skeleton moved from its own utime to
+// the frameset's, into f->aligned_fs. A mirrored (back) view, as the last
+// frameset judged it, takes the mirrored joints' velocities.
+const frameset *Align(fusion *f, const frameset *fs) {
+  int *shift = f->shift_us[fs->frame & 15];
+  for (int c = 0; c < MOCAP_MAX_CAMERAS; c++) shift[c] = 0;
+  if (!f->cfg.align) return fs;
+  f->aligned_fs = *fs;
+  for (int c = 0; c < fs->ncameras; c++) {
+    if (!fs->present[c] || !f->calib.Known(c)) continue;
+    // the world frame the unified skeleton is in (WorldJoints)
+    const Matrix3f r = f->calib.R(c).cast<float>();
+    const uint8_t *mirror =
+        f->report[c].view == FUSION_VIEW_BACK ? f->lay->mirror : nullptr;
+    shift[c] = f->aligner.Shift(f->alp, r, mirror,
+                                fs->cam[c].utime, fs->utime,
+                                &f->aligned_fs.cam[c].skel);
+  }
+  return &f->aligned_fs;
+}
+
 int Step(fusion *f, const frameset *fs, unified_skeleton *out) {
   int rc = ValidateFrameset(f, fs);
   if (rc < 0) return rc;
@@ -1093,6 +1127,7 @@ int Step(fusion *f, const frameset *fs, unified_skeleton *out) {
     }
     fs = &f->none_fs;
   }
+  fs = Align(f, fs);
   StageClock clk;
   StageClock total;
   clk.Start(f->cfg.timing != 0);
@@ -1107,6 +1142,7 @@ int Step(fusion *f, const frameset *fs, unified_skeleton *out) {
     for (int c = 0; c < MOCAP_MAX_CAMERAS; c++) ahead[c] = -1;
     std::memset(out, 0, sizeof(*out));
     Process(f, fs, ev, ahead, out, &clk);
+    f->aligner.Observe(f->alp, *out, out->utime);
   } else {
     // Look-ahead: keep this frameset, process the one L steps back with the
     // faces of the L framesets after it known.
@@ -1136,6 +1172,7 @@ int Step(fusion *f, const frameset *fs, unified_skeleton *out) {
     }
     std::memset(out, 0, sizeof(*out));
     Process(f, &o.fs, o.ev, ahead, out, &clk);
+    f->aligner.Observe(f->alp, *out, out->utime);
   }
   // The fixed-lag smoother (smooth.h), after everything else.
   int ready = 1;

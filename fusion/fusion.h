@@ -89,6 +89,10 @@ struct fusion_config {
 	int face_arena_kb;	/* memory for the face test's OpenCV
 				   allocations (fusion/arena.h), KiB; 0 =
 				   none: they go to the heap */
+	/* Added by issue 17 (fusion/align.h). */
+	int align;		/* 1: each camera's skeleton is moved to the
+				   frameset's instant from its own utime */
+	float align_max_ms;	/* longest time a skeleton is moved over */
 };
 
 /* Fill *c with the paper's defaults for `ncameras` and `layout`. */
@@ -112,7 +116,7 @@ FUSION_API int fusion_config_check(const struct fusion_config *c, char *why,
  * selection parameters sigma, rho, still_m, occlusion_m, face_gap_max,
  * face_keep_deg, face_rotate, face_budget, normals, normal_radius_m,
  * hysteresis, blend, blend_margin, smoothing, coherence, relative_filter,
- * all_views, inferred_bones, timing), into restart those that need a new
+ * all_views, inferred_bones, timing, align, align_max_ms), into restart those that need a new
  * one (fusion_create). Either buffer may be NULL. Returns how many differ.
  */
 FUSION_API int fusion_config_diff(const struct fusion_config *a,
@@ -221,6 +225,9 @@ struct fusion_camera_report {
 	int front;		/* judged front-facing */
 	int face;		/* enum face_hint of the detector or hint */
 	int view;		/* enum fusion_view: how it was used */
+	int shift_us;		/* align: the time its skeleton was moved
+				   over, frameset utime - camera utime
+				   (bounded by align_max_ms); 0 not moved */
 	float score[SKELETON_MAX_JOINTS];	/* Eq. 2 per joint, 0 if unused */
 };
 

@@ -66,6 +66,12 @@ void sim_options_default(struct sim_options *o)
 	static const int64_t offsets[MOCAP_MAX_CAMERAS] = {
 		0, 1500, -2500, 4000, -1000, 2000, -3000, 500,
 	};
+	/* Fixed sampling phases (issue 17): a real rig's Kinects are up to
+	 * half a frame apart. Kept with the clock offsets above and 3 std of
+	 * jitter within the sync's half period (16.7 ms at 30 fps). */
+	static const int64_t phases[MOCAP_MAX_CAMERAS] = {
+		0, 6000, 3000, 9000, 1500, 7500, 4500, 10500,
+	};
 
 	memset(o, 0, sizeof(*o));
 	strcpy(o->scenario, "walk");
@@ -87,7 +93,9 @@ void sim_options_default(struct sim_options *o)
 		o->camera_heights_m[i] = NAN;
 		o->camera_tilt_deg[i] = NAN;
 		o->clock_offset_us[i] = offsets[i];
+		o->sample_offset_us[i] = phases[i];
 	}
+	o->sample_jitter_us = 1000;
 	o->handheld_camera = -1;
 	o->jitter_m = 0.008;
 	o->drop_rate = 0.005;
@@ -251,6 +259,7 @@ int sim_options_set(struct sim_options *o, const char *key,
 	BOOL("bystander", bystander)
 	BOOL("surface_detail", surface_detail)
 	INT("start_utime", start_utime, 0, INT64_MAX / 2)
+	DBL("sample_jitter_us", sample_jitter_us, 0.0, 5000.0)
 #undef INT
 #undef DBL
 #undef BOOL
@@ -307,6 +316,14 @@ int sim_options_set(struct sim_options *o, const char *key,
 			return rc;
 		for (int c = 0; c < MOCAP_MAX_CAMERAS; c++)
 			dst[c] = c < n ? list[c] : NAN;
+		return 0;
+	}
+	if (!strcmp(key, "sample_offsets_us")) {
+		rc = get_list(value, -16700, 16700, list, &n, why, whylen);
+		if (rc)
+			return rc;
+		for (int c = 0; c < MOCAP_MAX_CAMERAS; c++)
+			o->sample_offset_us[c] = c < n ? (int64_t)list[c] : 0;
 		return 0;
 	}
 	if (!strcmp(key, "clock_offsets_us")) {
@@ -465,6 +482,20 @@ int sim_options_check(const struct sim_options *o, char *why, size_t whylen)
 				 (long long)o->clock_offset_us[c], c);
 			return -EINVAL;
 		}
+	}
+	for (int c = 0; c < o->ncameras; c++) {
+		if (o->sample_offset_us[c] < -16700 ||
+		    o->sample_offset_us[c] > 16700) {
+			snprintf(why, whylen, "sample_offsets_us within "
+				 "+-16700 (half a frame), not %lld for camera "
+				 "%d", (long long)o->sample_offset_us[c], c);
+			return -EINVAL;
+		}
+	}
+	if (!(o->sample_jitter_us >= 0 && o->sample_jitter_us <= 5000)) {
+		snprintf(why, whylen, "sample_jitter_us 0..5000, not %g",
+			 o->sample_jitter_us);
+		return -EINVAL;
 	}
 	if (!(o->jitter_m >= 0 && o->jitter_m <= 0.1) ||
 	    !(o->drop_rate >= 0 && o->drop_rate <= 0.9) ||

@@ -160,6 +160,7 @@ struct sim *sim_create(const struct sim_options *o, char *err, size_t errlen)
 		cam->fail_limb = -1;
 		sim_rng_seed(&cam->rng_skel, o->seed, 100 + (uint64_t)c);
 		sim_rng_seed(&cam->rng_img, o->seed, 200 + (uint64_t)c);
+		sim_rng_seed(&cam->rng_time, o->seed, 300 + (uint64_t)c);
 	}
 	if (sim_actor_init(&s->actor, o, s->az_deg, s->ncams, 0) < 0) {
 		snprintf(err, errlen, "sim: cannot build the actor for layout "
@@ -287,7 +288,7 @@ int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth)
 {
 	const struct skeleton_layout *l = s->actor.lay;
 	double t = (double)s->frame / s->o.fps, dt = 1.0 / s->o.fps;
-	int images = s->o.render_depth || s->o.render_colour;
+	int images = s->o.render_depth || s->o.render_colour, moved;
 
 	if (s->o.frames && s->frame >= s->o.frames)
 		return -ENODATA;
@@ -314,10 +315,27 @@ int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth)
 	fs->utime = s->start_utime + llround((double)s->frame * 1e6 /
 					     s->o.fps);
 	fs->ncameras = s->ncams;
+	s->at_t = s->actor;
+	moved = 0;
 	for (int c = 0; c < s->ncams; c++) {
 		struct sim_cam *cam = &s->cam[c];
 		struct camera_frame *f = &fs->cam[c];
+		double g = sim_rng_gauss(&cam->rng_time);
 
+		/* Each camera samples at its own instant: the actor posed
+		 * there from the frameset's state (so the scenario's own
+		 * state and draws never see these extra instants). */
+		g = g > 3 ? 3 : g < -3 ? -3 : g;
+		cam->sample_offset = s->o.sample_offset_us[c] +
+			llround(g * s->o.sample_jitter_us);
+		if (cam->sample_offset || moved) {
+			s->actor = s->at_t;
+			if (cam->sample_offset)
+				sim_actor_pose(&s->actor, (t + (double)
+					cam->sample_offset / 1e6) * s->o.speed);
+			scene_build(s);
+			moved = cam->sample_offset != 0;
+		}
 		cam->dropped = sim_rng_uniform(&cam->rng_skel) < s->o.drop_rate;
 		sim_sensor_skeleton(s, c, dt);
 		if (cam->dropped)
@@ -334,7 +352,7 @@ int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth)
 			}
 		}
 		fs->present[c] = 1;
-		f->utime = fs->utime + cam->clock_offset;
+		f->utime = fs->utime + cam->sample_offset + cam->clock_offset;
 		f->sequence = s->frame;
 		f->camera = c;
 		f->k = s->k;
@@ -346,6 +364,12 @@ int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth)
 		f->face = FACE_UNKNOWN;
 		f->depth = s->o.render_depth ? cam->depth : NULL;
 		f->colour = s->o.render_colour ? cam->colour : NULL;
+	}
+	/* back to the frameset's instant: the truth, the next frameset's
+	 * state and the scene queries (sim_surface_z, sim_label_image) */
+	if (moved) {
+		s->actor = s->at_t;
+		scene_build(s);
 	}
 	if (truth) {
 		memset(truth, 0, sizeof(*truth));
@@ -501,6 +525,7 @@ int sim_camera_truth(const struct sim *s, int camera,
 	out->back_facing = cam->back;
 	out->failure_limb = cam->fail_limb;
 	out->dropped = cam->dropped;
+	out->sample_offset_us = cam->sample_offset;
 	memcpy(out->joint_speed_mps, s->speed, sizeof(s->speed));
 	return 0;
 }

@@ -69,6 +69,13 @@ struct sim_options {
 					   every ~12 s (never in the truth) */
 	int surface_detail;		/* 1: clothing folds, a loose hem and
 					   hair volume on the bodies */
+	/* Added by issue 17: unsynchronised sampling. Camera c samples the
+	 * actor (skeleton and images) at the frameset's instant plus
+	 * sample_offset_us[c] plus Gaussian jitter of std sample_jitter_us
+	 * (clipped to 3 std), and stamps the frame with that instant (plus
+	 * its clock offset): Kinect v1s run on their own clocks. */
+	int64_t sample_offset_us[MOCAP_MAX_CAMERAS];
+	double sample_jitter_us;
 };
 
 /* Fill *o with the defaults (4 cameras, walk, 640x480, seed 1). */
@@ -108,7 +115,8 @@ void sim_destroy(struct sim *s);			/* accepts NULL */
  * ground truth at the frameset's instant (SKELETON_BODY, confidence 1, the
  * joints TRACKED but those beyond a wall, NOT_TRACKED).
  * fs->frame = 0, 1, 2, ...; fs->utime = start + frame * period, and each
- * camera's utime adds its clock offset. Returns 0, or -ENODATA after
+ * camera's utime adds its sampling offset (its skeleton and images are of
+ * that instant) and its clock offset (an error of its time stamp). Returns 0, or -ENODATA after
  * o->frames framesets (frames = 0: endless). Never allocates.
  */
 int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth);
@@ -160,6 +168,8 @@ struct sim_cam_truth {
 	float joint_speed_mps[SKELETON_MAX_JOINTS];	/* true joint speeds */
 	double view_factor;	/* jitter and failure-rate scale of this view:
 				   1 + view_noise sin^2(facing) */
+	int64_t sample_offset_us;	/* when it sampled the frameset, from
+					   the frameset's instant (issue 17) */
 };
 int sim_camera_truth(const struct sim *s, int camera,
 		     struct sim_cam_truth *out);

@@ -218,7 +218,10 @@ struct sim_cam {
 	float *bg_z;			/* noise-free room z, m (0 none) */
 	uint8_t *bg_colour;
 	struct sim_rng rng_skel, rng_img;
+	struct sim_rng rng_time;	/* sampling jitter (its own stream: the
+					   skeleton's draws do not move) */
 	int64_t clock_offset;
+	int64_t sample_offset;		/* this frameset's, µs */
 	/* tracker state */
 	float drift[SKELETON_MAX_JOINTS][3];
 	int back;
@@ -240,6 +243,8 @@ struct sim {
 	double az_deg[MOCAP_MAX_CAMERAS];
 	struct sim_actor actor;
 	struct sim_actor by;		/* the bystander, bystander = yes */
+	struct sim_actor at_t;		/* the actor at the frameset's instant,
+					   while cameras sample their own */
 	int by_in, by_seen;		/* in the room; and in some view */
 	/* every body's surface at the last frameset, world frame: the
 	 * actor's primitives first (their indices are the actor's own), then

@@ -1,0 +1,75 @@
+// test_align.cpp - issue 17: unsynchronised cameras fused at the
+// frameset's instant. The simulator's cameras sample 0-16 ms apart (a
+// fixed phase per camera plus 1 ms of jitter; their clock offsets, the
+// time stamps' own error, stay the defaults) with the true extrinsics
+// given, so calibration does not mix in. Each scenario runs with align = 1
+// (the default) and align = 0, live and recording profiles, face hints
+// standing in for the face test (the scenario tests run the real one).
+// Asserted: the unified MPJPE with alignment below the same without, and
+// below the best single camera's; the ratios are printed.
+#include <cmath>
+
+#include "tests/fusion/scenario.h"
+#include "tests/harness.h"
+
+#define LIVE_KEYS                                                          \
+  "face_detection=0 face_gap_max=30 blend=1 blend_margin=1 hysteresis=0.3 " \
+  "smoothing=0.4 coherence=0.6 relative_filter=1 all_views=1"
+#define REC_KEYS LIVE_KEYS " smoothing=0 smooth_lookahead=4"
+#define OFFSETS "sample_offsets_us=0,16000,8000,12000 sample_jitter_us=1000"
+
+struct Run {
+  double uni = NAN, best = NAN;
+  int best_cam = -1;
+};
+
+static Run RunOne(const char *scenario, int ncams, uint64_t seed,
+                  const char *sim_opts, const char *fopts, const char *label) {
+  Run out;
+  mocap::Evaluator ev;
+  ScenarioResult r;
+  bool ok = RunScenario(scenario, ncams, 450, seed, sim_opts, fopts, 1, &ev, &r,
+                        nullptr, 1, 320);
+  CHECK(ok, "%s: 450 framesets through sim and fusion (%s)", label, r.err);
+  if (!ok) return out;
+  out.uni = ev.Mpjpe(ev.unified(), -1, false);
+  out.best = 1e9;
+  for (int c = 0; c < ncams; c++) {
+    double m = ev.Mpjpe(c, -1, false);
+    if (m < out.best) {
+      out.best = m;
+      out.best_cam = c;
+    }
+  }
+  printf("# %s: unified MPJPE %.4f m, best camera cam%d %.4f m, ratio %.3f\n",
+         label, out.uni, out.best_cam, out.best, out.uni / out.best);
+  return out;
+}
+
+int main() {
+  uint64_t seed = test_seed();
+  struct Sc {
+    const char *name;
+    int ncams;
+  } const sc[] = {{"walk", 4}, {"turn", 4}, {"box", 3}};
+  for (const Sc &s : sc) {
+    for (int rec = 0; rec < 2; rec++) {
+      char label[96], fo[512];
+      const char *base = rec ? REC_KEYS : LIVE_KEYS;
+      std::snprintf(label, sizeof(label), "%s (%s, offsets, aligned)", s.name,
+                    rec ? "recording" : "live");
+      std::snprintf(fo, sizeof(fo), "%s align=1", base);
+      Run a = RunOne(s.name, s.ncams, seed, "render_colour=0 " OFFSETS, fo, label);
+      std::snprintf(label, sizeof(label), "%s (%s, offsets, not aligned)",
+                    s.name, rec ? "recording" : "live");
+      std::snprintf(fo, sizeof(fo), "%s align=0", base);
+      Run n = RunOne(s.name, s.ncams, seed, "render_colour=0 " OFFSETS, fo, label);
+      CHECK(a.uni < n.uni, "%s %s: aligned unified MPJPE %.4f m below "
+            "unaligned %.4f m", s.name, rec ? "recording" : "live", a.uni, n.uni);
+      CHECK(a.uni < a.best, "%s %s: aligned unified MPJPE %.4f m below the "
+            "best camera's %.4f m (ratio %.3f)", s.name,
+            rec ? "recording" : "live", a.uni, a.best, a.uni / a.best);
+    }
+  }
+  return test_done();
+}
