@@ -729,6 +729,12 @@ static void diff_sim(const struct sim_options *a, const struct sim_options *b,
 	DIFF_NUM("sim", "walk_radius_m", walk_radius_m, 1);
 	DIFF_NUM("sim", "facing_deg", facing_deg, 1);
 	DIFF_NUM("sim", "view_noise", view_noise, 1);
+	DIFF_NUM("sim", "sample_offsets_us", sample_offset_us, 1);
+	DIFF_NUM("sim", "sample_jitter_us", sample_jitter_us, 1);
+	DIFF_NUM("sim", "noise_corr_s", noise_corr_s, 1);
+	DIFF_NUM("sim", "noise_limb_corr", noise_limb_corr, 1);
+	DIFF_NUM("sim", "view_bias_m", view_bias_m, 1);
+	DIFF_NUM("sim", "swap_rate", swap_rate, 1);
 	/* a key added to struct sim_options since: still a restart */
 	if (d->nrestart == before) {
 		struct sim_options x = *a, y = *b;

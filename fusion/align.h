@@ -16,6 +16,12 @@
 // (two samples' difference), and its tracking failures; the unified
 // skeleton is steadier. A camera whose skeleton is mirrored (a back view:
 // its left is the body's right) takes the mirrored joint's velocity.
+// A camera without a pose yet (self-calibration: there is no unified
+// skeleton in its frame to take a velocity from), or a joint the unified
+// skeleton lacks, takes the velocity of the camera's own samples instead
+// (the same tracker over its raw skeletons, camera frame): the
+// correspondences the calibration pairs are then of one instant too (a
+// turning actor sampled 9 ms apart put a 4-camera rig 3.7 cm off).
 // Bounded: the time by max_s, the shift by max_m (a wrong velocity, a
 // joint that just started or stopped); a joint the tracker has not seen
 // for a while (kStaleUs), and joints before the first unified skeleton,
@@ -53,9 +59,14 @@ class Aligner {
   // camera) sampled at t_cam to t_fs. mirror: the layout's mirror table
   // when the skeleton's left is the body's right, else nullptr. Returns the
   // interval moved over, µs (t_fs - t_cam, bounded), 0 when nothing moved.
-  int Shift(const AlignParams &p, const Eigen::Matrix3f &r_wc,
+  // r_wc nullptr: the camera has no pose; its own velocities only.
+  int Shift(const AlignParams &p, int camera, const Eigen::Matrix3f *r_wc,
             const uint8_t *mirror, int64_t t_cam, int64_t t_fs,
             skeleton *s) const;
+  // Camera c's raw skeleton (camera frame) sampled at t_cam: its own
+  // velocities. Call after Shift (which reads the velocities so far).
+  void ObserveCamera(const AlignParams &p, int camera, const skeleton &s,
+                     int64_t t_cam);
   bool have(int j) const { return have_[j] != 0; }
   const Eigen::Vector3f &velocity(int j) const { return vel_[j]; }
 
@@ -65,6 +76,13 @@ class Aligner {
   int64_t seen_[SKELETON_MAX_JOINTS];         // utime of the last update
   uint8_t have_[SKELETON_MAX_JOINTS];         // 1 position, 2 velocity
   int64_t last_ = 0;
+  struct Own {  // one camera's own tracker, camera frame
+    Eigen::Vector3f pos[SKELETON_MAX_JOINTS];
+    Eigen::Vector3f vel[SKELETON_MAX_JOINTS];
+    int64_t seen[SKELETON_MAX_JOINTS];
+    uint8_t have[SKELETON_MAX_JOINTS];
+  };
+  Own own_[MOCAP_MAX_CAMERAS];
 };
 
 }  // namespace mocap

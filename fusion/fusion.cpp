@@ -1095,14 +1095,17 @@ const frameset *Align(fusion *f, const frameset *fs) {
   if (!f->cfg.align) return fs;
   f->aligned_fs = *fs;
   for (int c = 0; c < fs->ncameras; c++) {
-    if (!fs->present[c] || !f->calib.Known(c)) continue;
+    if (!fs->present[c]) continue;
     // the world frame the unified skeleton is in (WorldJoints)
-    const Matrix3f r = f->calib.R(c).cast<float>();
+    const bool posed = f->calib.Known(c);
+    const Matrix3f r = posed ? Matrix3f(f->calib.R(c).cast<float>())
+                             : Matrix3f::Identity();
     const uint8_t *mirror =
         f->report[c].view == FUSION_VIEW_BACK ? f->lay->mirror : nullptr;
-    shift[c] = f->aligner.Shift(f->alp, r, mirror,
+    shift[c] = f->aligner.Shift(f->alp, c, posed ? &r : nullptr, mirror,
                                 fs->cam[c].utime, fs->utime,
                                 &f->aligned_fs.cam[c].skel);
+    f->aligner.ObserveCamera(f->alp, c, fs->cam[c].skel, fs->cam[c].utime);
   }
   return &f->aligned_fs;
 }

@@ -260,6 +260,10 @@ int sim_options_set(struct sim_options *o, const char *key,
 	BOOL("surface_detail", surface_detail)
 	INT("start_utime", start_utime, 0, INT64_MAX / 2)
 	DBL("sample_jitter_us", sample_jitter_us, 0.0, 5000.0)
+	DBL("noise_corr_s", noise_corr_s, 0.0, 5.0)
+	DBL("noise_limb_corr", noise_limb_corr, 0.0, 1.0)
+	DBL("view_bias_m", view_bias_m, 0.0, 0.2)
+	DBL("swap_rate", swap_rate, 0.0, 5.0)
 #undef INT
 #undef DBL
 #undef BOOL
@@ -317,6 +321,30 @@ int sim_options_set(struct sim_options *o, const char *key,
 		for (int c = 0; c < MOCAP_MAX_CAMERAS; c++)
 			dst[c] = c < n ? list[c] : NAN;
 		return 0;
+	}
+	/* A preset of the error shapes, as body is of the shape keys: keys
+	 * that come later override it. */
+	if (!strcmp(key, "noise_model")) {
+		static const struct {
+			const char *name;
+			double corr_s, limb, bias, swap;
+		} m[] = {
+			{"white", 0, 0, 0, 0},
+			{"correlated", 0.3, 0.6, 0, 0},
+			{"biased", 0, 0, 0.04, 0.15},
+			{"real", 0.2, 0.5, 0.03, 0.05},
+		};
+		for (size_t k = 0; k < sizeof(m) / sizeof(m[0]); k++) {
+			if (strcmp(value, m[k].name))
+				continue;
+			o->noise_corr_s = m[k].corr_s;
+			o->noise_limb_corr = m[k].limb;
+			o->view_bias_m = m[k].bias;
+			o->swap_rate = m[k].swap;
+			return 0;
+		}
+		snprintf(why, whylen, "one of white, correlated, biased, real");
+		return -EINVAL;
 	}
 	if (!strcmp(key, "sample_offsets_us")) {
 		rc = get_list(value, -16700, 16700, list, &n, why, whylen);
@@ -491,6 +519,14 @@ int sim_options_check(const struct sim_options *o, char *why, size_t whylen)
 				 "%d", (long long)o->sample_offset_us[c], c);
 			return -EINVAL;
 		}
+	}
+	if (!(o->noise_corr_s >= 0 && o->noise_corr_s <= 5) ||
+	    !(o->noise_limb_corr >= 0 && o->noise_limb_corr <= 1) ||
+	    !(o->view_bias_m >= 0 && o->view_bias_m <= 0.2) ||
+	    !(o->swap_rate >= 0 && o->swap_rate <= 5)) {
+		snprintf(why, whylen, "noise_corr_s 0..5 s, noise_limb_corr "
+			 "0..1, view_bias_m 0..0.2, swap_rate 0..5");
+		return -EINVAL;
 	}
 	if (!(o->sample_jitter_us >= 0 && o->sample_jitter_us <= 5000)) {
 		snprintf(why, whylen, "sample_jitter_us 0..5000, not %g",

@@ -13,6 +13,10 @@
  *  - tracking failures: a limb jumps 20-50 cm for 3-8 frames, still
  *    TRACKED; failure_rate per camera-second, scaled up by the speed of the
  *    hands and feet;
+ *  - the error shapes of real trackers (issue 17, off by default): jitter
+ *    correlated over time (AR(1), noise_corr_s) and along a limb
+ *    (noise_limb_corr), a pull toward the camera growing in side views
+ *    (view_bias_m), arms or legs swapped for a few frames (swap_rate);
  *  - joints outside the image, nearer than 0.5 m or beyond a wall (the room
  *    hides them): NOT_TRACKED; fewer than 6 joints in view: the whole
  *    skeleton is lost.
@@ -72,7 +76,8 @@ void sim_sensor_skeleton(struct sim *s, int c, double dt)
 		      (float)cam->pose.t[2]};
 	float rep[SKELETON_MAX_JOINTS][3];
 	int state[SKELETON_MAX_JOINTS], inview = 0;
-	double facing, vtips = 0, view;
+	double facing, vtips = 0, view, ar, ar_in;
+	int shaped;
 
 	{
 		double dx = C[0] - a->head_c[0], dz = C[2] - a->head_c[2];
@@ -116,8 +121,31 @@ void sim_sensor_skeleton(struct sim *s, int c, double dt)
 		cam->fail_off[2] = (float)(m * cos(ph));
 	}
 
+	/* The error shapes: the limbs' common AR(1) terms, and a swap. */
+	shaped = s->o.noise_corr_s > 0 || s->o.noise_limb_corr > 0;
+	ar = s->o.noise_corr_s > 0 ? exp(-dt / s->o.noise_corr_s) : 0;
+	ar_in = sqrt(1 - ar * ar);
+	if (s->o.noise_limb_corr > 0)
+		for (int k = 0; k < 5; k++)
+			for (int i = 0; i < 3; i++)
+				cam->limb_err[k][i] = (float)(ar *
+					cam->limb_err[k][i] + ar_in *
+					sim_rng_gauss(&cam->rng_noise));
+	if (cam->swap_left > 0) {
+		cam->swap_left--;
+	} else if (s->o.swap_rate > 0 &&
+		   sim_rng_uniform(&cam->rng_noise) < s->o.swap_rate * view * dt) {
+		cam->swap_pair = (int)(sim_rng_next(&cam->rng_noise) % 2);
+		cam->swap_left = 3 + (int)(sim_rng_next(&cam->rng_noise) % 8);
+	}
 	for (int j = 0; j < l->njoints; j++) {
 		int src = cam->back ? l->mirror[j] : j;
+		int limb = a->limb_of[j];
+
+		/* a swapped pair: the left arm's labels on the right arm */
+		if (cam->swap_left > 0 && limb >= 0 &&
+		    limb / 2 == cam->swap_pair)
+			src = l->mirror[src];
 		float p[3], pc[3], u, v;
 		double sigma;
 
@@ -153,9 +181,31 @@ void sim_sensor_skeleton(struct sim *s, int c, double dt)
 		}
 		sigma = s->o.jitter_m * view * (1.0 + s->speed[src] / 2.0) *
 			(state[j] == JOINT_INFERRED ? 2.0 : 1.0);
+		if (s->o.view_bias_m > 0) {
+			/* onto the near surface, more so side-on */
+			float d[3], n;
+			double b = s->o.view_bias_m *
+				pow(sin(facing * M_PI / 180), 2);
+
+			for (int i = 0; i < 3; i++)
+				d[i] = C[i] - p[i];
+			n = sqrtf(v3dot(d, d));
+			for (int i = 0; i < 3; i++)
+				p[i] += (float)(b * d[i] / n);
+		}
 		for (int i = 0; i < 3; i++) {
-			p[i] += cam->drift[j][i] +
-				(float)(sigma * sim_rng_gauss(&cam->rng_skel));
+			double g = sim_rng_gauss(&cam->rng_skel);
+
+			if (shaped) {
+				double rho = s->o.noise_limb_corr;
+				int k = limb >= 0 ? limb : 4;
+
+				cam->err[j][i] = (float)(ar * cam->err[j][i] +
+							 ar_in * g);
+				g = sqrt(1 - rho) * cam->err[j][i] +
+				    sqrt(rho) * cam->limb_err[k][i];
+			}
+			p[i] += cam->drift[j][i] + (float)(sigma * g);
 			if (cam->fail_limb >= 0 && a->limb_of[j] == cam->fail_limb)
 				p[i] += a->limb_weight[j] * cam->fail_off[i];
 		}

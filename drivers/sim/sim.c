@@ -161,6 +161,7 @@ struct sim *sim_create(const struct sim_options *o, char *err, size_t errlen)
 		sim_rng_seed(&cam->rng_skel, o->seed, 100 + (uint64_t)c);
 		sim_rng_seed(&cam->rng_img, o->seed, 200 + (uint64_t)c);
 		sim_rng_seed(&cam->rng_time, o->seed, 300 + (uint64_t)c);
+		sim_rng_seed(&cam->rng_noise, o->seed, 400 + (uint64_t)c);
 	}
 	if (sim_actor_init(&s->actor, o, s->az_deg, s->ncams, 0) < 0) {
 		snprintf(err, errlen, "sim: cannot build the actor for layout "
@@ -526,6 +527,7 @@ int sim_camera_truth(const struct sim *s, int camera,
 	out->failure_limb = cam->fail_limb;
 	out->dropped = cam->dropped;
 	out->sample_offset_us = cam->sample_offset;
+	out->swapped_limbs = cam->swap_left > 0 ? cam->swap_pair : -1;
 	memcpy(out->joint_speed_mps, s->speed, sizeof(s->speed));
 	return 0;
 }

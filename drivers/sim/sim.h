@@ -76,6 +76,18 @@ struct sim_options {
 	 * its clock offset): Kinect v1s run on their own clocks. */
 	int64_t sample_offset_us[MOCAP_MAX_CAMERAS];
 	double sample_jitter_us;
+	/* The tracker's error shapes (issue 17; all 0 = the white jitter
+	 * above alone, noise_model = white). noise_corr_s: the jitter is an
+	 * AR(1) process with this time constant (errors correlated over
+	 * time); noise_limb_corr 0..1: the share of a joint's jitter variance
+	 * common to its limb (arms, legs, torso); view_bias_m: a joint is
+	 * pulled toward the camera by this much x sin^2(facing) (a side view
+	 * fits the near surface); swap_rate: left and right arms (or legs)
+	 * exchanged for 3-10 frames, per camera-second. */
+	double noise_corr_s;
+	double noise_limb_corr;
+	double view_bias_m;
+	double swap_rate;
 };
 
 /* Fill *o with the defaults (4 cameras, walk, 640x480, seed 1). */
@@ -170,6 +182,7 @@ struct sim_cam_truth {
 				   1 + view_noise sin^2(facing) */
 	int64_t sample_offset_us;	/* when it sampled the frameset, from
 					   the frameset's instant (issue 17) */
+	int swapped_limbs;	/* swap_rate: -1 none, 0 arms, 1 legs */
 };
 int sim_camera_truth(const struct sim *s, int camera,
 		     struct sim_cam_truth *out);

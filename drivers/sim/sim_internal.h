@@ -222,6 +222,12 @@ struct sim_cam {
 					   skeleton's draws do not move) */
 	int64_t clock_offset;
 	int64_t sample_offset;		/* this frameset's, µs */
+	/* the error shapes (noise_*): AR(1) states of unit variance per
+	 * joint and per limb (4 = the torso), the limb swap */
+	struct sim_rng rng_noise;
+	float err[SKELETON_MAX_JOINTS][3];
+	float limb_err[5][3];
+	int swap_pair, swap_left;	/* 0 arms, 1 legs; frames left */
 	/* tracker state */
 	float drift[SKELETON_MAX_JOINTS][3];
 	int back;

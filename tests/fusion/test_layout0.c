@@ -42,7 +42,7 @@ int main(void)
 	struct fusion *f;
 	struct sim *s;
 	char err[256];
-	int ok_rc = 1, from_none = 0, tracked = 0, all_rc = 1, all_tracked = 0, nodata = 0, rc;
+	int ok_rc = 1, nodata_front = 0, from_none = 0, tracked = 0, all_rc = 1, all_tracked = 0, nodata = 0, rc;
 
 	sim_options_default(&o);
 	o.render_depth = 0;
@@ -71,14 +71,32 @@ int main(void)
 		fs.present[1] = 1;
 		junk(&fs.cam[1].skel);
 		rc = fusion_step(f, &fs, &u);
-		ok_rc &= rc == 0;
+		/* -ENODATA is right when no camera with a skeleton was
+		 * judged front (the default config uses front cameras only):
+		 * with the sampling offsets (issue 17) one frameset of this
+		 * walk has camera 0 dropped and 2, 3 facing away */
+		if (rc == -ENODATA) {
+			int others = 0;
+
+			for (int c = 0; c < sim_ncameras(s); c++) {
+				struct fusion_camera_report r;
+
+				fusion_camera_report(f, c, &r);
+				others += c != 1 && r.present && r.front;
+			}
+			ok_rc &= others == 0;
+			nodata_front += others == 0;
+		} else {
+			ok_rc &= rc == 0;
+		}
 		for (int j = 0; j < u.layout; j++) {
 			from_none += u.joint[j].camera == 1;
 			tracked += u.joint[j].state == JOINT_TRACKED;
 		}
 	}
 	CHECK(ok_rc, "a present camera with layout 0 (junk in its joint "
-	      "array): fusion_step returns 0 every frameset");
+	      "array): fusion_step returns 0 every frameset (-ENODATA in %d "
+	      "with no other front camera)", nodata_front);
 	CHECK(from_none == 0 && tracked > 60 * 10, "the unified skeleton has "
 	      "%d tracked joints over 60 framesets, %d taken from the camera "
 	      "without a skeleton", tracked, from_none);
