@@ -52,6 +52,7 @@ void ConfigDefault(fusion_config *c, int ncameras, int layout) {
   c->face_arena_kb = 512;
   c->align = 1;
   c->align_max_ms = 20.0f;
+  c->noise_weights = 0;
 }
 
 // Numbers: util/num.h, the one parser.
@@ -137,6 +138,7 @@ int ConfigSet(fusion_config *c, const char *key, const char *value, char *why,
        "cascade runs per frameset, 3 to 60"},
       {"timing", &c->timing, 0, 1, "0 or 1"},
       {"align", &c->align, 0, 1, "0 or 1"},
+      {"noise_weights", &c->noise_weights, 0, 1, "0 or 1"},
       {"face_arena_kb", &c->face_arena_kb, 0, 65536,
        "KiB for the face test's OpenCV allocations, 0 (the heap) to 65536"},
   };
@@ -211,7 +213,7 @@ int ConfigSet(fusion_config *c, const char *key, const char *value, char *why,
                 "face_keep_deg, calibration, reference_camera, "
                 "calib_min_score, normals, normal_radius_m, hysteresis, "
                 "blend, blend_margin, smoothing, coherence, relative_filter, all_views, "
-                "smooth_lookahead, timing, face_arena_kb, align, align_max_ms)",
+                "smooth_lookahead, timing, face_arena_kb, align, align_max_ms, noise_weights)",
                 key);
   return -ENOENT;
 }
@@ -259,10 +261,12 @@ int ConfigCheck(const fusion_config *c, char *why, size_t whylen) {
     return -EINVAL;
   }
   if ((c->align != 0 && c->align != 1) ||
+      (c->noise_weights != 0 && c->noise_weights != 1) ||
       !(c->align_max_ms >= 0.0f && c->align_max_ms <= 50.0f)) {
     std::snprintf(why, whylen,
-                  "align = %d, align_max_ms = %g: expected 0 or 1, and 0 to "
-                  "50 ms", c->align, c->align_max_ms);
+                  "align = %d, align_max_ms = %g, noise_weights = %d: expected "
+                  "0 or 1, 0 to 50 ms, 0 or 1", c->align, c->align_max_ms,
+                  c->noise_weights);
     return -EINVAL;
   }
   if (c->learn_frames < 1) {
@@ -327,6 +331,7 @@ const DiffKey kDiffKeys[] = {
     KEY("face_arena_kb", face_arena_kb, false),
     KEY("align", align, true),
     KEY("align_max_ms", align_max_ms, true),
+    KEY("noise_weights", noise_weights, true),
 };
 #undef KEY
 

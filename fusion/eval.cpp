@@ -251,6 +251,14 @@ void Evaluator::Add(const EvalFrame &f) {
     mpjpe_frame_[s].push_back(frame_n ? static_cast<float>(frame_sum / frame_n) : kNaN);
   }
   if (f.have_truth) truth_frames_++;
+  for (int j = 0; j < nj; j++) {
+    const bool ut = f.uni.joint[j].state != JOINT_NOT_TRACKED;
+    const bool gt = f.have_truth && f.truth.joint[j].state != JOINT_NOT_TRACKED;
+    for (int i = 0; i < 3; i++) {
+      lag_u_.push_back(ut ? f.uni.joint[j].pos[i] : kNaN);
+      lag_g_.push_back(gt ? f.truth.joint[j].pos[i] : kNaN);
+    }
+  }
   for (int j = 0; j < nj; j++)
     source_.push_back(f.uni.joint[j].state == JOINT_NOT_TRACKED
                           ? static_cast<int8_t>(-1)
@@ -402,6 +410,39 @@ static void Cell(FILE *out, float v) {
     std::fprintf(out, " %8.4f", v);
 }
 
+double Evaluator::LagFrames(int max_lag) const {
+  const int nj = lay_->njoints, n = static_cast<int>(frame_no_.size());
+  std::vector<double> err(2 * max_lag + 1, 0.0);
+  std::vector<long> cnt(2 * max_lag + 1, 0);
+  for (int k = -max_lag; k <= max_lag; k++) {
+    for (int t = std::max(0, k); t < n && t - k < n; t++) {
+      if (t - k < 0 || frame_no_[t] - frame_no_[t - k] != k) continue;
+      for (int j = 0; j < nj; j++) {
+        const float *u = &lag_u_[(static_cast<size_t>(t) * nj + j) * 3];
+        const float *g = &lag_g_[(static_cast<size_t>(t - k) * nj + j) * 3];
+        if (std::isnan(u[0]) || std::isnan(g[0])) continue;
+        double d = 0;
+        for (int i = 0; i < 3; i++) d += (u[i] - g[i]) * (u[i] - g[i]);
+        err[k + max_lag] += d;
+        cnt[k + max_lag]++;
+      }
+    }
+  }
+  int best = -1;
+  for (int i = 0; i <= 2 * max_lag; i++) {
+    if (!cnt[i]) return kNaN;
+    err[i] /= cnt[i];
+    if (best < 0 || err[i] < err[best]) best = i;
+  }
+  double frac = 0;
+  if (best > 0 && best < 2 * max_lag) {
+    const double a = err[best - 1], b = err[best], c = err[best + 1];
+    const double den = a - 2 * b + c;
+    if (den > 0) frac = 0.5 * (a - c) / den;
+  }
+  return best - max_lag + frac;
+}
+
 void Evaluator::Report(FILE *out) const {
   std::fprintf(out, "mocap-eval: %d framesets, %d cameras, layout %d\n\n",
                frames_, ncams_, lay_->njoints);
@@ -457,6 +498,9 @@ void Evaluator::Report(FILE *out) const {
   for (int s = 0; s <= ncams_; s++)
     std::fprintf(out, "  %-8s %.4f / %.4f\n", SourceName(s, ncams_).c_str(),
                  Mpjpe(s, -1, false), Mpjpe(s, -1, true));
+  std::fprintf(out, "\nLag of the unified skeleton behind the truth: %.2f "
+               "framesets (least-squares shift over +-5, the "
+               "cross-correlation peak)\n", LagFrames());
   std::fprintf(out, "\nUnified frames with left/right swapped: %d of %d\n",
                swaps_, frames_);
   std::fprintf(out, "\nFront/back judgement (front < %.0f deg, back > %.0f deg):\n",

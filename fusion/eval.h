@@ -95,6 +95,13 @@ class Evaluator {
   // a camera to the frames it was judged front-facing.
   double Mpjpe(int s, int joint, bool front_only) const;
   int Swaps() const { return swaps_; }
+  // How many framesets the unified skeleton lags the truth (issue 17): the
+  // shift k within +-max_lag of the truth series that best matches the
+  // unified one (least squared joint error of u(t) against truth(t - k)
+  // over consecutive framesets: the peak of their cross-correlation, the
+  // energy terms aside), refined to a fraction by a parabola through the
+  // minimum and its neighbours. Positive: late. NaN without truth.
+  double LagFrames(int max_lag = 5) const;
   // Framesets that had a depth cloud (xi needs one) and ground truth
   // (MPJPE, swaps and the front/back judgement need it).
   int DepthFrames() const { return depth_frames_; }
@@ -154,6 +161,7 @@ class Evaluator {
   std::vector<float> mpjpe_frame_[MOCAP_MAX_CAMERAS + 1];
   std::vector<int8_t> source_;  // frames x joints
   std::vector<float> track_;    // frames x (uni x, z, truth x, z)
+  std::vector<float> lag_u_, lag_g_;  // frames x joints x 3, NaN absent
   int depth_frames_ = 0, truth_frames_ = 0;
   std::vector<float> xi_cam_[MOCAP_MAX_CAMERAS];
   int swaps_ = 0, swap_frames_ = 0;

@@ -38,6 +38,7 @@
 #include "bones.h"
 #include "calib.h"
 #include "calib_file.h"
+#include "combine.h"
 #include "config.h"
 #include "front.h"
 #include "guard.h"
@@ -146,6 +147,9 @@ struct fusion {
   frameset aligned_fs;
   AlignParams alp;
   Aligner aligner;
+  // noise_weights: each camera's measured noise per joint (combine.h).
+  NoiseParams nzp;
+  NoiseModel noise;
   int shift_us[16][MOCAP_MAX_CAMERAS];
   // Look-ahead ring.
   Held *held;
@@ -235,6 +239,7 @@ int Init(fusion *f, const fusion_config *c, char *err, size_t errlen) {
   }
   f->sel.Reset();
   f->aligner.Reset();
+  f->noise.Reset(f->nzp);
   std::memset(f->shift_us, 0, sizeof(f->shift_us));
   const bool bones_ok = f->bones.Init(f->lay, *c);
   f->root_ok = f->fwd_ok = false;
@@ -986,6 +991,7 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
           f->views.Sample(vf, c, j, view[c], best >= 0 ? &cand[best] : nullptr,
                           &other[no]))
         no++;
+    if (f->cfg.noise_weights) f->noise.Weigh(f->nzp, j, cand, nc, other, no);
     SelectJoint(f->selp, j, cand, nc, other, no, f->parent_of[j], &f->sel,
                 &out->joint[j]);
   }

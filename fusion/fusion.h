@@ -93,6 +93,8 @@ struct fusion_config {
 	int align;		/* 1: each camera's skeleton is moved to the
 				   frameset's instant from its own utime */
 	float align_max_ms;	/* longest time a skeleton is moved over */
+	int noise_weights;	/* 1: the blend weighs each camera by its
+				   measured noise (fusion/combine.h) */
 };
 
 /* Fill *c with the paper's defaults for `ncameras` and `layout`. */
@@ -116,7 +118,8 @@ FUSION_API int fusion_config_check(const struct fusion_config *c, char *why,
  * selection parameters sigma, rho, still_m, occlusion_m, face_gap_max,
  * face_keep_deg, face_rotate, face_budget, normals, normal_radius_m,
  * hysteresis, blend, blend_margin, smoothing, coherence, relative_filter,
- * all_views, inferred_bones, timing, align, align_max_ms), into restart those that need a new
+ * all_views, inferred_bones, timing, align, align_max_ms,
+ * noise_weights), into restart those that need a new
  * one (fusion_create). Either buffer may be NULL. Returns how many differ.
  */
 FUSION_API int fusion_config_diff(const struct fusion_config *a,

@@ -118,6 +118,7 @@ void SelectJoint(const SelectParams &p, int j, const Candidate *cand, int n,
       if (!(w > 0.0f) || q.state == JOINT_NOT_TRACKED) continue;
       if (i >= n && q.state != JOINT_TRACKED) continue;
       if ((q.pos - b.pos).norm() > kBlendGate) continue;
+      w *= q.noise_w;
       acc += w * q.pos;
       wsum += w;
     }

@@ -88,6 +88,8 @@ struct Candidate {
   int state;
   float score;              // Eq. 2
   Eigen::Vector3f pos;      // world
+  float noise_w = 1.0f;     // noise_weights: 1 / measured variance
+                            // (combine.h); multiplies the blend weight
 };
 
 struct SelectState {

@@ -23,7 +23,7 @@
 #define OFFSETS "sample_offsets_us=0,16000,8000,12000 sample_jitter_us=1000"
 
 struct Run {
-  double uni = NAN, best = NAN, best_front = NAN;
+  double uni = NAN, best = NAN, best_front = NAN, lag = NAN;
   int best_cam = -1;
 };
 
@@ -45,15 +45,16 @@ static Run RunOne(const char *scenario, int ncams, uint64_t seed,
       out.best_cam = c;
     }
   }
+  out.lag = ev.LagFrames();
   out.best_front = 1e9;
   for (int c = 0; c < ncams; c++) {
     double m = ev.Mpjpe(c, -1, true);
     if (!std::isnan(m) && m < out.best_front) out.best_front = m;
   }
   printf("# %s: unified MPJPE %.4f m; best camera cam%d %.4f m (ratio %.3f); "
-         "best over its front frames %.4f m (ratio %.3f)\n",
+         "best over its front frames %.4f m (ratio %.3f); lag %.2f framesets\n",
          label, out.uni, out.best_cam, out.best, out.uni / out.best,
-         out.best_front, out.uni / out.best_front);
+         out.best_front, out.uni / out.best_front, out.lag);
   return out;
 }
 
@@ -85,6 +86,9 @@ int main() {
       std::snprintf(label, sizeof(label), "%s (%s, offsets, not aligned)",
                     s.name, rec ? "recording" : "live");
       std::snprintf(fo, sizeof(fo), "%s align=0", base);
+      if (!rec)
+        CHECK(std::fabs(a.lag) <= 1.0, "%s live: the unified skeleton lags "
+              "the truth by %.2f framesets (|lag| <= 1)", s.name, a.lag);
       Run n = RunOne(s.name, s.ncams, seed, "render_colour=0 " OFFSETS, fo, label);
       CHECK(a.uni <= n.uni + 0.0005, "%s %s: aligned unified MPJPE %.4f m "
             "not above unaligned %.4f m (+0.5 mm)", s.name,
