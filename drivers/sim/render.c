@@ -710,7 +710,7 @@ int sim_label_image(const struct sim *s, int c, uint8_t *out, size_t len)
 	memset(out, LABEL_ROOM, (size_t)W * H);
 	u[0] = W, u[1] = H, u[2] = 0, u[3] = 0;
 	for (int k = 0; k < np; k++) {
-		sim_prim_to_cam(&cam->pose, &s->scene[k], &pc[k]);
+		sim_prim_to_cam(&cam->pose, &s->cam_scene[c][k], &pc[k]);
 		ok[k] = prim_rect(&s->k, &pc[k], rect[k]);
 		if (!ok[k])
 			continue;

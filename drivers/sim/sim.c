@@ -185,6 +185,9 @@ struct sim *sim_create(const struct sim_options *o, char *err, size_t errlen)
 		bystander_pose(s, 0);
 	}
 	scene_build(s);
+	for (int c = 0; c < s->ncams; c++)
+		memcpy(s->cam_scene[c], s->scene,
+		       (size_t)s->nscene * sizeof(s->scene[0]));
 	s->sigma_d = 0.0016 * SIM_DISP_K * o->depth_noise;
 	for (int d = 1; d < SIM_DISP_MAX; d++) {
 		double z = SIM_DISP_K / d;
@@ -339,6 +342,8 @@ int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth)
 		}
 		cam->dropped = sim_rng_uniform(&cam->rng_skel) < s->o.drop_rate;
 		sim_sensor_skeleton(s, c, dt);
+		memcpy(s->cam_scene[c], s->scene,
+		       (size_t)s->nscene * sizeof(s->scene[0]));
 		if (cam->dropped)
 			continue;
 		if (images) {
@@ -551,7 +556,8 @@ int sim_surface_z(const struct sim *s, int camera, float u, float v,
 		struct sim_prim pc[SIM_MAX_SCENE];
 
 		for (int k = 0; k < s->nscene; k++)
-			sim_prim_to_cam(&cam->pose, &s->scene[k], &pc[k]);
+			sim_prim_to_cam(&cam->pose, &s->cam_scene[camera][k],
+					&pc[k]);
 		sim_room_hit(&cam->pose, d, &z, &ci, nw, pw);
 		label = sim_cast_bodies(pc, s->nscene, NULL, NULL, 0, 0, d,
 					z, &best, s->scene_label);

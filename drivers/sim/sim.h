@@ -189,7 +189,8 @@ int sim_camera_truth(const struct sim *s, int camera,
 
 /*
  * Noise-free surface depth (z, metres, camera frame) that camera c sees at
- * pixel (u, v) at the last frameset: a body, and then *body (if not NULL)
+ * pixel (u, v) at the last frameset (at the camera's own sampling instant,
+ * as its depth): a body, and then *body (if not NULL)
  * is 1 for the actor, 2 for the bystander; else the room (*body = 0); *z_m
  * = 0 when nothing is in range. 0 or -EINVAL.
  */

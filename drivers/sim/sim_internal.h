@@ -258,6 +258,9 @@ struct sim {
 	int nscene;
 	struct sim_prim scene[SIM_MAX_SCENE];
 	uint8_t scene_label[SIM_MAX_SCENE];	/* enum sim_label */
+	/* the scene as each camera sampled it (sample_offsets_us): what
+	 * sim_surface_z() and sim_label_image() describe, with its depth */
+	struct sim_prim cam_scene[MOCAP_MAX_CAMERAS][SIM_MAX_SCENE];
 	float prev_joint[SKELETON_MAX_JOINTS][3];
 	float speed[SKELETON_MAX_JOINTS];	/* m/s */
 	struct sim_cam cam[MOCAP_MAX_CAMERAS];

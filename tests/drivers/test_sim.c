@@ -210,7 +210,7 @@ static void test_stream(uint64_t seed)
 	struct sim *s;
 	struct frameset fs;
 	struct skeleton t;
-	long frames = 0, drops = 0, bad_utime = 0, bad_pose = 0;
+	long frames = 0, drops = 0, bad_utime = 0, bad_pose = 0, jit = 0;
 	int64_t prev = -1;
 	struct pose p0;
 
@@ -237,16 +237,28 @@ static void test_stream(uint64_t seed)
 				drops++;
 				continue;
 			}
-			if (fs.cam[c].utime != fs.utime + o.clock_offset_us[c] ||
+			struct sim_cam_truth ct;
+
+			/* its sampling instant (issue 17: a fixed phase
+			 * and jitter within 3 std) plus its clock offset */
+			sim_camera_truth(s, c, &ct);
+			if (fs.cam[c].utime != fs.utime + ct.sample_offset_us +
+			    o.clock_offset_us[c] ||
+			    llabs(ct.sample_offset_us - o.sample_offset_us[c]) >
+			    (long long)(3 * o.sample_jitter_us) + 1 ||
 			    fs.cam[c].depth || fs.cam[c].camera != c)
 				bad_utime++;
+			jit += ct.sample_offset_us != o.sample_offset_us[c];
 		}
 		frames++;
 	}
 	CHECK(frames == 300, "frames 0..299 in order, then -ENODATA (%ld)",
 	      frames);
 	CHECK(sim_next(s, &fs, &t) == -ENODATA, "-ENODATA after the end");
-	CHECK(bad_utime == 0, "utime per frameset and per camera offset");
+	CHECK(bad_utime == 0, "utime per frameset and per camera offset "
+	      "(sampling phase + jitter within 3 std + clock offset)");
+	CHECK(jit > 1000, "the sampling jitter moves nearly every frame's "
+	      "instant (%ld)", jit);
 	CHECK(drops > 20 && drops < 110, "about 5%% of frames dropped "
 	      "(%ld of 1200)", drops);
 	for (int c = 0; c < 4; c++) {

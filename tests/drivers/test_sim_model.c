@@ -396,8 +396,11 @@ static void test_failures(uint64_t seed)
 /* Depth at each visible joint is the rendered surface, within the noise. */
 static void test_depth(uint64_t seed, int detail)
 {
-	struct sim *s = make("walk", seed, 120, 1, "surface_detail",
-			     detail ? "yes" : "no");
+	/* simultaneous sampling: the truth is of the frameset's instant, the
+	 * depth of each camera's own (issue 17's offsets) */
+	struct sim *s = make_kv("walk", seed, 120, 1, "surface_detail",
+				detail ? "yes" : "no", "sample_offsets_us", "0",
+				"sample_jitter_us", "0");
 	struct frameset fs;
 	struct skeleton t;
 	struct intrinsics k;

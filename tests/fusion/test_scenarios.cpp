@@ -66,7 +66,15 @@ static void CheckScenario(const char *scenario, int ncams, uint64_t seed,
   std::snprintf(name, sizeof(name), "%s (%s)", scenario, pr.label);
   mocap::Evaluator ev;
   ScenarioResult r;
-  bool ok = RunScenario(scenario, ncams, 600, seed, "render_colour=1", pr.fopts, 1,
+  // Simultaneous sampling: xi_t measures the unified skeleton, moved to the
+  // frameset's instant (align), against the front cameras' depth cloud,
+  // which with the simulator's default sampling offsets (issue 17) mixes
+  // instants 0-10 ms apart, while xi_r pairs each camera with its own
+  // depth; walk's ratio fell to 1.002 live and 1.005 recording (bars 1.02,
+  // 1.05). The paper's measure assumes one instant; test_align covers the
+  // offsets against the truth (MPJPE, lag).
+  bool ok = RunScenario(scenario, ncams, 600, seed,
+                        "render_colour=1 sample_offsets_us=0 sample_jitter_us=0", pr.fopts, 1,
                         &ev, &r, nullptr, 0, 640);
   CHECK(ok, "%s: 600 framesets through sim and fusion (%s)", name, r.err);
   if (!ok) return;
