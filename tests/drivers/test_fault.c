@@ -117,11 +117,13 @@ int main(void)
 		now = mono_us();
 		if (!t_first) {
 			t_first = now;
-			first_utime = fb.f.utime;
+			first_utime = fb.f.sequence;
 		}
-		/* how late vs. when the sim's pacing made it available */
-		int64_t lateness = (now - t_first) - (fb.f.utime - first_utime -
-				   (fb.f.camera ? 0 : 0));
+		/* how late vs. when the sim's pacing made it available: its
+		 * frameset's due time (the frame's utime also carries the
+		 * camera's sampling offset, issue 17, which pacing does not) */
+		int64_t lateness = (now - t_first) -
+				   (fb.f.sequence - first_utime) * 33333;
 		if (fb.f.camera == 1 && fb.f.sequence >= 20 &&
 		    fb.f.sequence < 30) {
 			got1++;
