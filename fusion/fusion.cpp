@@ -1136,11 +1136,12 @@ int Step(fusion *f, const frameset *fs, unified_skeleton *out) {
     }
     fs = &f->none_fs;
   }
-  fs = Align(f, fs);
   StageClock clk;
   StageClock total;
   clk.Start(f->cfg.timing != 0);
   total.Start(f->cfg.timing != 0);
+  // (timed with the front stage)
+  fs = Align(f, fs);
   Evidence ev[MOCAP_MAX_CAMERAS];
   GatherEvidence(f, fs, ev);
   int cascades = 0;
