@@ -1091,10 +1091,10 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   }
 }
 
-// fusion_step()'s body.
-// align (align.h): each posed camera's skeleton moved from its own utime to
-// the frameset's, into f->aligned_fs. A mirrored (back) view, as the last
-// frameset judged it, takes the mirrored joints' velocities.
+// align (align.h): each present camera's skeleton moved from its own utime
+// to the frameset's, into f->aligned_fs: along the unified skeleton's
+// velocities once the camera has a pose (a mirrored back view, as the last
+// frameset judged it, takes the mirrored joints'), its own before.
 const frameset *Align(fusion *f, const frameset *fs) {
   int *shift = f->shift_us[fs->frame & 15];
   for (int c = 0; c < MOCAP_MAX_CAMERAS; c++) shift[c] = 0;
@@ -1116,6 +1116,7 @@ const frameset *Align(fusion *f, const frameset *fs) {
   return &f->aligned_fs;
 }
 
+// fusion_step()'s body.
 int Step(fusion *f, const frameset *fs, unified_skeleton *out) {
   int rc = ValidateFrameset(f, fs);
   if (rc < 0) return rc;
