@@ -110,6 +110,15 @@ static void take_truth(struct replay *r, const struct lcmlog_event *ev)
 		r->ntruth++;
 }
 
+#define PERIOD_STEPS 512
+
+static int cmp_i64(const void *a, const void *b)
+{
+	int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+
+	return x < y ? -1 : x > y;
+}
+
 /* Learn the cameras and the first calibration from the head of the log. */
 static int scan(struct replay *r, struct frame_buf *scratch, char *err,
 		size_t errlen)
@@ -117,6 +126,12 @@ static int scan(struct replay *r, struct frame_buf *scratch, char *err,
 	struct lcmlog_event ev;
 	int64_t first = 0, prev[MOCAP_MAX_CAMERAS] = { 0 };
 	int64_t best_period = 0;
+	/* each camera's frame-to-frame steps: the period is their median
+	 * (the smallest was used before, and a rig whose cameras sample with
+	 * a millisecond of jitter, issue 17, read as 34 fps: sync's window of
+	 * half a period then split its framesets) */
+	int64_t steps[PERIOD_STEPS];
+	int nsteps = 0;
 	int rc = 0, n = 0, maxcam = -1;
 
 	while (n++ < SCAN_EVENTS &&
@@ -138,8 +153,8 @@ static int scan(struct replay *r, struct frame_buf *scratch, char *err,
 			first = scratch->f.utime;
 		if (prev[c]) {
 			int64_t d = scratch->f.utime - prev[c];
-			if (d > 1000 && (!best_period || d < best_period))
-				best_period = d;
+			if (d > 1000 && nsteps < PERIOD_STEPS)
+				steps[nsteps++] = d;
 		}
 		prev[c] = scratch->f.utime;
 	}
@@ -150,6 +165,10 @@ static int scan(struct replay *r, struct frame_buf *scratch, char *err,
 		return -ENODATA;
 	}
 	r->ncameras = maxcam + 1;
+	if (nsteps) {
+		qsort(steps, (size_t)nsteps, sizeof(steps[0]), cmp_i64);
+		best_period = steps[nsteps / 2];
+	}
 	r->period_us = best_period ? best_period : 33333;
 	err[0] = '\0';
 	return lcmlog_rewind(r->log);
