@@ -17,10 +17,8 @@
 //    against the average of the kept cameras that face the actor;
 //  - jitter: mean |x(t) - 2 x(t-1) + x(t-2)| of each joint over
 //    consecutive framesets, unified against that average.
-// Asserted: unified agreement <= the average's, and jitter <= 0.8 x the
-// average's. Issue 17 asks 0.7 x: measured 0.59-0.75 x on this seed with
-// the live profile's causal filter (smoothing 0.4; 0.75 with cam0 left
-// out), so 0.8 is what holds, printed against the 0.7 asked.
+// Asserted: unified agreement <= the average's, and jitter <= 0.7 x the
+// average's (measured 0.58-0.63 x on the default seed).
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -164,9 +162,7 @@ int main() {
     CHECK(u.n_agree > 1000 && ua <= aa, "cam%d left out: the unified skeleton "
           "of the kept cameras agrees with it within %.4f m, the plain average "
           "within %.4f m (unified <= average)", left, ua, aa);
-    printf("# cam%d left out: jitter ratio %.2f, issue 17 asks <= 0.70: %s\n",
-           left, uj / aj, uj <= 0.7 * aj ? "met" : "NOT met");
-    CHECK(uj <= 0.8 * aj, "cam%d left out: unified jitter %.4f m <= 0.8 x the "
+    CHECK(uj <= 0.7 * aj, "cam%d left out: unified jitter %.4f m <= 0.7 x the "
           "average's %.4f m (%.2f x)", left, uj, aj, uj / aj);
   }
   return test_done();
