@@ -103,6 +103,11 @@ static inline bool RunTracker(const char *scenario, int ncams, int frames,
   so.ncameras = ncams;
   so.frames = frames;
   so.seed = seed;
+  // Simultaneous sampling: each camera's skeleton is compared with the
+  // truth at the frameset's instant, and with issue 17's default offsets a
+  // camera samples 1-7 ms from it (opts may set sample_offsets_us again).
+  for (int c = 0; c < MOCAP_MAX_CAMERAS; c++) so.sample_offset_us[c] = 0;
+  so.sample_jitter_us = 0;
   const char *build = std::getenv("BUILD");
   std::snprintf(so.face_image, sizeof(so.face_image), "%s/share/face.ppm",
                 build ? build : "build");
