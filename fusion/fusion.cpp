@@ -34,9 +34,11 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 
+#include "align.h"
 #include "bones.h"
 #include "calib.h"
 #include "calib_file.h"
+#include "combine.h"
 #include "config.h"
 #include "front.h"
 #include "guard.h"
@@ -146,6 +148,17 @@ struct fusion {
   // A frameset whose depth-only cameras (layout 0) were given a skeleton
   // of every joint NOT_TRACKED (Step()).
   frameset none_fs;
+  // align: the frameset with every camera's skeleton at its instant, the
+  // unified skeleton's velocities, and the interval each camera was moved
+  // over, by frameset (the report is of a frameset up to face_lookahead
+  // back).
+  frameset aligned_fs;
+  AlignParams alp;
+  Aligner aligner;
+  // noise_weights: each camera's measured noise per joint (combine.h).
+  NoiseParams nzp;
+  NoiseModel noise;
+  int shift_us[16][MOCAP_MAX_CAMERAS];
   // Look-ahead ring.
   Held *held;
   int nheld;
@@ -165,6 +178,7 @@ namespace {
 // The parameters read per frameset, from the configuration (at create and
 // on fusion_reconfigure).
 void SetParams(fusion *f, const fusion_config *c) {
+  f->alp.max_s = c->align_max_ms * 1e-3f;
   f->sp.sigma = c->sigma;
   f->sp.rho = c->rho;
   f->sp.still_m = c->still_m;
@@ -235,6 +249,9 @@ int Init(fusion *f, const fusion_config *c, char *err, size_t errlen) {
     for (auto &w : k.world) w.setZero();
   }
   f->sel.Reset();
+  f->aligner.Reset();
+  f->noise.Reset(f->nzp);
+  std::memset(f->shift_us, 0, sizeof(f->shift_us));
   const bool bones_ok = f->bones.Init(f->lay, *c);
   f->root_ok = f->fwd_ok = false;
   f->root_age = 0;
@@ -1060,6 +1077,7 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
           f->views.Sample(vf, c, j, view[c], best >= 0 ? &cand[best] : nullptr,
                           &other[no]))
         no++;
+    if (f->cfg.noise_weights) f->noise.Weigh(f->nzp, j, cand, nc, other, no);
     SelectJoint(f->selp, j, cand, nc, other, no, f->parent_of[j], &f->sel,
                 &out->joint[j]);
   }
@@ -1154,6 +1172,7 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
     r.front = fs->present[c] && front[c];
     r.face = ev[c].face;
     r.view = view[c];
+    r.shift_us = f->shift_us[fs->frame & 15][c];
     for (int j = 0; j < SKELETON_MAX_JOINTS; j++) r.score[j] = f->cam[c].s2[j];
   }
 }
@@ -1172,6 +1191,7 @@ void ProcessHeld(fusion *f, int64_t index, unified_skeleton *out,
   }
   std::memset(out, 0, sizeof(*out));
   Process(f, &o.fs, o.ev, ahead, out, clk);
+  f->aligner.Observe(f->alp, *out, out->utime);
 }
 
 // What comes out of a step (ready: 1 a skeleton, 0 none yet): -1 when it
@@ -1195,6 +1215,31 @@ int Finish(fusion *f, int ready, unified_skeleton *out) {
     }
   }
   return ready;
+}
+
+// align (align.h): each present camera's skeleton moved from its own utime
+// to the frameset's, into f->aligned_fs: along the unified skeleton's
+// velocities once the camera has a pose (a mirrored back view, as the last
+// frameset judged it, takes the mirrored joints'), its own before.
+const frameset *Align(fusion *f, const frameset *fs) {
+  int *shift = f->shift_us[fs->frame & 15];
+  for (int c = 0; c < MOCAP_MAX_CAMERAS; c++) shift[c] = 0;
+  if (!f->cfg.align) return fs;
+  f->aligned_fs = *fs;
+  for (int c = 0; c < fs->ncameras; c++) {
+    if (!fs->present[c]) continue;
+    // the world frame the unified skeleton is in (WorldJoints)
+    const bool posed = f->calib.Known(c);
+    const Matrix3f r = posed ? Matrix3f(f->calib.R(c).cast<float>())
+                             : Matrix3f::Identity();
+    const uint8_t *mirror =
+        f->report[c].view == FUSION_VIEW_BACK ? f->lay->mirror : nullptr;
+    shift[c] = f->aligner.Shift(f->alp, c, posed ? &r : nullptr, mirror,
+                                fs->cam[c].utime, fs->utime,
+                                &f->aligned_fs.cam[c].skel);
+    f->aligner.ObserveCamera(f->alp, c, fs->cam[c].skel, fs->cam[c].utime);
+  }
+  return &f->aligned_fs;
 }
 
 // fusion_step()'s body.
@@ -1222,6 +1267,8 @@ int Step(fusion *f, const frameset *fs, unified_skeleton *out) {
   StageClock total;
   clk.Start(f->cfg.timing != 0);
   total.Start(f->cfg.timing != 0);
+  // (timed with the front stage)
+  fs = Align(f, fs);
   Evidence ev[MOCAP_MAX_CAMERAS];
   GatherEvidence(f, fs, ev);
   int cascades = 0;
@@ -1232,6 +1279,7 @@ int Step(fusion *f, const frameset *fs, unified_skeleton *out) {
     for (int c = 0; c < MOCAP_MAX_CAMERAS; c++) ahead[c] = -1;
     std::memset(out, 0, sizeof(*out));
     Process(f, fs, ev, ahead, out, &clk);
+    f->aligner.Observe(f->alp, *out, out->utime);
   } else {
     // Look-ahead: keep this frameset, process the one L steps back with the
     // faces of the L framesets after it known.

@@ -66,6 +66,14 @@ void sim_options_default(struct sim_options *o)
 	static const int64_t offsets[MOCAP_MAX_CAMERAS] = {
 		0, 1500, -2500, 4000, -1000, 2000, -3000, 500,
 	};
+	/* Fixed sampling phases (issue 17): a real rig's Kinects are up to
+	 * half a frame apart. The daemon's sync groups a frameset from its
+	 * oldest stamp within half a period (16.7 ms at 30 fps), so the
+	 * stamps (phase + clock offset above, 0..6 ms here) plus 3 std of
+	 * jitter at either end (6 ms) must span less than that: 12 ms. */
+	static const int64_t phases[MOCAP_MAX_CAMERAS] = {
+		0, 4000, 6000, 2000, 3000, 1000, 7000, 5000,
+	};
 
 	memset(o, 0, sizeof(*o));
 	strcpy(o->scenario, "walk");
@@ -87,7 +95,9 @@ void sim_options_default(struct sim_options *o)
 		o->camera_heights_m[i] = NAN;
 		o->camera_tilt_deg[i] = NAN;
 		o->clock_offset_us[i] = offsets[i];
+		o->sample_offset_us[i] = phases[i];
 	}
+	o->sample_jitter_us = 1000;
 	o->handheld_camera = -1;
 	o->jitter_m = 0.008;
 	o->drop_rate = 0.005;
@@ -251,6 +261,11 @@ int sim_options_set(struct sim_options *o, const char *key,
 	BOOL("bystander", bystander)
 	BOOL("surface_detail", surface_detail)
 	INT("start_utime", start_utime, 0, INT64_MAX / 2)
+	DBL("sample_jitter_us", sample_jitter_us, 0.0, 5000.0)
+	DBL("noise_corr_s", noise_corr_s, 0.0, 5.0)
+	DBL("noise_limb_corr", noise_limb_corr, 0.0, 1.0)
+	DBL("view_bias_m", view_bias_m, 0.0, 0.2)
+	DBL("swap_rate", swap_rate, 0.0, 5.0)
 #undef INT
 #undef DBL
 #undef BOOL
@@ -307,6 +322,38 @@ int sim_options_set(struct sim_options *o, const char *key,
 			return rc;
 		for (int c = 0; c < MOCAP_MAX_CAMERAS; c++)
 			dst[c] = c < n ? list[c] : NAN;
+		return 0;
+	}
+	/* A preset of the error shapes, as body is of the shape keys: keys
+	 * that come later override it. */
+	if (!strcmp(key, "noise_model")) {
+		static const struct {
+			const char *name;
+			double corr_s, limb, bias, swap;
+		} m[] = {
+			{"white", 0, 0, 0, 0},
+			{"correlated", 0.3, 0.6, 0, 0},
+			{"biased", 0, 0, 0.04, 0.15},
+			{"real", 0.2, 0.5, 0.03, 0.05},
+		};
+		for (size_t k = 0; k < sizeof(m) / sizeof(m[0]); k++) {
+			if (strcmp(value, m[k].name))
+				continue;
+			o->noise_corr_s = m[k].corr_s;
+			o->noise_limb_corr = m[k].limb;
+			o->view_bias_m = m[k].bias;
+			o->swap_rate = m[k].swap;
+			return 0;
+		}
+		snprintf(why, whylen, "one of white, correlated, biased, real");
+		return -EINVAL;
+	}
+	if (!strcmp(key, "sample_offsets_us")) {
+		rc = get_list(value, -16700, 16700, list, &n, why, whylen);
+		if (rc)
+			return rc;
+		for (int c = 0; c < MOCAP_MAX_CAMERAS; c++)
+			o->sample_offset_us[c] = c < n ? (int64_t)list[c] : 0;
 		return 0;
 	}
 	if (!strcmp(key, "clock_offsets_us")) {
@@ -465,6 +512,28 @@ int sim_options_check(const struct sim_options *o, char *why, size_t whylen)
 				 (long long)o->clock_offset_us[c], c);
 			return -EINVAL;
 		}
+	}
+	for (int c = 0; c < o->ncameras; c++) {
+		if (o->sample_offset_us[c] < -16700 ||
+		    o->sample_offset_us[c] > 16700) {
+			snprintf(why, whylen, "sample_offsets_us within "
+				 "+-16700 (half a frame), not %lld for camera "
+				 "%d", (long long)o->sample_offset_us[c], c);
+			return -EINVAL;
+		}
+	}
+	if (!(o->noise_corr_s >= 0 && o->noise_corr_s <= 5) ||
+	    !(o->noise_limb_corr >= 0 && o->noise_limb_corr <= 1) ||
+	    !(o->view_bias_m >= 0 && o->view_bias_m <= 0.2) ||
+	    !(o->swap_rate >= 0 && o->swap_rate <= 5)) {
+		snprintf(why, whylen, "noise_corr_s 0..5 s, noise_limb_corr "
+			 "0..1, view_bias_m 0..0.2, swap_rate 0..5");
+		return -EINVAL;
+	}
+	if (!(o->sample_jitter_us >= 0 && o->sample_jitter_us <= 5000)) {
+		snprintf(why, whylen, "sample_jitter_us 0..5000, not %g",
+			 o->sample_jitter_us);
+		return -EINVAL;
 	}
 	if (!(o->jitter_m >= 0 && o->jitter_m <= 0.1) ||
 	    !(o->drop_rate >= 0 && o->drop_rate <= 0.9) ||

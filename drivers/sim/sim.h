@@ -69,6 +69,25 @@ struct sim_options {
 					   every ~12 s (never in the truth) */
 	int surface_detail;		/* 1: clothing folds, a loose hem and
 					   hair volume on the bodies */
+	/* Added by issue 17: unsynchronised sampling. Camera c samples the
+	 * actor (skeleton and images) at the frameset's instant plus
+	 * sample_offset_us[c] plus Gaussian jitter of std sample_jitter_us
+	 * (clipped to 3 std), and stamps the frame with that instant (plus
+	 * its clock offset): Kinect v1s run on their own clocks. */
+	int64_t sample_offset_us[MOCAP_MAX_CAMERAS];
+	double sample_jitter_us;
+	/* The tracker's error shapes (issue 17; all 0 = the white jitter
+	 * above alone, noise_model = white). noise_corr_s: the jitter is an
+	 * AR(1) process with this time constant (errors correlated over
+	 * time); noise_limb_corr 0..1: the share of a joint's jitter variance
+	 * common to its limb (arms, legs, torso); view_bias_m: a joint is
+	 * pulled toward the camera by this much x sin^2(facing) (a side view
+	 * fits the near surface); swap_rate: left and right arms (or legs)
+	 * exchanged for 3-10 frames, per camera-second. */
+	double noise_corr_s;
+	double noise_limb_corr;
+	double view_bias_m;
+	double swap_rate;
 };
 
 /* Fill *o with the defaults (4 cameras, walk, 640x480, seed 1). */
@@ -108,7 +127,8 @@ void sim_destroy(struct sim *s);			/* accepts NULL */
  * ground truth at the frameset's instant (SKELETON_BODY, confidence 1, the
  * joints TRACKED but those beyond a wall, NOT_TRACKED).
  * fs->frame = 0, 1, 2, ...; fs->utime = start + frame * period, and each
- * camera's utime adds its clock offset. Returns 0, or -ENODATA after
+ * camera's utime adds its sampling offset (its skeleton and images are of
+ * that instant) and its clock offset (an error of its time stamp). Returns 0, or -ENODATA after
  * o->frames framesets (frames = 0: endless). Never allocates.
  */
 int sim_next(struct sim *s, struct frameset *fs, struct skeleton *truth);
@@ -160,13 +180,17 @@ struct sim_cam_truth {
 	float joint_speed_mps[SKELETON_MAX_JOINTS];	/* true joint speeds */
 	double view_factor;	/* jitter and failure-rate scale of this view:
 				   1 + view_noise sin^2(facing) */
+	int64_t sample_offset_us;	/* when it sampled the frameset, from
+					   the frameset's instant (issue 17) */
+	int swapped_limbs;	/* swap_rate: -1 none, 0 arms, 1 legs */
 };
 int sim_camera_truth(const struct sim *s, int camera,
 		     struct sim_cam_truth *out);
 
 /*
  * Noise-free surface depth (z, metres, camera frame) that camera c sees at
- * pixel (u, v) at the last frameset: a body, and then *body (if not NULL)
+ * pixel (u, v) at the last frameset (at the camera's own sampling instant,
+ * as its depth): a body, and then *body (if not NULL)
  * is 1 for the actor, 2 for the bystander; else the room (*body = 0); *z_m
  * = 0 when nothing is in range. 0 or -EINVAL.
  */

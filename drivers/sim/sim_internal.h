@@ -218,7 +218,16 @@ struct sim_cam {
 	float *bg_z;			/* noise-free room z, m (0 none) */
 	uint8_t *bg_colour;
 	struct sim_rng rng_skel, rng_img;
+	struct sim_rng rng_time;	/* sampling jitter (its own stream: the
+					   skeleton's draws do not move) */
 	int64_t clock_offset;
+	int64_t sample_offset;		/* this frameset's, µs */
+	/* the error shapes (noise_*): AR(1) states of unit variance per
+	 * joint and per limb (4 = the torso), the limb swap */
+	struct sim_rng rng_noise;
+	float err[SKELETON_MAX_JOINTS][3];
+	float limb_err[5][3];
+	int swap_pair, swap_left;	/* 0 arms, 1 legs; frames left */
 	/* tracker state */
 	float drift[SKELETON_MAX_JOINTS][3];
 	int back;
@@ -240,6 +249,8 @@ struct sim {
 	double az_deg[MOCAP_MAX_CAMERAS];
 	struct sim_actor actor;
 	struct sim_actor by;		/* the bystander, bystander = yes */
+	struct sim_actor at_t;		/* the actor at the frameset's instant,
+					   while cameras sample their own */
 	int by_in, by_seen;		/* in the room; and in some view */
 	/* every body's surface at the last frameset, world frame: the
 	 * actor's primitives first (their indices are the actor's own), then
@@ -247,6 +258,9 @@ struct sim {
 	int nscene;
 	struct sim_prim scene[SIM_MAX_SCENE];
 	uint8_t scene_label[SIM_MAX_SCENE];	/* enum sim_label */
+	/* the scene as each camera sampled it (sample_offsets_us): what
+	 * sim_surface_z() and sim_label_image() describe, with its depth */
+	struct sim_prim cam_scene[MOCAP_MAX_CAMERAS][SIM_MAX_SCENE];
 	float prev_joint[SKELETON_MAX_JOINTS][3];
 	float speed[SKELETON_MAX_JOINTS];	/* m/s */
 	struct sim_cam cam[MOCAP_MAX_CAMERAS];
