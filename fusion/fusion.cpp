@@ -958,18 +958,20 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   // whose feet point away from its camera was fitted to the actor's back,
   // whatever the face test, the carry-over or the root normal said.
   // Its own smoothed view of the feet lags a fast spin (about 20 degrees a
-  // frameset at its peak), so this frameset's says so too; and a camera
-  // that sees no feet of its own (a Kinect from behind infers them) is
-  // judged by where the posed cameras see them point in the world.
+  // frameset at its peak), so this frameset's says so too. Such a camera,
+  // and one that turned mirrored since the last frameset (a Kinect past
+  // about 110 degrees: its torso no longer fits the unified one as it is),
+  // is held mirrored until its own skeleton flips back, its feet point at
+  // it or it loses the body (above): a Kinect from behind soon infers the
+  // feet, and its feet alone would let it pass again a few framesets on.
+  // And a camera that sees no feet of its own is judged by where the posed
+  // cameras see them point in the world.
   for (int c = 0; c < n; c++) {
     Cam &k = f->cam[c];
-    if (!front[c] || fs->cam[c].skel.convention == SKELETON_BODY) continue;
-    if (k.feet_age <= kFeetAge &&
-        (k.feet_cos < -kFeetFacing || (k.feet_age == 0 && k.feet_now < -kFeetFacing)))
-      front[c] = 0;
-    // And one that turned mirrored since the last frameset (a Kinect past
-    // about 110 degrees) no longer fits the unified torso as it is.
-    if (front[c] && posed[c] && FlippedAgainstLast(f, fs, c, true))
+    if (!fs->present[c] || fs->cam[c].skel.convention == SKELETON_BODY) continue;
+    if ((k.feet_age <= kFeetAge &&
+         (k.feet_cos < -kFeetFacing || (k.feet_age == 0 && k.feet_now < -kFeetFacing))) ||
+        (posed[c] && FlippedAgainstLast(f, fs, c, true)))
       k.mirror_held = true;
     if (k.mirror_held) front[c] = 0;
     if (front[c] && feet_fwd && f->root_ok && posed[c]) {
