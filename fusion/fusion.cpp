@@ -1179,6 +1179,14 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   }
 }
 
+// The fixed-lag smoother (smooth.h) on *out: 1 with the skeleton it
+// gives, 0 while it fills (its lag 0: *out as it is).
+int Smooth(fusion *f, unified_skeleton *out) {
+  if (f->smoother.lag() <= 0) return 1;
+  const unified_skeleton fused = *out;
+  return f->smoother.Push(fused, out);
+}
+
 // The held frameset of step index `index` through steps 5-10, with the
 // faces of those held after it known (up to face_lookahead of them).
 void ProcessHeld(fusion *f, int64_t index, unified_skeleton *out,
@@ -1304,11 +1312,7 @@ int Step(fusion *f, const frameset *fs, unified_skeleton *out) {
     ProcessHeld(f, f->steps - 1 - L, out, &clk);
   }
   // The fixed-lag smoother (smooth.h), after everything else.
-  int ready = 1;
-  if (f->smoother.lag() > 0) {
-    const unified_skeleton fused = *out;
-    ready = f->smoother.Push(fused, out);
-  }
+  int ready = Smooth(f, out);
   clk.Lap(&f->timing, FUSION_STAGE_SMOOTH);
   f->timing.face_cascades = cascades;
   ready = Finish(f, ready, out);
@@ -1333,14 +1337,8 @@ int Drain(fusion *f, unified_skeleton *out) {
     if (next >= f->steps) break;
     f->drained++;
     ProcessHeld(f, next, out, &clk);
-    int ready = 1;
-    if (f->smoother.lag() > 0) {
-      const unified_skeleton fused = *out;
-      ready = f->smoother.Push(fused, out);
-    }
-    if (!ready) continue;  // the smoother filling: the next one
-    ready = Finish(f, ready, out);
-    return ready > 0 ? 0 : -ENODATA;
+    if (!Smooth(f, out)) continue;  // the smoother filling: the next one
+    return Finish(f, 1, out) > 0 ? 0 : -ENODATA;
   }
   if (f->smoother.lag() > 0 && f->smoother.Flush(out))
     return Finish(f, 1, out) > 0 ? 0 : -ENODATA;

@@ -123,7 +123,8 @@ static void test_injected(void)
 	n = pkt_short(b, 5, "", payload, 0);
 	memset(b + 8, 'M', 100);	/* a name of 100 bytes, no NUL */
 	lcm_rx_inject(rx, b, 108, a, htons(1), t, on_msg, &g);
-	lcm_rx_inject(rx, "XXXXXXXXXXXX", 12, a, htons(1), t, on_msg, &g);
+	/* 12 bytes that are not LCM: no LC02/LC03 magic */
+	lcm_rx_inject(rx, "NOT-LCM-DATA", 12, a, htons(1), t, on_msg, &g);
 	lcm_rx_get_stats(rx, &st);
 	CHECK(g.n == 1 && st.bad == 3 && st.other == 3,
 	      "too short, unterminated name and bad magic: counted as not "

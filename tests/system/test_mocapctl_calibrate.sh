@@ -37,21 +37,23 @@ out=$("$BIN/mocapctl" --lcm-url "$URL" --timeout 1 calibrate "$tmp/none.calib" 2
 check "with no mocapd it exits 1 and writes nothing: $out" \
 	bash -c '[ "$0" -eq 1 ] && [ ! -e "$1" ] && [[ "$2" == *"no calibration solved"*"not written"* ]]' "$rc" "$tmp/none.calib" "$out"
 
+# mocapd replaying the new rig's walk in real time while mocapctl calibrate
+# waits up to $1 s for FILE $2: its output in $out, its exit status in $rc.
+calibrate_during_walk() {
+	"$BIN/mocapd" --foreground --source "replay:$tmp/new.lcmlog" --lcm-url "$URL" 2>>"$tmp/d.log" &
+	local pid=$!
+	out=$("$BIN/mocapctl" --lcm-url "$URL" --timeout "$1" calibrate "$2" 2>&1); rc=$?
+	kill -TERM $pid; wait $pid
+	echo "$out" | sed 's/^/# /'
+}
+
 # Not yet every camera: at 1.5 s into the walk.
-"$BIN/mocapd" --foreground --source "replay:$tmp/new.lcmlog" --lcm-url "$URL" 2>"$tmp/d1.log" &
-pid=$!
-out=$("$BIN/mocapctl" --lcm-url "$URL" --timeout 1.5 calibrate "$tmp/early.calib" 2>&1); rc=$?
-kill -TERM $pid; wait $pid
-echo "$out" | sed 's/^/# /'
+calibrate_during_walk 1.5 "$tmp/early.calib"
 check "before every camera is calibrated it exits 1, names their states and writes nothing" \
 	bash -c '[ "$0" -eq 1 ] && [ ! -e "$1" ] && [[ "$2" == *"not every camera calibrated"*"uncalibrated"* ]]' "$rc" "$tmp/early.calib" "$out"
 
 # The whole walk: every camera calibrated, the file written.
-"$BIN/mocapd" --foreground --source "replay:$tmp/new.lcmlog" --lcm-url "$URL" 2>"$tmp/d2.log" &
-pid=$!
-out=$("$BIN/mocapctl" --lcm-url "$URL" --timeout 14 calibrate "$tmp/rig.calib" 2>&1); rc=$?
-kill -TERM $pid; wait $pid
-echo "$out" | sed 's/^/# /'
+calibrate_during_walk 14 "$tmp/rig.calib"
 check "calibrate exits 0 once every camera is calibrated (exit $rc)" [ "$rc" -eq 0 ]
 check "... prints each camera's residual" \
 	bash -c '[ $(echo "$0" | grep -c "^camera [1-3]: residual [0-9.]* cm over [0-9]* joints") -eq 3 ] && echo "$0" | grep -q "^camera 0: the reference camera"' "$out"
