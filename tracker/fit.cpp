@@ -78,50 +78,70 @@ float Fitter::Pass(const Scene &sc, const Vec3 *pts, int npts,
   const float s2 = scale * scale;
   int idx[kNumParams];
   float jr[kNumParams];
-  // Each capsule's geometry once per pass, with a bounding sphere: a point
-  // farther from the sphere than the best distance so far skips the capsule.
+  // Each capsule's geometry once per pass, one lane per capsule (padded
+  // to whole SIMD packets with capsules no point comes near): every point
+  // is measured against all capsules at once, branch-free, so a frame
+  // costs the same whichever pose it holds (the p99 is what the budget
+  // is about).
+  using Lanes = Eigen::Array4f;
+  constexpr int kBlocks = (kMaxPrims + 3) / 4;
+  const int nblk = (nprims_ + 3) / 4;
+  Lanes cax[kBlocks], cay[kBlocks], caz[kBlocks], cbx[kBlocks], cby[kBlocks],
+      cbz[kBlocks], il2[kBlocks], rad[kBlocks];
+  float notlimb[kBlocks * 4];
   struct Geo {
-    Vec3 a, ab, m;
-    float inv_l2, r, R;
-    bool limb;
+    Vec3 a, ab;
   } geo[kMaxPrims];
-  for (int k = 0; k < nprims_; k++) {
+  struct CapsuleSum {
+    double S[6][6];  // upper triangle used
+    double q[6];
+    bool used;
+  } csum[kMaxPrims];
+  if (build) std::memset(csum, 0, sizeof(csum[0]) * nprims_);
+  for (int k = 0; k < 4 * nblk; k++) {
+    const int b = k / 4, l = k % 4;
+    if (k >= nprims_) {  // padding: far away, never nearest
+      cax[b][l] = cay[b][l] = caz[b][l] = 1e4f;
+      cbx[b][l] = cby[b][l] = cbz[b][l] = il2[b][l] = rad[b][l] = 0;
+      notlimb[k] = 1e9f;
+      continue;
+    }
     const Prim &pr = prims_[k];
     Geo &g = geo[k];
     g.a = kin_.p[pr.a];
     g.ab = kin_.p[pr.b] - g.a;
     const float l2 = g.ab.squaredNorm();
-    g.inv_l2 = l2 > 1e-12f ? 1.0f / l2 : 0.0f;
-    g.r = pr.r;
-    g.m = g.a + 0.5f * g.ab;
-    g.R = 0.5f * std::sqrt(l2) + pr.r;
-    g.limb = pr.part != kPartTorso && pr.part != kPartHead;
+    cax[b][l] = g.a.x(), cay[b][l] = g.a.y(), caz[b][l] = g.a.z();
+    cbx[b][l] = g.ab.x(), cby[b][l] = g.ab.y(), cbz[b][l] = g.ab.z();
+    il2[b][l] = l2 > 1e-12f ? 1.0f / l2 : 0.0f;
+    rad[b][l] = pr.r;
+    // the torso and head are no limb: the far term below draws limbs only
+    notlimb[k] = pr.part != kPartTorso && pr.part != kPartHead ? 0.0f : 1e9f;
   }
+  float dl[kBlocks * 4], tl[kBlocks * 4];
   for (int i = 0; i < npts; i++) {
     const Vec3 &x = pts[i];
-    float best = 1e9f, bt = 0, lbest = 1e9f, lt = 0;
-    int bk = -1, lk = -1;
-    for (int k = 0; k < nprims_; k++) {
-      const Geo &g = geo[k];
-      // lower bound of |d|: outside the sphere by this much
-      const float lb = (x - g.m).norm() - g.R;
-      if (lb > std::fabs(best) && (!g.limb || lb > std::fabs(lbest)))
-        continue;
-      const Vec3 ax = x - g.a;
-      float t = ax.dot(g.ab) * g.inv_l2;
-      t = t < 0 ? 0 : t > 1 ? 1 : t;
-      const float d = (ax - t * g.ab).norm() - g.r;
-      if (std::fabs(d) < std::fabs(best)) {
-        best = d;
-        bk = k;
-        bt = t;
-      }
-      if (g.limb && std::fabs(d) < std::fabs(lbest)) {
-        lbest = d;
-        lk = k;
-        lt = t;
-      }
+    for (int b = 0; b < nblk; b++) {
+      Lanes ex = x.x() - cax[b], ey = x.y() - cay[b], ez = x.z() - caz[b];
+      const Lanes tb =
+          ((ex * cbx[b] + ey * cby[b] + ez * cbz[b]) * il2[b]).max(0.0f).min(
+              1.0f);
+      ex -= tb * cbx[b];
+      ey -= tb * cby[b];
+      ez -= tb * cbz[b];
+      Eigen::Map<Lanes>(dl + 4 * b) = (ex * ex + ey * ey + ez * ez).sqrt() -
+                                      rad[b];
+      Eigen::Map<Lanes>(tl + 4 * b) = tb;
     }
+    int bk = -1, lk = -1;
+    float abest = 1e8f, alb = 1e8f;
+    for (int k = 0; k < nprims_; k++) {
+      const float a = std::fabs(dl[k]);
+      if (a < abest) abest = a, bk = k;
+      if (a + notlimb[k] < alb) alb = a + notlimb[k], lk = k;
+    }
+    float best = bk >= 0 ? dl[bk] : 1e9f, bt = bk >= 0 ? tl[bk] : 0;
+    const float lbest = lk >= 0 ? dl[lk] : 1e9f, lt = lk >= 0 ? tl[lk] : 0;
     float w;
     if (bk >= 0 && std::fabs(best) <= gate) {
       const Prim &pr = prims_[bk];
@@ -146,27 +166,67 @@ float Fitter::Pass(const Scene &sc, const Vec3 *pts, int npts,
     } else {
       continue;
     }
-    const Prim &pr = prims_[bk];
     if (!build) continue;
-    const Vec3 &a = kin_.p[pr.a], &b = kin_.p[pr.b];
-    const Vec3 c = a + bt * (b - a);
-    Vec3 nrm = x - c;
+    const Geo &g = geo[bk];
+    Vec3 nrm = x - (g.a + bt * g.ab);
     const float nl = nrm.norm();
     if (nl < 1e-6f) continue;
     nrm /= nl;
-    // d r / d dof = -n . d c / d dof
-    const uint64_t m = kin_.mask[pr.a] | kin_.mask[pr.b];
-    int nz = 0;
-    for (uint64_t bits = m & live; bits; bits &= bits - 1) {
-      const int d = __builtin_ctzll(bits);
-      const Vec3 dc = (1 - bt) * kin_.d[pr.a][d] + bt * kin_.d[pr.b][d];
-      idx[nz] = d;
-      jr[nz] = -nrm.dot(dc);
-      nz++;
+    // d r / d dof = -n . d c / d dof = -y . [d a; d b] with
+    // y = [(1 - t) n; t n]: the point's whole Jacobian row is the capsule's
+    // end derivatives seen through this 6-vector, so the capsule's points
+    // sum into a 6x6 (and a 6-vector) here and reach H_ once per capsule
+    // below (the same normal equations, a fraction of the work).
+    float y[6];
+    for (int c = 0; c < 3; c++) {
+      y[c] = (1 - bt) * nrm[c];
+      y[3 + c] = bt * nrm[c];
     }
-    for (int u = 0; u < nz; u++) {
-      g_[idx[u]] += w * jr[u] * best;
-      for (int v = u; v < nz; v++) H_[idx[u]][idx[v]] += w * jr[u] * jr[v];
+    CapsuleSum &cs = csum[bk];
+    cs.used = true;
+    for (int u = 0; u < 6; u++) {
+      cs.q[u] -= static_cast<double>(w * best * y[u]);
+      const float wy = w * y[u];
+      for (int v = u; v < 6; v++) cs.S[u][v] += static_cast<double>(wy * y[v]);
+    }
+  }
+  if (build) {
+    for (int k = 0; k < nprims_; k++) {
+      const CapsuleSum &cs = csum[k];
+      if (!cs.used) continue;
+      const Prim &pr = prims_[k];
+      double S[6][6];
+      for (int u = 0; u < 6; u++)
+        for (int v = u; v < 6; v++) S[u][v] = S[v][u] = cs.S[u][v];
+      const uint64_t m = kin_.mask[pr.a] | kin_.mask[pr.b];
+      int nz = 0;
+      double col[kNumParams][6], Sc[kNumParams][6];
+      for (uint64_t bits = m & live; bits; bits &= bits - 1) {
+        const int d = __builtin_ctzll(bits);
+        idx[nz] = d;
+        for (int c = 0; c < 3; c++) {
+          col[nz][c] = kin_.d[pr.a][d][c];
+          col[nz][3 + c] = kin_.d[pr.b][d][c];
+        }
+        for (int u = 0; u < 6; u++) {
+          double acc = 0;
+          for (int v = 0; v < 6; v++) acc += S[u][v] * col[nz][v];
+          Sc[nz][u] = acc;
+        }
+        nz++;
+      }
+      // J = -col^T y per point: H += col^T S col, g += col^T q (q holds
+      // the minus sign already).
+      for (int u = 0; u < nz; u++) {
+        double gq = 0;
+        for (int c = 0; c < 6; c++) gq += col[u][c] * cs.q[c];
+        g_[idx[u]] += gq;
+        for (int v = u; v < nz; v++) {
+          double h = 0;
+          for (int c = 0; c < 6; c++) h += col[u][c] * Sc[v][c];
+          H_[idx[u]][idx[v]] += h;
+        }
+      }
     }
   }
   // Silhouette: axis samples that fall where the camera sees past them.
