@@ -76,6 +76,8 @@ struct tracker {
   int64_t frames_tracked = 0;
   int64_t frames_learned = 0;  // frames the shape was learned from
   float girth = 1.0f;          // body radii over the generic ones
+  float torso_girth = 1.0f;    // the torso's, from its depth seen side-on
+  int torso_seen = 0;          // side-on measurements of it so far
   bool stature_final = false;  // measured with the whole body in view
   int ch_next = 0;           // the challengers' rota
   int challenges_won = 0;
@@ -483,6 +485,8 @@ void AcquireBegin(tracker *t, const tk::Region &g, bool new_person) {
     tk::DefaultShape(t->lay, std::min(2.3f, std::max(1.0f, st)), &t->shape);
     t->frames_learned = 0;
     t->girth = 1.0f;
+    t->torso_girth = 1.0f;
+    t->torso_seen = 0;
     t->stature_final = !g.border;
   }
   t->acq_stage = 0;
@@ -610,6 +614,86 @@ float HalfWidthFull(const Scene &sc, const camera_frame &f, float u, float v,
   return std::min(side[0], side[1]);
 }
 
+// Radii from the girth factors: the limbs' and the head's follow the limbs,
+// the torso's its own once it has been seen side-on (the limbs' until then).
+void ApplyGirth(tracker *t, const Shape &ref) {
+  if (!t->torso_seen) t->torso_girth = t->girth;
+  for (int b = 0; b < t->lay->nbones; b++) t->shape.rad[b] = ref.rad[b] * t->girth;
+  t->shape.torso_r = ref.torso_r * t->torso_girth;
+  t->shape.torso_half_w = ref.torso_half_w * t->torso_girth;
+  t->shape.head_r = ref.head_r * (0.5f + 0.5f * t->girth);
+}
+
+// The torso's depth (front to back) is its own: people differ more in it
+// than in their limbs, and a torso modelled too thin puts the hips, spine
+// and shoulders nearer the camera by the difference (2-3 cm on a broad
+// body, with the limbs' girth applied to it), the same way on every
+// camera, where calibration cannot see it. Seen side-on (the body turned
+// 65-115 degrees from the camera), the torso's width in the image is its
+// depth: measured across the lower torso, where the arms hang beside it
+// rather than in front (the narrowest of four heights: an arm or a hand
+// can only widen the silhouette).
+void LearnTorsoGirth(tracker *t, const Shape &ref, float rate) {
+  const Scene &sc = t->scene;
+  const float facing = FacingDeg(t->pose, sc.up());
+  if (facing < 0) return;
+  const float c = std::fabs(std::cos(facing / 57.2957795f));
+  if (c > std::cos(65.0f / 57.2957795f)) return;
+  const Kinematics &k = t->kin;
+  const Vec3 A = 0.5f * (k.p[tk::kTorsoBottomL] + k.p[tk::kTorsoBottomR]);
+  const Vec3 B = 0.5f * (k.p[tk::kTorsoTopL] + k.p[tk::kTorsoTopR]);
+  float ua, va, ub, vb;
+  if (!sc.Project(A, &ua, &va) || !sc.Project(B, &ub, &vb)) return;
+  float du = ub - ua, dv = vb - va;
+  const float len = std::sqrt(du * du + dv * dv);
+  if (len < 6.0f) return;
+  du /= len;
+  dv /= len;
+  // The silhouette's width across the torso (working pixels), walking out
+  // from the axis both ways until the person ends (the near arm, side-on,
+  // lies inside the torso's outline and does not count).
+  float hw[4];
+  int n = 0;
+  for (float fr = 0.15f; fr < 0.6f && n < 4; fr += 0.14f) {
+    const float u0 = ua + fr * (ub - ua), v0 = va + fr * (vb - va);
+    float side[2];
+    bool ok = true;
+    for (int sd = 0; sd < 2 && ok; sd++) {
+      const float sg = sd ? -1.0f : 1.0f;
+      int last = -1;
+      for (int st = 0; st < 60; st++) {
+        const int x = static_cast<int>(u0 - sg * dv * st + 0.5f);
+        const int y = static_cast<int>(v0 + sg * du * st + 0.5f);
+        if (x < 1 || y < 1 || x >= sc.w() - 1 || y >= sc.h() - 1) {
+          ok = false;  // cut by the image's edge: no width
+          break;
+        }
+        const int i = y * sc.w() + x;
+        if (sc.actor(i)) {
+          last = st;
+        } else if (st - last > 1) {
+          break;  // two pixels off the person: its edge
+        }
+      }
+      if (last < 0) ok = false;
+      side[sd] = last + 0.5f;
+    }
+    if (!ok) continue;
+    const Vec3 X = A + fr * (B - A);
+    hw[n++] = 0.5f * (side[0] + side[1]) * X.z() / sc.fx();
+  }
+  if (n < 2) return;
+  const float best = *std::min_element(hw, hw + n);
+  // half-width seen = r + half_w |cos|, half_w = ratio r (the model's)
+  const float ratio = ref.torso_half_w / ref.torso_r;
+  const float r = best / (1.0f + ratio * c);
+  const float meas = std::max(0.6f, std::min(1.8f, r / ref.torso_r));
+  // the first measurements are averaged, then a running mean
+  t->torso_seen++;
+  t->torso_girth += std::max(rate, 1.0f / t->torso_seen) *
+                    (meas - t->torso_girth);
+}
+
 // The body's girth from its silhouette. A capsule of radius r is 2r wide in
 // the image whatever its depth; the depth points alone cannot tell it from
 // a thinner one nearer the camera, and a wrong girth puts every joint off by
@@ -653,13 +737,13 @@ void LearnGirth(tracker *t, const camera_frame &f, float rate) {
       cnt++;
     }
   }
-  if (cnt < 3) return;
-  const float meas = std::max(0.6f, std::min(1.6f, static_cast<float>(sum / cnt)));
-  t->girth += rate * (meas - t->girth);
-  for (int b = 0; b < t->lay->nbones; b++) t->shape.rad[b] = ref.rad[b] * t->girth;
-  t->shape.torso_r = ref.torso_r * t->girth;
-  t->shape.torso_half_w = ref.torso_half_w * t->girth;
-  t->shape.head_r = ref.head_r * (0.5f + 0.5f * t->girth);
+  if (cnt >= 3) {
+    const float meas =
+        std::max(0.6f, std::min(1.6f, static_cast<float>(sum / cnt)));
+    t->girth += rate * (meas - t->girth);
+  }
+  LearnTorsoGirth(t, ref, rate);
+  ApplyGirth(t, ref);
 }
 
 // A stature measured while the head was out of view is replaced by one
@@ -675,13 +759,9 @@ void Stature(tracker *t, const tk::Region &g) {
   const float st = std::min(2.3f, std::max(1.0f, g.top_m / t->top_ratio));
   t->stature_final = true;
   if (std::fabs(st - t->shape.stature) < 0.03f) return;
-  const float girth = t->girth;
   tk::DefaultShape(t->lay, st, &t->shape);
-  Shape ref = t->shape;
-  for (int b = 0; b < t->lay->nbones; b++) t->shape.rad[b] = ref.rad[b] * girth;
-  t->shape.torso_r = ref.torso_r * girth;
-  t->shape.torso_half_w = ref.torso_half_w * girth;
-  t->shape.head_r = ref.head_r * (0.5f + 0.5f * girth);
+  const Shape ref = t->shape;
+  ApplyGirth(t, ref);
   t->frames_learned = 0;
 }
 

@@ -25,8 +25,9 @@ int main(int argc, char **argv) {
                 r.height_est[c], r.zbias(c));
   const skeleton_layout *l = skeleton_layout_get(20);
   for (int j = 0; j < 20; j++)
-    std::printf("  %-16s %.3f\n", l->joint_names[j],
-                r.joint_n[j] ? r.joint_sum[j] / r.joint_n[j] : -1.0);
+    std::printf("  %-16s %.3f  z %+.3f\n", l->joint_names[j],
+                r.joint_n[j] ? r.joint_sum[j] / r.joint_n[j] : -1.0,
+                r.joint_n[j] ? r.joint_zsum[j] / r.joint_n[j] : 0.0);
   std::printf("entries %d acquired after frames:", r.entries);
   for (int a : r.acquire_frames) std::printf(" %d", a);
   std::printf("\n");

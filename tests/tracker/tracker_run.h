@@ -44,6 +44,7 @@ struct TrackerRun {
   int acquisitions = 0, losses = 0;
   double height_est[MOCAP_MAX_CAMERAS] = {};
   double zbias_sum[MOCAP_MAX_CAMERAS] = {};     // signed depth error, m
+  double joint_zsum[SKELETON_MAX_JOINTS] = {};  // the same per joint
   double zbias(int c) const { return err_n[c] ? zbias_sum[c] / err_n[c] : NAN; }
   double joint_sum[SKELETON_MAX_JOINTS] = {};
   int joint_n[SKELETON_MAX_JOINTS] = {};
@@ -225,6 +226,7 @@ static inline bool RunTracker(const char *scenario, int ncams, int frames,
             continue;
           const float *p = out.joint[j].pos, *q = tc_cam.joint[j].pos;
           res->zbias_sum[c] += p[2] - q[2];
+          res->joint_zsum[j] += p[2] - q[2];
           res->joint_sum[j] += std::sqrt((p[0] - q[0]) * (p[0] - q[0]) +
                                          (p[1] - q[1]) * (p[1] - q[1]) +
                                          (p[2] - q[2]) * (p[2] - q[2]));
