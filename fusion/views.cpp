@@ -64,7 +64,7 @@ bool OtherViews::Sample(const ViewFrame &v, int c, int j, int view,
                         const Candidate *ref, Candidate *out) {
   const int m = view == FUSION_VIEW_BACK ? v.lay->mirror[j] : j;
   const joint_sample &s = v.fs->cam[c].skel.joint[m];
-  if (s.state != JOINT_TRACKED) return false;
+  if (s.state == JOINT_NOT_TRACKED) return false;
   const Vector3f raw = v.world[c][m];
   Vector3f pos = raw;
   if (view == FUSION_VIEW_BACK) {
@@ -72,7 +72,7 @@ bool OtherViews::Sample(const ViewFrame &v, int c, int j, int view,
     const float rn = ray.norm();
     if (!(rn > 1e-3f)) return false;
     ray /= rn;
-    if (ref) {
+    if (ref && s.state == JOINT_TRACKED) {
       const float e = (raw - ref->pos).dot(ray);
       if (std::fabs(e) < 0.2f) {
         // A running mean, then a slow exponential one (about 500 samples).
@@ -81,7 +81,16 @@ bool OtherViews::Sample(const ViewFrame &v, int c, int j, int view,
         back_depth_[j] += (e - back_depth_[j]) / static_cast<float>(k);
       }
     }
-    if (back_depth_n_[j] < 30) return false;
+    if (back_depth_n_[j] < 30) {
+      // Not learned yet (no front camera has seen the joint beside this
+      // one): the sample as it came, on the back surface, INFERRED, for a
+      // frameset that has nothing better (the actor facing a camera still
+      // calibrating while the calibrated ones see the back). So is one the
+      // sensor itself only inferred (below): SelectJoint takes INFERRED
+      // samples only where there is nothing else.
+      *out = Candidate{c, JOINT_INFERRED, Eq2(v.terms[c][m], 0.0f), raw};
+      return true;
+    }
     pos = raw - back_depth_[j] * ray;
   }
   *out = Candidate{c, s.state, Eq2(v.terms[c][m], 0.0f), pos};

@@ -120,8 +120,10 @@ struct ScenarioResult {
   int side_views = 0, back_views = 0, wrong_views = 0;
   std::vector<int64_t> swapped_frames;  // unified left/right swapped (truth)
   // Framesets from eval_from on, and those that gave a unified skeleton
-  // with 10 or more joints tracked or inferred (published).
-  int evaluated = 0, covered = 0;
+  // with 10 or more joints tracked or inferred (published); of those, the
+  // ones with no joint TRACKED (every joint inferred: a back view's joints
+  // before its surface depth is learned, views.h).
+  int evaluated = 0, covered = 0, covered_inferred = 0;
 };
 
 // opts: extra "key=value" pairs for the simulator, separated by spaces;
@@ -315,10 +317,14 @@ static inline bool RunScenario(const char *scenario, int ncams, int frames,
     // (the first eval_from framesets run but are not evaluated: a new rig
     // calibrating itself)
     if (u.frame >= eval_from) {
-      int have = 0;
-      for (int j = 0; j < u.layout; j++) have += u.joint[j].state != JOINT_NOT_TRACKED;
+      int have = 0, tracked = 0;
+      for (int j = 0; j < u.layout; j++) {
+        have += u.joint[j].state != JOINT_NOT_TRACKED;
+        tracked += u.joint[j].state == JOINT_TRACKED;
+      }
       res->evaluated++;
       res->covered += rc == 0 && have >= 10;
+      res->covered_inferred += rc == 0 && have >= 10 && tracked == 0;
       ev->Add(e);
       skeleton us;
       us.layout = u.layout;

@@ -433,9 +433,17 @@ static void TestOtherViews() {
     CHECK(out.camera == 3 && out.state == JOINT_TRACKED,
           "other views: no front sample, the TRACKED other view (camera %d)",
           out.camera);
+    // With nothing else, an INFERRED one (a back view whose surface depth
+    // is not learned yet) is passed on, INFERRED: the joint is not
+    // claimed tracked, and the frameset is not lost.
     SelectJoint(p, 3, nullptr, 0, o, 1, -1, &st, &out);
+    CHECK(out.camera == 2 && out.state == JOINT_INFERRED,
+          "other views: an INFERRED other view alone is passed on INFERRED "
+          "(camera %d, state %d)", out.camera, out.state);
+    Candidate none[1] = {{2, JOINT_NOT_TRACKED, 3.5f, Vector3f(1, 1, 0)}};
+    SelectJoint(p, 3, nullptr, 0, none, 1, -1, &st, &out);
     CHECK(out.camera == -1 && out.state == JOINT_NOT_TRACKED,
-          "other views: an INFERRED other view alone is not used");
+          "other views: a NOT_TRACKED other view is not used");
   }
 }
 

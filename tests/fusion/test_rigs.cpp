@@ -18,13 +18,14 @@
 //  - no unified frame from 5 s on has left and right swapped (against the
 //    truth, after the solved world is turned and shifted onto the truth's:
 //    scenario.h RigToTruth);
+//  - from 5 s on, >= 98 % of the framesets give a unified skeleton (with
+//    10 or more joints tracked or inferred; how many had every joint
+//    inferred is printed with it);
 //  - skeletons only cost at most 10 % in unified MPJPE against the same
 //    run with images.
 // Each in both profiles, with the [fusion] keys etc/mocapd.conf ships: live,
-// and recording (the look-ahead smoother).
-// Measured and printed, not yet checked (issue 12 asks for it; it does
-// not hold on every rig yet): the framesets from 5 s on that give a unified
-// skeleton (>= 98 % asked); and the unified MPJPE.
+// and recording (the look-ahead smoother). Measured and printed: the
+// unified MPJPE.
 // Runs go two at a time, on the machine's two cores. `test_rigs 1s 2ir`
 // runs only rig 1 without images (both profiles) and rig 2 with images,
 // recording (Wanted below).
@@ -188,9 +189,10 @@ void Check(Rig *r) {
         r->ncams, states.c_str());
   const double cov =
       r->res.evaluated ? double(r->res.covered) / r->res.evaluated : 0;
-  std::printf("# %s: from 5 s on, %.1f %% of %d framesets give a unified "
-              "skeleton%s\n", name, 100 * cov, r->res.evaluated,
-              cov >= 0.98 ? "" : " (issue 12 asks >= 98 %: not met)");
+  CHECK(cov >= 0.98,
+        "%s: from 5 s on, >= 98 %% of the framesets give a unified skeleton "
+        "(%.1f %% of %d; %d of them with every joint inferred)", name,
+        100 * cov, r->res.evaluated, r->res.covered_inferred);
   std::string frames;
   for (size_t i = 0; i < r->res.swapped_frames.size() && i < 8; i++)
     frames += " " + std::to_string(r->res.swapped_frames[i]);
