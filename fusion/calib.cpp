@@ -212,6 +212,18 @@ static int SolveFramePair(const skeleton &sa, const skeleton &sb,
   Vector3d pa[SKELETON_MAX_JOINTS], pb[SKELETON_MAX_JOINTS];
   double w[SKELETON_MAX_JOINTS];
   int n = Correspond(sa, sb, ta, tb, njoints, nullptr, p, prior, pa, pb, w);
+  if (prior) {
+    // The prior drops a failing limb or two; when it drops most of the
+    // joints, the cameras' relation itself has changed (a camera knocked):
+    // the frameset is solved as it is, to disagree with the consensus
+    // (the drift test in Calibrator::Update) rather than go unseen.
+    const int all = Correspond(sa, sb, ta, tb, njoints, nullptr, p, nullptr,
+                               pa, pb, w);
+    if (2 * n < all)
+      n = all;
+    else
+      n = Correspond(sa, sb, ta, tb, njoints, nullptr, p, prior, pa, pb, w);
+  }
   double e = SolveSet(pa, pb, w, n, p.min_joints, out);
   // Only a sensor's skeleton can be mirrored (the tracker's is the body's
   // own left and right): check the other hypothesis, without the prior
@@ -270,7 +282,14 @@ void Calibrator::Consensus(int a, int b) {
       merged.Merge(g.fs[j]);
   if (!SolveRigid(merged, &r, &t)) return;
   PairAccum &acc = acc_[a][b];
-  if (!g.has) {
+  if (!g.has || acc.frames < p_.min_frames) {
+    // A first consensus, or one still too young to link the pair: taken
+    // afresh from the recent framesets each time. Kept, a first consensus
+    // formed while a tracker was still learning the body's shape held the
+    // pair unlinked for good: Update merges only what agrees with it, and
+    // the drift test below needs 20 disagreeing framesets in a row, which
+    // a consensus every 10 never lets it count (turn, an average body, seed
+    // 31: three of four cameras uncalibrated after 30 s).
     g.has = true;
     acc = merged;
   } else if (g.drift_votes >= 20 && g.n == kRing && 10 * best_n >= 7 * g.n &&
@@ -284,6 +303,7 @@ void Calibrator::Consensus(int a, int b) {
                           RigidRms(acc, ra, ta) + p_.consensus_gate_m;
              }()) {
     acc = merged;
+    g.drift_votes = 0;
     for (int c : {a, b})
       if (c != p_.reference && !given_[c] && state_[c] == kCalCalibrated)
         drifted_until_[c] = static_cast<int>(updates_) + 60;
@@ -292,7 +312,9 @@ void Calibrator::Consensus(int a, int b) {
     g.r = r;
     g.t = t;
   }
-  g.drift_votes = 0;
+  // (The drift votes are not reset here: this runs every 10 framesets, and
+  // a reset every 10 never let 20 disagreeing framesets in a row count, so
+  // a bumped camera was never noticed. A merge that agrees resets them.)
 }
 
 void Calibrator::Update(const uint8_t *cam_ok, const skeleton *const *skel,

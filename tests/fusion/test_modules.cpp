@@ -200,6 +200,88 @@ static void TestCalib() {
         cal.JointsUsed(2));
 }
 
+// A camera bumped during a take (issue 12): calibrated, then knocked 5 cm
+// and 4 degrees; it is reported drifted within 3 s, and calibrated again at
+// its new pose within 1 cm / 0.5 deg by the end.
+static void TestCalibBumped(bool young) {
+  const int nc = 2;
+  Matrix3d wr[nc];
+  Vector3d wt[nc];
+  for (int c = 0; c < nc; c++) {
+    wr[c] = Eigen::AngleAxisd(c * M_PI / 2, Vector3d::UnitY()).toRotationMatrix();
+    wt[c] = Eigen::AngleAxisd(c * M_PI / 2, Vector3d::UnitY()) * Vector3d(0, 1, -2.5);
+  }
+  const Matrix3d r_before = wr[1];
+  const Vector3d t_before = wt[1];
+  Calibrator cal;
+  CalibParams cp;
+  cal.Init(cp, nc);
+  cal.SetGiven(0, wr[0], wt[0]);
+  skeleton sk[nc];
+  const skeleton *skp[nc] = {&sk[0], &sk[1]};
+  JointTerms terms[nc][SKELETON_MAX_JOINTS];
+  // young: the pair's first framesets disagree with the rest (a tracker
+  // still learning the body's shape), and the camera is not knocked: the
+  // first consensus must not hold the pair unlinked.
+  const int bump = young ? 12 : 300, frames = 900;
+  int calibrated_before = 0, drifted_at = -1;
+  double dt_before = 9, da_before = 999;
+  for (int fr = 0; fr < frames; fr++) {
+    if (fr == 0 && young) {
+      wr[1] = Eigen::AngleAxisd(4.0 * M_PI / 180, Vector3d::UnitY()) * wr[1];
+      wt[1] += Vector3d(0.04, 0.0, 0.03);
+    }
+    if (fr == bump) {
+      if (young) {
+        wr[1] = r_before;
+        wt[1] = t_before;
+      } else {
+        wr[1] = Eigen::AngleAxisd(4.0 * M_PI / 180, Vector3d::UnitY()) * wr[1];
+        wt[1] += Vector3d(0.04, 0.0, 0.03);
+      }
+    }
+    Vector3d world[20];
+    for (int j = 0; j < 20; j++)
+      world[j] = Vector3d(Gauss(0.3), 0.2 + 1.6 * j / 20.0, Gauss(0.3));
+    for (int c = 0; c < nc; c++) {
+      sk[c].layout = 20;
+      for (int j = 0; j < 20; j++) {
+        Vector3d pc = wr[c].transpose() * (world[j] - wt[c]) +
+                      Vector3d(Gauss(0.005), Gauss(0.005), Gauss(0.005));
+        for (int k = 0; k < 3; k++) sk[c].joint[j].pos[k] = static_cast<float>(pc(k));
+        sk[c].joint[j].state = JOINT_TRACKED;
+        terms[c][j] = JointTerms{1, 1, 1, 1, 4};
+      }
+    }
+    const uint8_t ok_cam[nc] = {1, 1};
+    cal.Update(ok_cam, skp, terms, 20);
+    if (fr == bump - 1) {
+      calibrated_before = cal.State(1) == kCalCalibrated;
+      dt_before = (cal.T(1) - t_before).norm();
+      da_before = AngleDeg(cal.R(1), r_before);
+    }
+    if (fr >= bump && drifted_at < 0 && cal.State(1) == kCalDrifted)
+      drifted_at = fr;
+  }
+  const double dt = (cal.T(1) - wt[1]).norm(), da = AngleDeg(cal.R(1), wr[1]);
+  if (young) {
+    CHECK(cal.State(1) == kCalCalibrated && dt < 0.01 && da < 0.5,
+          "a pair's first framesets off (a tracker learning the shape): "
+          "calibrated at the true pose all the same (state %d, %.4f m, "
+          "%.3f deg)", cal.State(1), dt, da);
+    return;
+  }
+  CHECK(calibrated_before && dt_before < 0.01 && da_before < 0.5,
+        "bumped camera: calibrated before the bump (calibrated %d, %.4f m, %.3f deg)",
+        calibrated_before, dt_before, da_before);
+  CHECK(drifted_at >= bump && drifted_at < bump + 90,
+        "bumped camera: reported drifted within 3 s of the bump (after %d "
+        "framesets)", drifted_at < 0 ? -1 : drifted_at - bump);
+  CHECK(cal.State(1) == kCalCalibrated && dt < 0.01 && da < 0.5,
+        "bumped camera: calibrated again at its new pose (state %d, %.4f m, "
+        "%.3f deg)", cal.State(1), dt, da);
+}
+
 // A depth image of a plane n . x = d seen by a camera at the origin.
 static void RenderPlane(const intrinsics &k, const Vector3f &n, float d,
                         std::vector<uint16_t> *depth) {
@@ -702,6 +784,8 @@ int main() {
   rng.seed(test_seed());
   TestScore();
   TestCalib();
+  TestCalibBumped(false);
+  TestCalibBumped(true);
   TestNormals();
   TestSelect();
   TestOtherViews();

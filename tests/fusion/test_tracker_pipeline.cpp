@@ -32,12 +32,13 @@ struct Run {
   const char *body;
   uint64_t seed;
   // Each camera's position within this of the truth. 3 cm (issue 11) where
-  // the actor moves about; where they turn on one spot, 5 cm: the
-  // tracker's skeletons sit 1-1.5 cm nearer each camera than the truth
-  // (clothing stands off the body: docs/tracker.md), and with every joint
-  // on one spot, seen along nearly the same ray, that offset cannot be told
-  // from the cameras' translation; measured 2.7-4.1 cm there. The
-  // issue's 3 cm is NOT met on that run (said in the issue's note).
+  // the actor moves about; where they turn on one spot, 5 cm: with every
+  // joint on one spot, seen along nearly the same ray, what is left of the
+  // tracker's depth bias (its skeletons sit nearer each camera than the
+  // truth: docs/tracker.md) cannot be told from the cameras' translation,
+  // and a 0.7 deg yaw error reaches 3 cm at the camera; measured 0.9-3.3
+  // cm there since the torso's own girth (2.7-4.4 before). The issue's
+  // 3 cm is NOT met on that run (said in the issue's note).
   double max_dt_m;
   mocap::Evaluator ev;
   ScenarioResult res;
