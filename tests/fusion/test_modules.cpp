@@ -112,6 +112,27 @@ static void TestScore() {
         t[V1_HAND_LEFT].b);
 }
 
+// One frameset of the calibrator tests: 20 random points of a body-sized
+// cloud, seen by nc cameras (world from camera wr, wt) with 5 mm noise,
+// every joint TRACKED with a good Eq. 1 score.
+static void ObserveBody(const Matrix3d *wr, const Vector3d *wt, int nc,
+                        skeleton *sk,
+                        JointTerms (*terms)[SKELETON_MAX_JOINTS]) {
+  Vector3d world[20];
+  for (int j = 0; j < 20; j++)
+    world[j] = Vector3d(Gauss(0.3), 0.2 + 1.6 * j / 20.0, Gauss(0.3));
+  for (int c = 0; c < nc; c++) {
+    sk[c].layout = 20;
+    for (int j = 0; j < 20; j++) {
+      Vector3d pc = wr[c].transpose() * (world[j] - wt[c]) +
+                    Vector3d(Gauss(0.005), Gauss(0.005), Gauss(0.005));
+      for (int k = 0; k < 3; k++) sk[c].joint[j].pos[k] = static_cast<float>(pc(k));
+      sk[c].joint[j].state = JOINT_TRACKED;
+      terms[c][j] = JointTerms{1, 1, 1, 1, 4};
+    }
+  }
+}
+
 static void TestCalib() {
   // Known rigid transforms with 1 cm noise on 20 joints: recovered within
   // 2 cm and 1 degree, for 50 random cases.
@@ -166,20 +187,8 @@ static void TestCalib() {
   const skeleton *skp[nc] = {&sk[0], &sk[1], &sk[2]};
   JointTerms terms[nc][SKELETON_MAX_JOINTS];
   for (int fr = 0; fr < 60; fr++) {
-    Vector3d world[20];
-    for (int j = 0; j < 20; j++)
-      world[j] = Vector3d(Gauss(0.3), 0.2 + 1.6 * j / 20.0, Gauss(0.3));
     uint8_t ok_cam[nc];
-    for (int c = 0; c < nc; c++) {
-      sk[c].layout = 20;
-      for (int j = 0; j < 20; j++) {
-        Vector3d pc = wr[c].transpose() * (world[j] - wt[c]) +
-                      Vector3d(Gauss(0.005), Gauss(0.005), Gauss(0.005));
-        for (int k = 0; k < 3; k++) sk[c].joint[j].pos[k] = static_cast<float>(pc(k));
-        sk[c].joint[j].state = JOINT_TRACKED;
-        terms[c][j] = JointTerms{1, 1, 1, 1, 4};
-      }
-    }
+    ObserveBody(wr, wt, nc, sk, terms);
     // Pairs (0,1) on even frames, (1,2) on odd frames.
     ok_cam[0] = fr % 2 == 0;
     ok_cam[1] = 1;
@@ -240,19 +249,7 @@ static void TestCalibBumped(bool young) {
         wt[1] += Vector3d(0.04, 0.0, 0.03);
       }
     }
-    Vector3d world[20];
-    for (int j = 0; j < 20; j++)
-      world[j] = Vector3d(Gauss(0.3), 0.2 + 1.6 * j / 20.0, Gauss(0.3));
-    for (int c = 0; c < nc; c++) {
-      sk[c].layout = 20;
-      for (int j = 0; j < 20; j++) {
-        Vector3d pc = wr[c].transpose() * (world[j] - wt[c]) +
-                      Vector3d(Gauss(0.005), Gauss(0.005), Gauss(0.005));
-        for (int k = 0; k < 3; k++) sk[c].joint[j].pos[k] = static_cast<float>(pc(k));
-        sk[c].joint[j].state = JOINT_TRACKED;
-        terms[c][j] = JointTerms{1, 1, 1, 1, 4};
-      }
-    }
+    ObserveBody(wr, wt, nc, sk, terms);
     const uint8_t ok_cam[nc] = {1, 1};
     cal.Update(ok_cam, skp, terms, 20);
     if (fr == bump - 1) {
