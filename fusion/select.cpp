@@ -34,12 +34,10 @@ void SelectJoint(const SelectParams &p, int j, const Candidate *cand, int n,
       first_other = i;
   // ... or, with none TRACKED, the best INFERRED one (a back view whose
   // surface depth is not learned yet: views.h), passed on as INFERRED.
-  for (int i = 0; n <= 0 && first_other < 0 && i < nother; i++)
-    if (other[i].state == JOINT_INFERRED) first_other = i;
   for (int i = 0; n <= 0 && i < nother; i++)
     if (other[i].state == JOINT_INFERRED &&
-        other[first_other].state == JOINT_INFERRED &&
-        other[i].score > other[first_other].score)
+        (first_other < 0 || (other[first_other].state == JOINT_INFERRED &&
+                             other[i].score > other[first_other].score)))
       first_other = i;
   if (n <= 0 && first_other < 0) {
     out->state = JOINT_NOT_TRACKED;

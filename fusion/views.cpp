@@ -85,9 +85,9 @@ bool OtherViews::Sample(const ViewFrame &v, int c, int j, int view,
       // Not learned yet (no front camera has seen the joint beside this
       // one): the sample as it came, on the back surface, INFERRED, for a
       // frameset that has nothing better (the actor facing a camera still
-      // calibrating while the calibrated ones see the back). So is one the
-      // sensor itself only inferred (below): SelectJoint takes INFERRED
-      // samples only where there is nothing else.
+      // calibrating while the calibrated ones see the back). A joint the
+      // sensor itself only inferred stays INFERRED too (below); SelectJoint
+      // takes INFERRED samples only where a joint has nothing else.
       *out = Candidate{c, JOINT_INFERRED, Eq2(v.terms[c][m], 0.0f), raw};
       return true;
     }
