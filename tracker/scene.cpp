@@ -92,7 +92,8 @@ bool Scene::Project(const Vec3 &p, float *u, float *v) const {
   if (!(p.z() > 0.05f)) return false;
   *u = cx_ - fx_ * p.x() / p.z();
   *v = cy_ - fy_ * p.y() / p.z();
-  return true;
+  // callers round to int pixels: a NaN or far-off point is not in view
+  return std::fabs(*u) < 1e6f && std::fabs(*v) < 1e6f;
 }
 
 void Scene::WorkingImage(const camera_frame &f) {
@@ -125,6 +126,9 @@ void Scene::WorkingImage(const camera_frame &f) {
         camera_unproject(&k, static_cast<float>(u), static_cast<float>(v), zm,
                          p);
         xyz_[i] = Vec3(p[0], p[1], p[2]);
+        // intrinsics that pass (fx 1e-30) can still unproject to inf or
+        // NaN: no point, rather than one the plan view rounds to an int
+        if (!xyz_[i].allFinite()) z_[i] = 0;
       }
     }
   }
@@ -244,9 +248,11 @@ void Scene::PlanRegions() {
     pix_region_[i] = -1;
     if (label_[i] != kPxForeground) continue;
     const Vec3 &p = xyz_[i];
-    const int cx = static_cast<int>(std::floor(p.dot(lat_) / cell_)) + pw_ / 2;
-    const int cy = static_cast<int>(std::floor(p.dot(fwd_) / cell_));
-    if (cx < 0 || cx >= pw_ || cy < 0 || cy >= ph_) continue;
+    // in float first: a finite point 1e30 m away overflows an int
+    const float fcx = std::floor(p.dot(lat_) / cell_) + pw_ / 2;
+    const float fcy = std::floor(p.dot(fwd_) / cell_);
+    if (!(fcx >= 0 && fcx < pw_ && fcy >= 0 && fcy < ph_)) continue;
+    const int cx = static_cast<int>(fcx), cy = static_cast<int>(fcy);
     const int c = cy * pw_ + cx;
     pix_cell_[i] = static_cast<int16_t>(c);
     if (cell_count_[c] < 65535) cell_count_[c]++;
