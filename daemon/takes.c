@@ -207,11 +207,16 @@ struct takes *takes_open(const struct conf *c, struct lcm_out *out, char *err,
 		 * test_tracker_nodes lost a third of a capture node's frames,
 		 * reason not found), so an address sending more than 2000 a
 		 * second, of anything, is dropped (in the kernel when it
-		 * keeps on) */
+		 * keeps on). Its bucket is 256, not a second's 2000: each
+		 * datagram a flooder gets read here costs the loop ~3 us
+		 * (bench_flood: 2000 of them a flood, +10 ms of the node's
+		 * CPU in one go); a node's largest burst, one fragmented
+		 * frame with images, is ~30 datagrams */
 		struct lcm_rx_options ro = {
 			.url = c->lcm_url, .channel = CH_TRIGGER,
 			.max_msg = 65536, .frag_slots = 1,
-			.any_rate = 2000, .no_head_filter = 1,
+			.any_rate = 2000, .any_burst = 256,
+			.no_head_filter = 1,
 		};
 
 		t->rx = lcm_rx_open(&ro, err, errlen);

@@ -250,6 +250,8 @@ struct lcm_rx *lcm_rx_open(const struct lcm_rx_options *o, char *err,
 	rx->o.channel = NULL;
 	if (rx->o.frag_slots < 1)
 		rx->o.frag_slots = 1;
+	if (rx->o.any_burst <= 0)
+		rx->o.any_burst = rx->o.any_rate;
 	if (rx->o.max_msg < DGRAM_MAX)
 		rx->o.max_msg = DGRAM_MAX;
 	if (!o->channel || strlen(o->channel) > 2 * LCM_RX_CHANNEL_MAX) {
@@ -507,7 +509,7 @@ static int budget(struct lcm_rx *rx, uint32_t addr, uint16_t port,
 			p->addr = addr;
 			p->port = port;
 			p->tokens = rx->o.peer_burst;
-			p->any_tokens = rx->o.any_rate;
+			p->any_tokens = rx->o.any_burst;
 			p->last = now;
 		}
 	}
@@ -517,8 +519,8 @@ static int budget(struct lcm_rx *rx, uint32_t addr, uint16_t port,
 		if (p->tokens > rx->o.peer_burst)
 			p->tokens = rx->o.peer_burst;
 		p->any_tokens += dt * rx->o.any_rate;
-		if (p->any_tokens > rx->o.any_rate)
-			p->any_tokens = rx->o.any_rate;
+		if (p->any_tokens > rx->o.any_burst)
+			p->any_tokens = rx->o.any_burst;
 	}
 	p->last = now;
 	tokens = any ? &p->any_tokens : &p->tokens;

@@ -75,9 +75,12 @@ struct lcm_rx_options {
 	double peer_rate;	/* messages a second per address, 0 = any */
 	double peer_burst;	/* bucket size, messages */
 	/* every datagram an address sends, on any channel, datagrams a
-	 * second (0 = no limit; a burst of the same): for a receiver of a
-	 * quiet channel that every node's traffic passes through */
+	 * second (0 = no limit): for a receiver of a quiet channel that
+	 * every node's traffic passes through */
 	double any_rate;
+	/* its bucket, datagrams (0 = any_rate): what a flooder gets read
+	 * before it is refused LCM_RX_BLOCK_AFTER times and blocked */
+	double any_burst;
 	int no_head_filter;	/* 1: no kernel filter on the channel's head */
 };
 

@@ -8,10 +8,17 @@
  *   same      camera 0's frames on the real node's own channel (forged)
  *   random    random bytes on MOCAP_CAMERA/junk
  *   channels  frames on 50 000 fresh channel names MOCAP_CAMERA/<n>
- * Per phase: the skeletons that came back for the framesets sent (target
- * >= 95 %), the median and p99 latency (last camera frame published ->
- * MOCAP_SKELETON received) and its ratio to the quiet phase's p99, measured
- * in the same run (target <= 2), and the node's RSS before and after.
+ * A phase is 60 framesets (2 s), the flood in its first second. The five
+ * phases are repeated BENCH_FLOOD_REPEATS times (default 8), interleaved
+ * and in a rotated order each round, so that the machine's other load
+ * falls on quiet and flood alike; 60 samples' p99 is their maximum, one
+ * scheduling hiccup. Per form, over the pooled samples of its repeats: the
+ * skeletons that came back for the framesets sent (target >= 95 %, in
+ * every repeat), the median and p99 latency (last camera frame published
+ * -> MOCAP_SKELETON received) and its ratio to the quiet phases' pooled
+ * p99 (target <= 2), for the whole phase and for its flooded first second
+ * alone (against the quiet phases' first seconds); the spread of the
+ * per-repeat p99; the node's CPU time per phase and its RSS change.
  *
  * The bench's own listener for MOCAP_SKELETON reads the group with
  * drivers/lcm_rx (kernel receive stamps, no per-channel table), so that
@@ -20,6 +27,7 @@
  * hostile host on the LAN spends its own CPU, not the node's; here it
  * shares the node's two cores, so its sending cost is still paid.
  */
+#include <dirent.h>
 #include <errno.h>
 #include <poll.h>
 #include <signal.h>
@@ -41,21 +49,27 @@
 #include "mocap_skeleton_t.h"
 
 #define URL "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
-#define WARMUP 60	/* framesets before the quiet phase (bones learnt) */
+#define WARMUP 60	/* framesets before the first phase (bones learnt) */
 #define PHASE 60	/* framesets per phase: 2 s, the flood in its 1st */
+#define FLOODED 30	/* framesets sent during the flood's second */
 #define FLOOD 50000
 #define CAMS 4
 #define NPHASES 5
-#define NMAX (WARMUP + NPHASES * PHASE)
+#define MAXREP 20
+#define NMAX (WARMUP + MAXREP * NPHASES * PHASE)
 
 static const char *const phase_name[NPHASES] = {
 	"quiet", "impostor", "same", "random", "channels",
 };
 
 struct bench {
-	int64_t utime[NMAX], last[NMAX];
-	double lat[NMAX];
-	int got[NMAX];
+	int64_t utime[NMAX];
+	int64_t cam[NMAX];	/* kernel stamp of its last camera frame */
+	int64_t skel[NMAX];	/* kernel stamp of its skeleton */
+	int ncam[NMAX], got[NMAX];
+	struct frame_buf fb;
+	uint16_t own_port;	/* the bench's publisher (learnt in warm-up) */
+	int have_port;
 };
 
 static int cmp(const void *a, const void *b)
@@ -72,48 +86,84 @@ static void on_skeleton(void *u, const struct lcm_rx_msg *m)
 
 	if (mocap_skeleton_t_decode(m->data, 0, (int)m->len, &s) < 0)
 		return;
-	for (int i = 0; i < NMAX; i++)
-		if (b->utime[i] == s.utime && b->last[i] && !b->got[i]) {
-			b->lat[i] = (double)(m->recv_utime - b->last[i]);
+	for (int i = NMAX - 1; i >= 0; i--)
+		if (b->utime[i] == s.utime && !b->got[i]) {
+			b->skel[i] = m->recv_utime;
 			b->got[i] = 1;
 			break;
 		}
 	mocap_skeleton_t_decode_cleanup(&s);
 }
 
-static void pump(struct lcm_rx *rx, struct bench *b, int64_t until)
+/* The good cameras' frames as the node's host received them (the bench's
+ * own publisher's port only: the "same" flood forges the channel), so a
+ * latency is kernel stamp to kernel stamp, whatever delays the bench. */
+static void on_camera(void *u, const struct lcm_rx_msg *m)
+{
+	struct bench *b = u;
+	char why[128];
+
+	if (!b->have_port) {
+		b->own_port = m->port;
+		b->have_port = 1;
+	}
+	if (m->port != b->own_port ||
+	    camera_msg_decode(m->data, m->len, &b->fb, why, sizeof(why)) < 0)
+		return;
+	for (int i = NMAX - 1; i >= 0; i--)
+		if (b->utime[i] == b->fb.f.utime) {
+			if (m->recv_utime > b->cam[i])
+				b->cam[i] = m->recv_utime;
+			b->ncam[i]++;
+			break;
+		}
+}
+
+static void pump(struct lcm_rx *rx, struct lcm_rx *crx, struct bench *b,
+		 int64_t until)
 {
 	for (;;) {
 		int64_t left = until - real_us();
-		struct pollfd p = { lcm_rx_fileno(rx), POLLIN, 0 };
+		struct pollfd p[2] = { { lcm_rx_fileno(rx), POLLIN, 0 },
+				       { lcm_rx_fileno(crx), POLLIN, 0 } };
 
 		if (left <= 0)
 			return;
-		if (poll(&p, 1, (int)(left / 1000) + 1) > 0)
+		if (poll(p, 2, (int)(left / 1000) + 1) > 0) {
 			lcm_rx_handle(rx, on_skeleton, b, 1024);
+			lcm_rx_handle(crx, on_camera, b, 1024);
+		}
 	}
 }
 
-/* CPU time (user + system) a process has used, ms. */
+/* CPU time a process's threads have run, ms: the scheduler's ns count
+ * (/proc/PID/task/TID/schedstat), as /proc/PID/stat's ticks are 10 ms. */
 static double cpu_ms(pid_t pid)
 {
-	char path[64], buf[1024], *p;
-	unsigned long ut = 0, st = 0;
-	FILE *f;
-	size_t n;
+	char path[320];
+	struct dirent *e;
+	unsigned long long sum = 0, ns;
+	DIR *d;
 
-	snprintf(path, sizeof(path), "/proc/%d/stat", (int)pid);
-	f = fopen(path, "r");
-	if (!f)
+	snprintf(path, sizeof(path), "/proc/%d/task", (int)pid);
+	d = opendir(path);
+	if (!d)
 		return -1;
-	n = fread(buf, 1, sizeof(buf) - 1, f);
-	fclose(f);
-	buf[n] = '\0';
-	p = strrchr(buf, ')');	/* after the command name */
-	if (!p || sscanf(p + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u "
-			 "%lu %lu", &ut, &st) != 2)
-		return -1;
-	return (double)(ut + st) * 1000.0 / (double)sysconf(_SC_CLK_TCK);
+	while ((e = readdir(d))) {
+		FILE *f;
+
+		if (e->d_name[0] == '.')
+			continue;
+		snprintf(path, sizeof(path), "/proc/%d/task/%s/schedstat",
+			 (int)pid, e->d_name);
+		f = fopen(path, "r");
+		if (f && fscanf(f, "%llu", &ns) == 1)
+			sum += ns;
+		if (f)
+			fclose(f);
+	}
+	closedir(d);
+	return (double)sum / 1e6;
 }
 
 static long rss_kb(pid_t pid)
@@ -132,14 +182,13 @@ static long rss_kb(pid_t pid)
 	return kb;
 }
 
-/* The flooder: FLOOD messages of one form spread over 1 s. */
-/* How many the flooder of each phase sent (shared with it). */
+/* How many the flooder of each slot sent (shared with it). */
 static long *sent;
 
 /* The flooder: FLOOD messages of one form spread over 1 s; it stops at
  * 1.1 s whatever it has sent (on a loaded machine it may fall behind),
  * so that the good stream never waits for it. */
-static void flood(int form, const uint8_t *frame, int len)
+static void flood(int slot, int form, const uint8_t *frame, int len)
 {
 	lcm_t *lcm = lcm_create(URL);
 	static uint8_t junk[600];
@@ -152,7 +201,7 @@ static void flood(int form, const uint8_t *frame, int len)
 	for (int i = 0; i < FLOOD; i++) {
 		if ((i & 63) == 0 && real_us() > t0 + 1100000)
 			break;
-		sent[form] = i + 1;
+		sent[slot] = i + 1;
 		switch (form) {
 		case 1:
 			lcm_publish(lcm, "MOCAP_CAMERA/evil", frame,
@@ -185,34 +234,61 @@ static void flood(int form, const uint8_t *frame, int len)
 	_exit(0);
 }
 
+/* p99 and median of v[0..n) (sorted in place), ms; 0 when empty. */
+static void stats(double *v, int n, double *p50, double *p99)
+{
+	qsort(v, (size_t)n, sizeof(*v), cmp);
+	*p50 = n ? v[n / 2] / 1000 : 0;
+	*p99 = n ? v[n * 99 / 100] / 1000 : 0;
+}
+
+/* The form of slot k: round k / NPHASES, each round rotated by one. */
+static int form_of(int k)
+{
+	return (k % NPHASES + k / NPHASES) % NPHASES;
+}
+
 int main(void)
 {
 	static struct bench b;
 	static struct frameset fs;
 	static uint8_t msg[64 * 1024], evil[64 * 1024];
+	static double pool[NPHASES][MAXREP * PHASE], pool1[NPHASES][MAXREP * PHASE];
+	static long rss[MAXREP * NPHASES + 1];
+	static double cpu[MAXREP * NPHASES + 1];
 	struct sim_options so;
 	struct fusion_config fc;
 	struct skeleton truth;
 	char err[256], why[128], dir[] = "/tmp/bench_flood.XXXXXX";
 	char conf[320], calib[320], bin[320];
 	const char *build = getenv("BUILD") ? getenv("BUILD") : "build";
+	const char *rep_env = getenv("BENCH_FLOOD_REPEATS");
+	const int reps = rep_env && atoi(rep_env) >= 1 && atoi(rep_env) <= MAXREP
+				 ? atoi(rep_env) : 8;
+	const int slots = reps * NPHASES, nfs = WARMUP + slots * PHASE;
 	struct sim *sim;
 	struct fusion *fu;
 	lcm_t *lcm;
 	struct lcm_rx *rx;
 	struct lcm_rx_options ro = { .url = URL, .channel = "MOCAP_SKELETON",
 				     .max_msg = 65536, .frag_slots = 1 };
+	/* a budget, so that the "same" flood is blocked in the kernel for
+	 * the bench as for the node (its own 120 frames a second pass) */
+	struct lcm_rx_options co = { .url = URL,
+				     .channel = "MOCAP_CAMERA/bench",
+				     .max_msg = sizeof(msg), .frag_slots = 4,
+				     .peer_rate = 400, .peer_burst = 400 };
+	struct lcm_rx *crx;
+	int unstamped[NPHASES] = { 0 };
 	pid_t pid, fl = -1;
 	FILE *f;
 	int64_t t0;
 	int evil_len = 0, fail = 0;
-	long rss[NPHASES + 1];
-	double cpu[NPHASES + 1];
-	double quiet_p99 = 0;
+	double quiet_p99 = 0, quiet1_p99 = 0;
 
 	if (!mkdtemp(dir))
 		return 1;
-	sent = mmap(NULL, sizeof(long) * NPHASES, PROT_READ | PROT_WRITE,
+	sent = mmap(NULL, sizeof(long) * (size_t)slots, PROT_READ | PROT_WRITE,
 		    MAP_SHARED | MAP_ANONYMOUS, -1, 0);
 	if (sent == MAP_FAILED)
 		return 1;
@@ -253,21 +329,28 @@ int main(void)
 		return 1;
 	}
 	rx = lcm_rx_open(&ro, err, sizeof(err));
-	if (!rx) {
+	crx = rx ? lcm_rx_open(&co, err, sizeof(err)) : NULL;
+	if (!crx) {
 		printf("%s\n", err);
 		return 1;
 	}
+	b.fb.depth_cap = MOCAP_MAX_WIDTH * MOCAP_MAX_HEIGHT;
+	b.fb.colour_cap = b.fb.depth_cap * 3;
+	b.fb.depth_buf = malloc(b.fb.depth_cap * 2);
+	b.fb.colour_buf = malloc(b.fb.colour_cap);
+	if (!b.fb.depth_buf || !b.fb.colour_buf)
+		return 1;
 	pid = fork();
 	if (pid == 0) {
 		execl(bin, bin, "--foreground", "--config", conf, (char *)NULL);
 		_exit(127);
 	}
-	pump(rx, &b, real_us() + 1500000);
+	pump(rx, crx, &b, real_us() + 1500000);
 
 	t0 = real_us();
-	for (int i = 0; i < NMAX; i++) {
+	for (int i = 0; i < nfs; i++) {
 		int64_t now;
-		int phase = i < WARMUP ? -1 : (i - WARMUP) / PHASE;
+		int k = i < WARMUP ? -1 : (i - WARMUP) / PHASE;
 
 		if (i >= WARMUP && (i - WARMUP) % PHASE == 0) {
 			if (fl > 0 && waitpid(fl, NULL, WNOHANG) == 0) {
@@ -276,12 +359,12 @@ int main(void)
 				waitpid(fl, NULL, 0);
 			}
 			fl = -1;
-			rss[phase] = rss_kb(pid);
-			cpu[phase] = cpu_ms(pid);
-			if (phase > 0) {
+			rss[k] = rss_kb(pid);
+			cpu[k] = cpu_ms(pid);
+			if (form_of(k) > 0) {
 				fl = fork();
 				if (fl == 0)
-					flood(phase, evil, evil_len);
+					flood(k, form_of(k), evil, evil_len);
 			}
 		}
 		if (sim_next(sim, &fs, &truth) < 0)
@@ -307,56 +390,111 @@ int main(void)
 							     sizeof(evil));
 			}
 		}
-		b.last[i] = real_us();
-		pump(rx, &b, t0 + (int64_t)(i + 1) * 33333);
+		pump(rx, crx, &b, t0 + (int64_t)(i + 1) * 33333);
 	}
 	if (fl > 0)
 		waitpid(fl, NULL, 0);
-	pump(rx, &b, real_us() + 300000);
-	rss[NPHASES] = rss_kb(pid);
-	cpu[NPHASES] = cpu_ms(pid);
+	pump(rx, crx, &b, real_us() + 300000);
+	rss[slots] = rss_kb(pid);
+	cpu[slots] = cpu_ms(pid);
 	kill(pid, SIGTERM);
 	waitpid(pid, NULL, 0);
 	lcm_destroy(lcm);
 	lcm_rx_close(rx);
+	lcm_rx_close(crx);
 	sim_destroy(sim);
 	unlink(calib);
 	unlink(conf);
 	rmdir(dir);
 
 	printf("fusion node under a flood of %d hostile messages in 1 s "
-	       "(4 cameras at 30 fps, %d framesets a phase):\n", FLOOD, PHASE);
+	       "(4 cameras at 30 fps; %d repeats of each phase of %d "
+	       "framesets, interleaved; p99 over the pooled samples, "
+	       "\"1st s\" = the flooded second only):\n", FLOOD, reps, PHASE);
 	for (int p = 0; p < NPHASES; p++) {
-		double v[PHASE], p50, p99;
-		int n = 0;
+		double rp99[MAXREP], rcpu[MAXREP], v[PHASE], p50, p99, p50_1,
+		       p99_1, lo, hi, cpu_med, cpu_max;
+		int n = 0, n1 = 0, worst = PHASE, r = 0, ngot = 0;
+		long drss = 0, sent_min = FLOOD;
 
-		for (int i = WARMUP + p * PHASE; i < WARMUP + (p + 1) * PHASE;
-		     i++)
-			if (b.got[i])
-				v[n++] = b.lat[i];
-		if (getenv("BENCH_FLOOD_DUMP")) {
-			printf("  %s:", phase_name[p]);
-			for (int i = WARMUP + p * PHASE;
-			     i < WARMUP + (p + 1) * PHASE; i++)
-				printf(" %.1f", b.got[i] ? b.lat[i] / 1000 : -1);
-			printf("\n");
+		for (int k = 0; k < slots; k++) {
+			int m = 0, got = 0;
+
+			if (form_of(k) != p)
+				continue;
+			for (int j = 0; j < PHASE; j++) {
+				int i = WARMUP + k * PHASE + j;
+
+				double lat = (double)(b.skel[i] - b.cam[i]);
+
+				if (!b.got[i])
+					continue;
+				got++;
+				if (b.ncam[i] != CAMS) {
+					unstamped[p]++;
+					continue;
+				}
+				v[m++] = lat;
+				pool[p][n++] = lat;
+				if (j < FLOODED)
+					pool1[p][n1++] = lat;
+			}
+			if (getenv("BENCH_FLOOD_DUMP")) {
+				printf("  %s #%d:", phase_name[p], r);
+				for (int j = 0; j < PHASE; j++) {
+					int i = WARMUP + k * PHASE + j;
+
+					printf(" %.2f", !b.got[i] ? -1 :
+					       b.ncam[i] != CAMS ? -2 :
+					       (double)(b.skel[i] - b.cam[i]) /
+						       1000);
+				}
+				printf("\n");
+			}
+			if (got < worst)
+				worst = got;
+			ngot += got;
+			stats(v, m, &p50, &rp99[r]);
+			if (rss[k + 1] - rss[k] > drss)
+				drss = rss[k + 1] - rss[k];
+			rcpu[r] = cpu[k + 1] - cpu[k];
+			if (p && sent[k] < sent_min)
+				sent_min = sent[k];
+			r++;
 		}
-		qsort(v, (size_t)n, sizeof(*v), cmp);
-		p50 = n ? v[n / 2] / 1000 : 0;
-		p99 = n ? v[n * 99 / 100] / 1000 : 0;
-		if (!p)
+		lo = hi = r ? rp99[0] : 0;
+		for (int j = 1; j < r; j++) {
+			lo = rp99[j] < lo ? rp99[j] : lo;
+			hi = rp99[j] > hi ? rp99[j] : hi;
+		}
+		stats(pool[p], n, &p50, &p99);
+		stats(pool1[p], n1, &p50_1, &p99_1);
+		qsort(rcpu, (size_t)r, sizeof(*rcpu), cmp);
+		cpu_med = r ? rcpu[r / 2] : 0;
+		cpu_max = r ? rcpu[r - 1] : 0;
+		if (!p) {
 			quiet_p99 = p99;
-		printf("  %-9s skeletons %3d of %d (%5.1f %%)  median %7.3f ms "
-		       " p99 %7.3f ms  p99 / quiet %5.2f  node RSS %ld -> %ld "
-		       "kB  node CPU %4.0f ms  flood sent %ld\n",
-		       phase_name[p], n, PHASE,
-		       100.0 * n / PHASE, p50, p99,
-		       quiet_p99 > 0 ? p99 / quiet_p99 : 0, rss[p],
-		       rss[p + 1], cpu[p + 1] - cpu[p], sent[p]);
-		fail |= n < PHASE * 95 / 100 ||
-			(quiet_p99 > 0 && p99 > 2 * quiet_p99);
+			quiet1_p99 = p99_1;
+		}
+		printf("  %-9s skeletons %5.1f %% (worst repeat %d of %d)  "
+		       "median %6.3f ms  p99 %6.3f ms (x%.2f)  1st s: p99 "
+		       "%6.3f ms (x%.2f)  per-repeat p99 %.3f-%.3f ms  node "
+		       "CPU %5.1f ms (max %5.1f) a phase, RSS +%ld kB a phase  flood sent >= "
+		       "%ld\n", phase_name[p], 100.0 * ngot / (r * PHASE), worst,
+		       PHASE, p50, p99, quiet_p99 > 0 ? p99 / quiet_p99 : 0,
+		       p99_1, quiet1_p99 > 0 ? p99_1 / quiet1_p99 : 0, lo, hi,
+		       cpu_med, cpu_max, drss, p ? sent_min : 0);
+		fail |= worst < PHASE * 95 / 100 ||
+			(quiet_p99 > 0 && p99 > 2 * quiet_p99) ||
+			(quiet1_p99 > 0 && p99_1 > 2 * quiet1_p99);
 	}
-	printf("  targets: >= 95 %% of skeletons, p99 <= 2 x quiet: %s\n",
+	printf("  node RSS %ld kB at the first phase, %ld kB after the last; "
+	       "skeletons without all 4 camera stamps (no latency): quiet %d, "
+	       "impostor %d, same %d, random %d, channels %d\n", rss[0],
+	       rss[slots], unstamped[0], unstamped[1], unstamped[2],
+	       unstamped[3], unstamped[4]);
+	printf("  targets: >= 95 %% of skeletons in every repeat, pooled p99 "
+	       "<= 2 x quiet's (whole phase and 1st s): %s\n",
 	       fail ? "NOT MET" : "met");
 	return 0;
 }

@@ -195,6 +195,50 @@ static void test_injected(void)
 	lcm_rx_close(rx);
 }
 
+/* any_rate's bucket: any_burst datagrams of anything at once, then
+ * refused, and blocked after LCM_RX_BLOCK_AFTER refusals; without
+ * any_burst the bucket is a second's any_rate, as it was. */
+static void test_any_burst(void)
+{
+	static struct got g;
+	static uint8_t b[200];
+	const double bursts[2] = { 50, 0 };
+	const uint32_t a = htonl(0x7f000001);
+
+	for (int k = 0; k < 2; k++) {
+		struct lcm_rx_options o = { .url = "none",
+					    .channel = "MOCAP_TRIGGER",
+					    .max_msg = 65536, .frag_slots = 1,
+					    .any_rate = 2000,
+					    .any_burst = bursts[k] };
+		struct lcm_rx_stats st;
+		char err[256];
+		struct lcm_rx *rx = lcm_rx_open(&o, err, sizeof(err));
+		size_t n = pkt_short(b, 1, "MOCAP_TRIGGER", "x", 1);
+
+		if (!CHECK(rx != NULL, "open (%s)", rx ? "ok" : err))
+			return;
+		memset(&g, 0, sizeof(g));
+		/* 1000 at one instant, as a flood's first millisecond */
+		for (int i = 0; i < 1000; i++)
+			lcm_rx_inject(rx, b, n, a, htons(7), 5000000, on_msg,
+				      &g);
+		lcm_rx_get_stats(rx, &st);
+		if (k == 0)
+			CHECK(g.n == 50 && st.over_budget == 950 &&
+			      st.blocked == 1, "any_burst 50: 50 of 1000 at "
+			      "once delivered (%d), 950 refused (%lld), the "
+			      "sender blocked (%lld)", g.n,
+			      (long long)st.over_budget,
+			      (long long)st.blocked);
+		else
+			CHECK(g.n == 1000 && st.over_budget == 0,
+			      "any_burst 0: the bucket is any_rate (2000): "
+			      "1000 at once delivered (%d)", g.n);
+		lcm_rx_close(rx);
+	}
+}
+
 static void test_wire(void)
 {
 	static struct got g;
@@ -381,6 +425,7 @@ int main(int argc, char **argv)
 		test_skip("cannot enter a network namespace (unshare -n)");
 	}
 	test_injected();
+	test_any_burst();
 	test_wire();
 	test_block();
 	test_forger();
