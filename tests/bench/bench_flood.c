@@ -56,6 +56,7 @@
 #define CAMS 4
 #define NPHASES 5
 #define MAXREP 20
+#define JUNK 1024	/* random messages the random flood cycles through */
 #define NMAX (WARMUP + MAXREP * NPHASES * PHASE)
 
 static const char *const phase_name[NPHASES] = {
@@ -191,13 +192,24 @@ static long *sent;
 static void flood(int slot, int form, const uint8_t *frame, int len)
 {
 	lcm_t *lcm = lcm_create(URL);
-	static uint8_t junk[600];
+	/* random messages made before the clock starts: drawn per byte in
+	 * the loop, they cost the flooder more CPU than the node spends on
+	 * them (it fell short of 50 000 in the second) and, sharing the
+	 * node's two cores here, that was the latency measured */
+	static uint8_t junk[JUNK][600];
+	static unsigned junk_len[JUNK];
 	char ch[64];
-	int64_t t0 = real_us();
-	unsigned seed = 12345;
+	unsigned seed = 12345u + (unsigned)slot;
+	int64_t t0;
 
 	if (!lcm)
 		_exit(1);
+	for (int j = 0; form == 3 && j < JUNK; j++) {
+		for (size_t k = 0; k < sizeof(junk[j]); k++)
+			junk[j][k] = (uint8_t)(rand_r(&seed) >> 7);
+		junk_len[j] = 64 + (unsigned)rand_r(&seed) % 500;
+	}
+	t0 = real_us();
 	for (int i = 0; i < FLOOD; i++) {
 		if ((i & 63) == 0 && real_us() > t0 + 1100000)
 			break;
@@ -212,10 +224,8 @@ static void flood(int slot, int form, const uint8_t *frame, int len)
 				    (unsigned)len);
 			break;
 		case 3:
-			for (size_t k = 0; k < sizeof(junk); k++)
-				junk[k] = (uint8_t)(rand_r(&seed) >> 7);
-			lcm_publish(lcm, "MOCAP_CAMERA/junk", junk,
-				    (unsigned)(64 + rand_r(&seed) % 500));
+			lcm_publish(lcm, "MOCAP_CAMERA/junk", junk[i % JUNK],
+				    junk_len[i % JUNK]);
 			break;
 		case 4:
 			snprintf(ch, sizeof(ch), "MOCAP_CAMERA/%d", i);

@@ -5,7 +5,8 @@
  * of 4 ports][len bytes], fed to one receiver kept across
  * inputs (its fragment slots and per-sender buckets carry over, as over a
  * stream), subscribed to MOCAP_CAMERA(/.+)? with two reassembly slots and
- * a budget. What is delivered must be on a matching channel and within
+ * a budget per message and one per datagram (any_rate, any_burst, as the
+ * takes' socket has). What is delivered must be on a matching channel and within
  * the message size; anything else aborts.
  */
 #include <regex.h>
@@ -44,6 +45,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 			.url = "none", .channel = "MOCAP_CAMERA(/.+)?",
 			.max_msg = MAX_MSG, .frag_slots = 2,
 			.peer_rate = 1000, .peer_burst = 64,
+			.any_rate = 5000, .any_burst = 256,
 		};
 
 		rx = lcm_rx_open(&o, err, sizeof(err));
