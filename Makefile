@@ -47,6 +47,8 @@ OPT := -O1 -g -fsanitize=fuzzer-no-link,address,undefined \
 SANLD := -fsanitize=address,undefined
 # clang also flags static functions used only where gcc sees a use
 WARN += -Wno-unused-function
+# libFuzzer's convention: fuzz_tracker.c fuzzes small frames under it
+CPPFLAGS += -DFUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
 endif
 
 # -isystem: third-party headers are not ours to warn about.

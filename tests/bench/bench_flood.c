@@ -14,18 +14,24 @@
  * falls on quiet and flood alike; 60 samples' p99 is their maximum, one
  * scheduling hiccup. Per form, over the pooled samples of its repeats: the
  * skeletons that came back for the framesets sent (target >= 95 %, in
- * every repeat), the median and p99 latency (last camera frame published
- * -> MOCAP_SKELETON received) and its ratio to the quiet phases' pooled
+ * every repeat), the median and p99 latency (the host's receipt of a
+ * frameset's last camera frame -> of its MOCAP_SKELETON, both kernel
+ * receive stamps) and its ratio to the quiet phases' pooled
  * p99 (target <= 2), for the whole phase and for its flooded first second
  * alone (against the quiet phases' first seconds); the spread of the
  * per-repeat p99; the node's CPU time per phase and its RSS change.
  *
- * The bench's own listener for MOCAP_SKELETON reads the group with
- * drivers/lcm_rx (kernel receive stamps, no per-channel table), so that
- * what is measured is the node, not liblcm in the bench drowning in the
- * same flood. The flooder paces itself with sleeps, not a busy loop: a
- * hostile host on the LAN spends its own CPU, not the node's; here it
- * shares the node's two cores, so its sending cost is still paid.
+ * The bench's own listeners (MOCAP_SKELETON, and its own camera frames
+ * back, told from the "same" flood by their UDP port) read the group with
+ * drivers/lcm_rx (kernel receive stamps, no per-channel table, the
+ * flooder blocked in the kernel as in the node), so that what is measured
+ * is the node: not liblcm in the bench drowning in the same flood, nor
+ * the bench's own scheduling (stamped in user space after publishing, the
+ * start gave negative latencies under load). The flooder paces itself
+ * with sleeps, not a busy loop, and makes its random messages before its
+ * clock starts: a hostile host on the LAN spends its own CPU, not the
+ * node's; here it shares the node's two cores, so its sending cost is
+ * still paid.
  */
 #include <dirent.h>
 #include <errno.h>

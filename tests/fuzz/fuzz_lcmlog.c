@@ -1,8 +1,12 @@
 /*
  * fuzz_lcmlog.c - the LCM log reader (drivers/lcmlog.c) on arbitrary
- * files. Seeded with tests/data/bad-inputs and small valid logs.
+ * files, then back to the first event (lcmlog_rewind, as a looping replay).
+ * Seeded with tests/data/bad-inputs and small valid logs
+ * (tests/fuzz/corpus/lcmlog: cameras, an empty payload, a 255-byte channel,
+ * a log cut short, event numbers and times going backwards).
  */
 #include <stdio.h>
+#include <stdlib.h>
 #include <sys/mman.h>
 #include <unistd.h>
 
@@ -26,6 +30,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 		return 0;
 	while (lcmlog_next(l, &ev, err, sizeof(err)) == 1)
 		;
+	/* a looping replay goes back to the first event: it must be there */
+	if (lcmlog_rewind(l) == 0 && lcmlog_next(l, &ev, err, sizeof(err)) == 1 &&
+	    ev.offset != 0)
+		abort();
 	lcmlog_close(l);
 	return 0;
 }

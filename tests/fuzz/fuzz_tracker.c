@@ -17,6 +17,12 @@
  *   [5..20]  fx, fy, cx, cy: float bit patterns
  *   [21..]   payload: raw depth (uint16, tiled over the image) and colour
  *            (the same bytes), or the scene's parameters
+ * Under libFuzzer (FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION, make fuzz) an
+ * in-bounds image larger than FUZZ_W x FUZZ_H is taken at 1/s of its size
+ * (the intrinsics too, as a sensor binned by s): a VGA frame costs ~10 ms
+ * under ASan, so 10^7 executions need small frames; the tracker takes any
+ * size, and sizes beyond its bounds still go to it as they are. The gcc
+ * driver (make test's replay) keeps the seeds' real sizes.
  * What must hold, else abort(): tracker_step() returns 0, -EINVAL or
  * -ENOMEM; its skeleton has the configured layout and the body's
  * convention, a confidence in 0..1, joint states 0..2, finite positions
@@ -32,6 +38,8 @@
 
 #define MAXW TRACKER_MAX_WIDTH
 #define MAXH TRACKER_MAX_HEIGHT
+#define FUZZ_W 160
+#define FUZZ_H 120
 
 static uint16_t depth[MAXW * MAXH];
 static uint8_t colour[MAXW * MAXH * 3];
@@ -141,6 +149,21 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	f.k.fy = get_f32(data + 9);
 	f.k.cx = get_f32(data + 13);
 	f.k.cy = get_f32(data + 17);
+#ifdef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
+	if (w > 0 && h > 0 && w <= MAXW && h <= MAXH &&
+	    (w > FUZZ_W || h > FUZZ_H)) {
+		int s = (w + FUZZ_W - 1) / FUZZ_W;
+
+		if ((h + FUZZ_H - 1) / FUZZ_H > s)
+			s = (h + FUZZ_H - 1) / FUZZ_H;
+		w /= s;
+		h /= s;
+		f.k.fx /= (float)s;
+		f.k.fy /= (float)s;
+		f.k.cx /= (float)s;
+		f.k.cy /= (float)s;
+	}
+#endif
 	f.k.width = w;
 	f.k.height = h;
 	pay = data + 21;
