@@ -15,7 +15,7 @@
 #include "fuzz.h"
 
 #define FUZZ_MAX_INPUT (1 << 20)
-#define MAX_SEEDS 256
+#define MAX_SEEDS 4096
 
 static uint64_t rng_state;
 
@@ -37,15 +37,18 @@ static void load_file(const char *path)
 	uint8_t *buf;
 	size_t n;
 
-	if (!f || nseeds >= MAX_SEEDS) {
-		if (f)
-			fclose(f);
+	if (!f)
 		return;
+	if (nseeds >= MAX_SEEDS) {
+		/* never a seed left out unsaid: the replay is the test */
+		fprintf(stderr, "driver: more than %d seeds (at %s)\n",
+			MAX_SEEDS, path);
+		exit(2);
 	}
 	buf = malloc(FUZZ_MAX_INPUT);
 	n = fread(buf, 1, FUZZ_MAX_INPUT, f);
 	fclose(f);
-	seeds[nseeds] = buf;
+	seeds[nseeds] = realloc(buf, n ? n : 1);	/* only what it holds */
 	seed_len[nseeds++] = n;
 }
 
