@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <sys/mman.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "drivers/lcmlog.h"
@@ -19,11 +20,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	char path[64], err[256];
 	struct lcmlog_event ev;
 	struct lcmlog *l;
+	struct stat st;
 
 	if (fd < 0)
 		fd = memfd_create("fuzz_lcmlog", 0);
 	if (ftruncate(fd, 0) < 0 || pwrite(fd, data, size, 0) != (ssize_t)size)
 		return 0;
+	/* the reader must see the input: a harness that fed it empty files
+	 * would pass, vacuously */
+	if (fstat(fd, &st) < 0 || st.st_size != (off_t)size)
+		abort();
 	snprintf(path, sizeof(path), "/proc/self/fd/%d", fd);
 	l = lcmlog_open(path, 1 << 16, err, sizeof(err));
 	if (!l)
