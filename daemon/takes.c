@@ -201,22 +201,21 @@ struct takes *takes_open(const struct conf *c, struct lcm_out *out, char *err,
 		goto fail;
 	if (lcm_rx_url_supported(c->lcm_url)) {
 		/* no budget for requests: a start is limited to one a second
-		 * below, and every request is decoded and counted; but every
-		 * datagram on the group passes this socket (no kernel filter
-		 * on the channel's head here: with one, the fusion node of
-		 * test_tracker_nodes lost a third of a capture node's frames,
-		 * reason not found), so an address sending more than 2000 a
-		 * second, of anything, is dropped (in the kernel when it
-		 * keeps on). Its bucket is 256, not a second's 2000: each
-		 * datagram a flooder gets read here costs the loop ~3 us
-		 * (bench_flood: 2000 of them a flood, +10 ms of the node's
-		 * CPU in one go); a node's largest burst, one fragmented
-		 * frame with images, is ~30 datagrams */
+		 * below, and every request is decoded and counted. Short
+		 * messages on other channels are dropped in the kernel (the
+		 * channel-head filter: a flood on MOCAP_CAMERA/... never
+		 * reaches this socket); fragments still do, so an address
+		 * sending more than 2000 datagrams a second is dropped too,
+		 * from a bucket of 256, not a second's 2000: each datagram read
+		 * here costs the loop ~3 us (without the head filter, a flood
+		 * cost the node +7-14 ms of CPU in one go, bench_flood). The
+		 * head filter was off in round 2: test_tracker_nodes failed
+		 * with it then (7 of 7, not explained); it passes 5 of 5 on
+		 * this tree. */
 		struct lcm_rx_options ro = {
 			.url = c->lcm_url, .channel = CH_TRIGGER,
 			.max_msg = 65536, .frag_slots = 1,
 			.any_rate = 2000, .any_burst = 256,
-			.no_head_filter = 1,
 		};
 
 		t->rx = lcm_rx_open(&ro, err, errlen);

@@ -8,7 +8,10 @@
  *   same      camera 0's frames on the real node's own channel (forged)
  *   random    random bytes on MOCAP_CAMERA/junk
  *   channels  frames on 50 000 fresh channel names MOCAP_CAMERA/<n>
- * A phase is 60 framesets (2 s), the flood in its first second. The five
+ * and a control, not judged:
+ *   elsewhere the impostor's frames to another port of the group, which
+ *             no socket of the node hears: the flooder's own CPU alone
+ * A phase is 60 framesets (2 s), the flood in its first second. The six
  * phases are repeated BENCH_FLOOD_REPEATS times (default 8), interleaved
  * and in a rotated order each round, so that the machine's other load
  * falls on quiet and flood alike; 60 samples' p99 is their maximum, one
@@ -60,14 +63,19 @@
 #define FLOODED 30	/* framesets sent during the flood's second */
 #define FLOOD 50000
 #define CAMS 4
-#define NPHASES 5
+#define NPHASES 6
+#define CONTROL 5	/* the control form: not judged */
 #define MAXREP 20
 #define JUNK 1024	/* random messages the random flood cycles through */
 #define NMAX (WARMUP + MAXREP * NPHASES * PHASE)
 
 static const char *const phase_name[NPHASES] = {
-	"quiet", "impostor", "same", "random", "channels",
+	"quiet", "impostor", "same", "random", "channels", "elsewhere",
 };
+/* The control: the same flooder, frames to another port of the group,
+ * which no socket of the node (nor the bench) is bound to: what the
+ * flooder's own CPU, on the node's two cores here, does to the latency. */
+#define URL_ELSEWHERE "udpm://239.255.76.67:7668?ttl=0"
 
 struct bench {
 	int64_t utime[NMAX];
@@ -197,7 +205,7 @@ static long *sent;
  * so that the good stream never waits for it. */
 static void flood(int slot, int form, const uint8_t *frame, int len)
 {
-	lcm_t *lcm = lcm_create(URL);
+	lcm_t *lcm = lcm_create(form == CONTROL ? URL_ELSEWHERE : URL);
 	/* random messages made before the clock starts: drawn per byte in
 	 * the loop, they cost the flooder more CPU than the node spends on
 	 * them (it fell short of 50 000 in the second) and, sharing the
@@ -236,6 +244,10 @@ static void flood(int slot, int form, const uint8_t *frame, int len)
 		case 4:
 			snprintf(ch, sizeof(ch), "MOCAP_CAMERA/%d", i);
 			lcm_publish(lcm, ch, frame, (unsigned)len);
+			break;
+		case CONTROL:
+			lcm_publish(lcm, "MOCAP_CAMERA/evil", frame,
+				    (unsigned)len);
 			break;
 		}
 		if ((i & 63) == 63) {
@@ -500,17 +512,20 @@ int main(void)
 		       PHASE, p50, p99, quiet_p99 > 0 ? p99 / quiet_p99 : 0,
 		       p99_1, quiet1_p99 > 0 ? p99_1 / quiet1_p99 : 0, lo, hi,
 		       cpu_med, cpu_max, drss, p ? sent_min : 0);
+		if (p == CONTROL)
+			continue;
 		fail |= worst < PHASE * 95 / 100 ||
 			(quiet_p99 > 0 && p99 > 2 * quiet_p99) ||
 			(quiet1_p99 > 0 && p99_1 > 2 * quiet1_p99);
 	}
 	printf("  node RSS %ld kB at the first phase, %ld kB after the last; "
 	       "skeletons without all 4 camera stamps (no latency): quiet %d, "
-	       "impostor %d, same %d, random %d, channels %d\n", rss[0],
-	       rss[slots], unstamped[0], unstamped[1], unstamped[2],
-	       unstamped[3], unstamped[4]);
-	printf("  targets: >= 95 %% of skeletons in every repeat, pooled p99 "
-	       "<= 2 x quiet's (whole phase and 1st s): %s\n",
-	       fail ? "NOT MET" : "met");
+	       "impostor %d, same %d, random %d, channels %d, elsewhere %d\n",
+	       rss[0], rss[slots], unstamped[0], unstamped[1], unstamped[2],
+	       unstamped[3], unstamped[4], unstamped[5]);
+	printf("  targets (the hostile forms; \"elsewhere\" is the control, "
+	       "the flooder's own CPU): >= 95 %% of skeletons in every "
+	       "repeat, pooled p99 <= 2 x quiet's (whole phase and 1st s): "
+	       "%s\n", fail ? "NOT MET" : "met");
 	return 0;
 }
