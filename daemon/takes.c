@@ -210,7 +210,7 @@ struct takes *takes_open(const struct conf *c, struct lcm_out *out, char *err,
 		 * here costs the loop ~3 us (without the head filter, a flood
 		 * cost the node +7-14 ms of CPU in one go, bench_flood). The
 		 * head filter was off in round 2: test_tracker_nodes failed
-		 * with it then (7 of 7, not explained); it passes 5 of 5 on
+		 * with it then (7 of 7, not explained); it passes 8 of 8 on
 		 * this tree. */
 		struct lcm_rx_options ro = {
 			.url = c->lcm_url, .channel = CH_TRIGGER,
