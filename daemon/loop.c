@@ -64,6 +64,9 @@ struct loop {
 	/* the first frameset of the current run of framesets in which no
 	 * calibrated camera tracks anyone, -1 when someone is tracked */
 	int64_t unfused_since;
+	/* of the newest frameset: cameras whose skeleton tracks someone, and
+	 * how many of those are calibrated (for the log's "why not") */
+	int tracking_cams, tracking_calibrated;
 };
 
 /* Give fusion the extrinsics the source knows (the simulator's truth, a
@@ -284,6 +287,29 @@ void loop_get_stats(const struct loop *l, struct loop_stats *out)
 
 static void publish(struct loop *l, int rc, int64_t frame, int64_t t0);
 
+/* For the log when nothing is fused: which cameras of fs track someone,
+ * and which of those are calibrated. */
+static void count_tracking(struct loop *l, const struct frameset *fs)
+{
+	l->tracking_cams = l->tracking_calibrated = 0;
+	for (int c = 0; c < fs->ncameras; c++) {
+		const struct skeleton *s = &fs->cam[c].skel;
+		struct fusion_calib_report cr;
+		int tracked = 0;
+
+		if (!fs->present[c])
+			continue;
+		for (int j = 0; j < s->layout && !tracked; j++)
+			tracked = s->joint[j].state == JOINT_TRACKED;
+		if (!tracked)
+			continue;
+		l->tracking_cams++;
+		if (fusion_calibration_report(l->fusion, c, &cr) == 0 &&
+		    cr.state == FUSION_CALIB_CALIBRATED)
+			l->tracking_calibrated++;
+	}
+}
+
 /* Fuse one frameset and publish what it gives. No allocation. */
 static void process(struct loop *l, const struct frameset *fs)
 {
@@ -307,6 +333,8 @@ static void process(struct loop *l, const struct frameset *fs)
 	rc = fusion_step(l->fusion, fs, &l->unified);
 	if (rc == -EAGAIN)	/* look-ahead filling: no skeleton yet */
 		return;
+	if (rc == -ENODATA)
+		count_tracking(l, fs);
 	publish(l, rc, fs->frame, t0);
 }
 
@@ -334,10 +362,21 @@ static void publish(struct loop *l, int rc, int64_t frame, int64_t t0)
 					 "capture centre) is not placed yet; "
 					 "nothing published until it is",
 					 (long long)frame);
+			else if (!l->tracking_cams)
+				log_info("frameset %lld: no camera tracks "
+					 "anyone; nothing published until one "
+					 "does", (long long)frame);
+			else if (!l->tracking_calibrated)
+				log_info("frameset %lld: %d camera(s) track "
+					 "the person, none of them calibrated "
+					 "yet; nothing published until one is",
+					 (long long)frame, l->tracking_cams);
 			else
-				log_info("frameset %lld: no calibrated camera "
-					 "tracks anyone; nothing published until "
-					 "one does", (long long)frame);
+				log_info("frameset %lld: none of the %d "
+					 "calibrated camera(s) tracking the "
+					 "person is judged to see their front; "
+					 "nothing published until one is",
+					 (long long)frame, l->tracking_calibrated);
 		}
 		return;
 	}

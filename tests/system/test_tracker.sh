@@ -109,7 +109,7 @@ check "enable = no: the replay exits 0 ($rc), no tracker line in the log" \
 check "... its frames stay without a skeleton ($(get "$out" cam_layout0) of $(get "$out" cam_frames) layout 0)" \
 	sh -c "[ $(get "$out" cam_frames) -ge $((n - 4)) ] && [ $(get "$out" cam_layout0) -eq $(get "$out" cam_frames) ]"
 check "... fusion takes them without complaint, and publishes no skeleton of nothing: $(get "$out" fused) skeletons, no frameset dropped, the log says why" \
-	sh -c "[ $(get "$out" fused) -eq 0 ] && ! grep -q 'frameset .* dropped' '$tmp/off.log' && grep -q 'no calibrated camera tracks anyone; nothing published' '$tmp/off.log'"
+	sh -c "[ $(get "$out" fused) -eq 0 ] && ! grep -q 'frameset .* dropped' '$tmp/off.log' && grep -q 'no camera tracks anyone; nothing published' '$tmp/off.log'"
 
 # 4. reload
 wait_log() {	# wait_log PATTERN N: until the log holds N matching lines
