@@ -38,6 +38,18 @@ void Count(const Scene &sc, int *depth_px, int *bad) {
   }
 }
 
+// A w x h frame of `depth` with focal length fx (= fy), centred.
+camera_frame Frame(float fx, int w, int h, const std::vector<uint16_t> &depth) {
+  camera_frame f{};
+  f.k.fx = f.k.fy = fx;
+  f.k.cx = 0.5f * w;
+  f.k.cy = 0.5f * h;
+  f.k.width = w;
+  f.k.height = h;
+  f.depth = depth.data();
+  return f;
+}
+
 }  // namespace
 
 int main() {
@@ -48,13 +60,7 @@ int main() {
   for (float fx : fxs) {
     Scene sc;
     if (!CHECK(sc.Init(w, h, 160, 6.0f, 60), "scene Init")) break;
-    camera_frame f{};
-    f.k.fx = f.k.fy = fx;
-    f.k.cx = 80.0f;
-    f.k.cy = 60.0f;
-    f.k.width = w;
-    f.k.height = h;
-    f.depth = depth.data();
+    const camera_frame f = Frame(fx, w, h, depth);
     // three frames: the floor fit and the background model run too
     for (int k = 0; k < 3; k++) sc.Prepare(f);
     int n = 0, bad = 0;
@@ -65,13 +71,7 @@ int main() {
 
   Scene sc;
   if (CHECK(sc.Init(w, h, 160, 6.0f, 60), "scene Init")) {
-    camera_frame f{};
-    f.k.fx = f.k.fy = 140.0f;
-    f.k.cx = 80.0f;
-    f.k.cy = 60.0f;
-    f.k.width = w;
-    f.k.height = h;
-    f.depth = depth.data();
+    const camera_frame f = Frame(140.0f, w, h, depth);
     for (int k = 0; k < 3; k++) sc.Prepare(f);
     int n = 0, bad = 0;
     Count(sc, &n, &bad);
