@@ -14,6 +14,7 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <unistd.h>
 
 static int test_passed_, test_failed_;
 
@@ -60,6 +61,20 @@ static inline void test_skip(const char *why)
 	printf("0 passed, 0 failed, 1 skipped\n");
 	fflush(stdout);
 	exit(77);
+}
+
+/* Re-runs the test (argv[0]) in a private network namespace with loopback
+ * multicast routed, once (MOCAP_TEST_NETNS marks the second run), so its
+ * LCM traffic meets no other test's; skipped where unshare -n is refused. */
+static inline void test_private_netns(char **argv)
+{
+	if (getenv("MOCAP_TEST_NETNS"))
+		return;
+	setenv("MOCAP_TEST_NETNS", "1", 1);
+	execlp("unshare", "unshare", "-n", "sh", "-c",
+	       "ip link set lo up && ip route add 224.0.0.0/4 dev lo "
+	       "&& exec \"$0\"", argv[0], (char *)NULL);
+	test_skip("cannot enter a network namespace (unshare -n)");
 }
 
 static inline int test_done(void)

@@ -557,13 +557,7 @@ int main(int argc, char **argv)
 {
 	uint64_t seed;
 
-	if (!getenv("MOCAP_TEST_NETNS")) {
-		setenv("MOCAP_TEST_NETNS", "1", 1);
-		execlp("unshare", "unshare", "-n", "sh", "-c",
-		       "ip link set lo up && ip route add 224.0.0.0/4 dev lo "
-		       "&& exec \"$0\"", argv[0], (char *)NULL);
-		test_skip("cannot enter a network namespace (unshare -n)");
-	}
+	test_private_netns(argv);
 	seed = test_seed();
 	test_options();
 	test_validation(seed);
