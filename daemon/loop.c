@@ -67,6 +67,9 @@ struct loop {
 	/* of the newest frameset: cameras whose skeleton tracks someone, and
 	 * how many of those are calibrated (for the log's "why not") */
 	int tracking_cams, tracking_calibrated;
+	/* the first frameset of the current run of skeletons published with
+	 * no joint TRACKED (all INFERRED: back views only), -1 otherwise */
+	int64_t inferred_since;
 };
 
 /* Give fusion the extrinsics the source knows (the simulator's truth, a
@@ -124,6 +127,7 @@ struct loop *loop_create(const struct conf *c, char *err, size_t errlen)
 	}
 	l->conf = *c;
 	l->unfused_since = -1;
+	l->inferred_since = -1;
 	so.sim = &l->conf.sim;
 	so.realtime = c->realtime;
 	so.speed = c->replay_speed;
@@ -400,6 +404,29 @@ static void publish(struct loop *l, int rc, int64_t frame, int64_t t0)
 				 why);
 		}
 		return;
+	}
+	{
+		/* Published, but said: a skeleton whose every joint is
+		 * INFERRED (the calibrated cameras see only the person's back,
+		 * its depth not learned yet: docs/fusion.md) is marked so on
+		 * the wire, and the log says when such a run begins and ends. */
+		int tracked = 0;
+
+		for (int j = 0; j < l->unified.layout && !tracked; j++)
+			tracked = l->unified.joint[j].state == JOINT_TRACKED;
+		if (!tracked && l->inferred_since < 0) {
+			l->inferred_since = frame;
+			log_info("frameset %lld: every joint INFERRED (the "
+				 "calibrated cameras see only the person's "
+				 "back); published marked so",
+				 (long long)frame);
+		} else if (tracked && l->inferred_since >= 0) {
+			log_info("frameset %lld: joints tracked again after "
+				 "%lld framesets with every joint inferred",
+				 (long long)frame,
+				 (long long)(frame - l->inferred_since));
+			l->inferred_since = -1;
+		}
 	}
 	if (lcm_out_skeleton(l->out, &l->unified) == 0) {
 		l->stats.published++;
