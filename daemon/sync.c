@@ -24,11 +24,36 @@ struct sync {
 	struct slot ring[MOCAP_MAX_CAMERAS][RING];
 	int handed[MOCAP_MAX_CAMERAS];	/* slot index given out, -1 */
 	struct sync_camera_stats stats[MOCAP_MAX_CAMERAS];
-	int64_t last_t;			/* capture time of the last frameset */
+	/* The frameset grid: instants ref + k * period. */
+	int have_ref;
+	int64_t ref;
+	/* Each camera's phase: where on the grid its frames fall, µs in
+	 * [-half, half). Free-running sensors sample anywhere in the period;
+	 * a window centred on each camera's own phase (not on one stamp)
+	 * keeps all of them in one frameset, and jitter never flips one to
+	 * the next. */
+	int have_phase[MOCAP_MAX_CAMERAS];
+	int64_t phase[MOCAP_MAX_CAMERAS];
+	int64_t last_seen[MOCAP_MAX_CAMERAS];	/* utime of its last frame */
+	int settle;			/* framesets left to centre the grid */
+	int64_t last_t;			/* grid instant of the last frameset */
 	int have_last;
 	int64_t newest;			/* newest capture time seen */
 	int64_t frame;
 };
+
+/* Phase gain per frameset (1/8: ~8 framesets to follow a clock's drift);
+ * the grid's largest step per frameset when it re-centres; the margin
+ * (1/16 period, 2 ms at 30 Hz) by which a phase may pass half a period
+ * before it wraps, and by which re-centring must gain before the grid
+ * moves: without them jitter at an edge flips a camera between slots. */
+#define PHASE_GAIN 8
+#define CENTRE_STEP_DIV 64
+#define MARGIN_DIV 16
+/* A camera silent for this many periods has its phase measured anew;
+ * then the grid centres itself for this many framesets. */
+#define PHASE_STALE 10
+#define SETTLE 30
 
 static int alloc_buf(struct frame_buf *fb, size_t depth_cap, size_t colour_cap)
 {
@@ -116,6 +141,57 @@ static int oldest(const struct sync *s, int c)
 	return best;
 }
 
+/* floor(x / period) * period, saturated. */
+static int64_t grid_floor(const struct sync *s, int64_t x)
+{
+	int64_t q = x / s->period, r;
+
+	if (x % s->period != 0 && x < 0)
+		q--;
+	if (__builtin_mul_overflow(q, s->period, &r))
+		return q < 0 ? INT64_MIN : INT64_MAX;
+	return r;
+}
+
+/* x brought into [-half, period - half). */
+static int64_t wrap(const struct sync *s, int64_t x)
+{
+	return sat_sub64(x, grid_floor(s, sat_add64(x, s->half)));
+}
+
+/* Sort n <= 8 values (insertion). */
+static void sort64(int64_t *v, int n)
+{
+	for (int i = 1; i < n; i++)
+		for (int j = i; j > 0 && v[j - 1] > v[j]; j--) {
+			int64_t tmp = v[j];
+
+			v[j] = v[j - 1];
+			v[j - 1] = tmp;
+		}
+}
+
+/* A phase kept within half a period + the margin: past it, it wraps. */
+static int64_t rewrap(const struct sync *s, int64_t x)
+{
+	const int64_t m = s->half + s->period / MARGIN_DIV;
+
+	if (x > m)
+		return x - s->period;
+	if (x < -m)
+		return x + s->period;
+	return x;
+}
+
+/* The grid instant camera c's frame stamped u belongs to (saturating:
+ * stamps come from outside). */
+static int64_t instant_of(const struct sync *s, int c, int64_t u)
+{
+	int64_t d = sat_sub64(sat_sub64(u, s->phase[c]), s->ref);
+
+	return sat_add64(s->ref, grid_floor(s, sat_add64(d, s->half)));
+}
+
 /* Swap the staging buffers into slot dst (no copy of images). */
 static void swap_in(struct sync *s, struct slot *dst, int64_t now)
 {
@@ -135,8 +211,23 @@ int sync_push(struct sync *s, int64_t now_mono)
 	release(s);
 	if (c < 0 || c >= s->ncameras)
 		return -EINVAL;
-	/* capture times come from outside: saturating arithmetic */
-	if (s->have_last && utime <= sat_add64(s->last_t, s->half)) {
+	if (!s->have_ref) {
+		s->ref = utime;
+		s->have_ref = 1;
+	}
+	/* a camera's first frame, or its first after a silence (unplugged,
+	 * restarted: it samples at a new phase), places it on the grid */
+	if (!s->have_phase[c] || utime < s->last_seen[c] ||
+	    sat_sub64(utime, s->last_seen[c]) > PHASE_STALE * s->period) {
+		s->phase[c] = wrap(s, sat_sub64(utime, s->ref));
+		s->have_phase[c] = 1;
+		s->settle = SETTLE;
+	}
+	s->last_seen[c] = utime;
+	/* the grid moves a little per frameset (follow()): a slot is
+	 * compared within half a period */
+	if (s->have_last &&
+	    instant_of(s, c, utime) < sat_add64(s->last_t, s->half)) {
 		s->stats[c].late++;
 		return -ESTALE;
 	}
@@ -155,7 +246,8 @@ int sync_push(struct sync *s, int64_t now_mono)
 	return 0;
 }
 
-/* Pending capture time T and its first arrival, or 0 if nothing pends. */
+/* The pending frameset's grid instant T and its first arrival, or 0 if
+ * nothing pends. */
 static int pending(const struct sync *s, int64_t *t, int64_t *arrival)
 {
 	int any = 0;
@@ -164,24 +256,135 @@ static int pending(const struct sync *s, int64_t *t, int64_t *arrival)
 		int i = oldest(s, c);
 		if (i < 0)
 			continue;
-		const struct slot *sl = &s->ring[c][i];
-		if (!any || sl->fb.f.utime < *t) {
-			*t = sl->fb.f.utime;
-			*arrival = sl->arrival;
-		}
+		int64_t ti = instant_of(s, c, s->ring[c][i].fb.f.utime);
+		if (!any || ti < *t)
+			*t = ti;
 		any = 1;
 	}
 	if (!any)
 		return 0;
 	/* first arrival among the frames that belong to T */
-	for (int c = 0; c < s->ncameras; c++) {
-		int i = oldest(s, c);
-		if (i >= 0 &&
-		    s->ring[c][i].fb.f.utime <= sat_add64(*t, s->half) &&
-		    s->ring[c][i].arrival < *arrival)
-			*arrival = s->ring[c][i].arrival;
-	}
+	any = 0;
+	for (int c = 0; c < s->ncameras; c++)
+		for (int i = 0; i < RING; i++) {
+			const struct slot *sl = &s->ring[c][i];
+
+			if (sl->used && i != s->handed[c] &&
+			    instant_of(s, c, sl->fb.f.utime) == *t &&
+			    (!any || sl->arrival < *arrival)) {
+				*arrival = sl->arrival;
+				any = 1;
+			}
+		}
 	return 1;
+}
+
+/* Camera c's pending frame for instant t nearest its phase, or -1. */
+static int member_of(const struct sync *s, int c, int64_t t)
+{
+	int best = -1;
+	int64_t best_d = 0;
+
+	for (int i = 0; i < RING; i++) {
+		const struct slot *sl = &s->ring[c][i];
+		int64_t d;
+
+		if (!sl->used || i == s->handed[c] ||
+		    instant_of(s, c, sl->fb.f.utime) != t)
+			continue;
+		d = sat_absdiff64(sl->fb.f.utime,
+				  sat_add64(t, s->phase[c]));
+		if (best < 0 || d < best_d) {
+			best = i;
+			best_d = d;
+		}
+	}
+	return best;
+}
+
+/*
+ * After frameset t: each member's phase follows its stamps (a clock that
+ * drifts, jitter averaged). The grid keeps the nominal period and stays
+ * put, so a camera whose clock runs fast or slow crosses its edge alone,
+ * at the cost of one of its frames, and drags no other across. While the
+ * rig settles (a camera placed anew), or when it would bring the farthest
+ * camera a quarter period nearer, the grid walks, a little per frameset,
+ * to the middle of the smallest arc that holds the phases of the cameras
+ * seen lately (members or not: one missing frame must not move it), so
+ * the frameset's instant sits among its cameras (the least any camera's
+ * skeleton has to be moved to it: fusion/align.h).
+ */
+static void follow(struct sync *s, int64_t t, const int *member)
+{
+	int64_t p[MOCAP_MAX_CAMERAS];
+	int64_t gap = -1, lo = 0, hi = 0, step, worst = 0;
+	int n = 0;
+
+	for (int c = 0; c < s->ncameras; c++) {
+		if (member[c] >= 0) {
+			int64_t d = sat_sub64(s->ring[c][member[c]].fb.f.utime,
+					      t);
+
+			s->phase[c] = rewrap(s, sat_add64(s->phase[c],
+				sat_sub64(d, s->phase[c]) / PHASE_GAIN));
+		}
+		if (s->have_phase[c] &&
+		    sat_sub64(s->newest, s->last_seen[c]) <=
+			    PHASE_STALE * s->period) {
+			int64_t a = s->phase[c] < 0 ? -s->phase[c]
+						    : s->phase[c];
+
+			if (a > worst)
+				worst = a;
+			p[n++] = wrap(s, s->phase[c]);
+		}
+	}
+	if (n == 0)
+		return;
+	sort64(p, n);
+	/* the largest gap between neighbours on the circle; the arc is the
+	 * rest, from the phase after it round to the phase before it */
+	for (int i = 0; i < n; i++) {
+		int64_t next = i + 1 < n ? p[i + 1] : p[0] + s->period;
+
+		if (next - p[i] > gap) {
+			gap = next - p[i];
+			lo = i + 1 < n ? p[i + 1] : p[0];
+			hi = p[i];
+		}
+	}
+	if (hi < lo)
+		hi += s->period;
+	if (s->settle <= 0 && (hi - lo) / 2 + s->period / 4 >= worst)
+		return;
+	if (s->settle > 0)
+		s->settle--;
+	step = wrap(s, lo + (hi - lo) / 2);
+	if (step > s->period / CENTRE_STEP_DIV)
+		step = s->period / CENTRE_STEP_DIV;
+	if (step < -s->period / CENTRE_STEP_DIV)
+		step = -s->period / CENTRE_STEP_DIV;
+	s->ref = sat_add64(s->ref, step);
+	for (int c = 0; c < s->ncameras; c++)
+		if (s->have_phase[c])
+			s->phase[c] = rewrap(s, s->phase[c] - step);
+}
+
+/* Frames still pending for the last frameset's slot or before (a second
+ * frame of a camera for T; a camera whose phase just wrapped) are late. */
+static void drop_late(struct sync *s)
+{
+	for (int c = 0; c < s->ncameras; c++)
+		for (int i = 0; i < RING; i++) {
+			struct slot *sl = &s->ring[c][i];
+
+			if (sl->used && i != s->handed[c] &&
+			    instant_of(s, c, sl->fb.f.utime) <
+				    sat_add64(s->last_t, s->half)) {
+				sl->used = 0;
+				s->stats[c].late++;
+			}
+		}
 }
 
 int sync_set_deadline(struct sync *s, int64_t deadline_us)
@@ -212,12 +415,8 @@ int sync_pop(struct sync *s, int64_t now_mono, int flush,
 	timed_out = flush || now_mono - arrival >= s->deadline ||
 		    sat_sub64(s->newest, t) >= s->deadline;
 	for (int c = 0; c < s->ncameras; c++) {
-		int i = oldest(s, c);
-
-		member[c] = -1;
-		if (i >= 0 && s->ring[c][i].fb.f.utime <= sat_add64(t, s->half))
-			member[c] = i;
-		else if (i < 0 && !timed_out)
+		member[c] = member_of(s, c, t);
+		if (member[c] < 0 && oldest(s, c) < 0 && !timed_out)
 			return 0;	/* camera c may still deliver T */
 	}
 	out->utime = t;
@@ -237,6 +436,8 @@ int sync_pop(struct sync *s, int64_t now_mono, int flush,
 		out->present[c] = 0;
 	s->last_t = t;
 	s->have_last = 1;
+	follow(s, t, member);
+	drop_late(s);
 	return 1;
 }
 

@@ -1,14 +1,21 @@
 /*
  * sync.h - camera frames grouped into framesets by capture time.
  *
- * A frameset gathers, for the oldest pending capture time T, each camera's
- * frame within half a frame period of T. It is complete when every camera
- * has either given such a frame or shown it has none (a newer frame came,
- * or the deadline passed: in wall time since the first frame of T arrived,
- * or in capture time, whichever comes first), so one slow or lost camera
- * never stalls the stream. Frames older than the last frameset are late
- * and dropped; a camera's ring overflowing drops its oldest frame. Both
- * are counted per camera.
+ * Framesets fall on a grid of instants one frame period apart. Each
+ * camera has a phase, where on the grid its frames fall (measured from its
+ * stamps and followed as its clock drifts), and a frameset at instant T
+ * takes from each camera its frame within half a period of T + phase:
+ * free-running sensors, sampling anywhere in the period, meet in one
+ * frameset, and jitter never flips a camera to the next one. The grid
+ * centres itself among the phases (the least any camera's skeleton has to
+ * be moved to T: fusion/align.h); the frameset's utime is T. A frameset is
+ * complete when every camera has either given its frame or shown it has
+ * none (a newer frame came, or the deadline passed: in wall time since the
+ * first frame of T arrived, or in capture time, whichever comes first), so
+ * one slow or lost camera never stalls the stream. Frames for an instant
+ * already given out are late and dropped (a camera whose clock runs fast
+ * loses its extra frame so); a camera's ring overflowing drops its oldest
+ * frame. Both are counted per camera.
  *
  * All frame buffers are allocated by sync_create(). Frames handed out in a
  * frameset stay valid until the next sync_pop() or sync_push(). One thread.

@@ -67,10 +67,10 @@ void sim_options_default(struct sim_options *o)
 		0, 1500, -2500, 4000, -1000, 2000, -3000, 500,
 	};
 	/* Fixed sampling phases (issue 17): a real rig's Kinects are up to
-	 * half a frame apart. The daemon's sync groups a frameset from its
-	 * oldest stamp within half a period (16.7 ms at 30 fps), so the
-	 * stamps (phase + clock offset above, 0..6 ms here) plus 3 std of
-	 * jitter at either end (6 ms) must span less than that: 12 ms. */
+	 * half a frame apart. These span 7 ms, the figures of the tests were
+	 * measured with them; the daemon's sync takes any phases
+	 * (sample_offsets_us up to +-16.7 ms: tests/daemon/test_sync.c and
+	 * test_e2e.sh run cameras a quarter period apart). */
 	static const int64_t phases[MOCAP_MAX_CAMERAS] = {
 		0, 4000, 6000, 2000, 3000, 1000, 7000, 5000,
 	};
