@@ -250,6 +250,9 @@ static int SolveFramePair(const skeleton &sa, const skeleton &sb,
 // that contradicts the one before (the archive no longer fits it) on most
 // framesets means a camera moved: the archive starts again from the
 // supporters, and both cameras are marked drifted.
+// A drift re-solve turns a pair by at most this.
+constexpr double kMaxDriftDeg = 45.0;
+
 void Calibrator::Consensus(int a, int b) {
   Ring &g = ring_[a][b];
   int best = -1, best_n = 0;
@@ -295,12 +298,18 @@ void Calibrator::Consensus(int a, int b) {
   } else if (g.drift_votes >= 20 && g.n == kRing && 10 * best_n >= 7 * g.n &&
              [&] {
                // the archive fits the new consensus clearly worse than its
-               // own solution: the cameras' relation has changed
+               // own solution: the cameras' relation has changed; by less
+               // than kMaxDriftDeg, as a knocked camera's does (more is a
+               // skeleton turned front for back for a while: reach, a
+               // tracker's back view, re-solved 175 deg off, reported)
                Matrix3d ra;
                Vector3d ta;
-               return SolveRigid(acc, &ra, &ta) &&
-                      RigidRms(acc, r, t) >
-                          RigidRms(acc, ra, ta) + p_.consensus_gate_m;
+               if (!SolveRigid(acc, &ra, &ta)) return false;
+               const double cosang =
+                   ((ra.transpose() * r).trace() - 1.0) / 2.0;
+               return RigidRms(acc, r, t) >
+                          RigidRms(acc, ra, ta) + p_.consensus_gate_m &&
+                      cosang >= std::cos(kMaxDriftDeg * M_PI / 180.0);
              }()) {
     acc = merged;
     g.drift_votes = 0;

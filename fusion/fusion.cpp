@@ -92,6 +92,12 @@ struct Cam {
   // (a Kinect past about 110 degrees) and has not flipped back.
   Vector3f torso[4];
   int torso_age;  // framesets since torso[] was set
+  // How fast its skeleton's root moves (m/s, camera frame; RootSpeed):
+  // whether a side-on tracker view may pair (Process). root_prev: the
+  // root's running mean.
+  Vector3f root_prev;
+  int64_t root_prev_us;
+  float root_speed;
   bool mirror_held;
 };
 
@@ -243,6 +249,8 @@ int Init(fusion *f, const fusion_config *c, char *err, size_t errlen) {
     k.feet_cos = k.feet_now = 0.0f;
     k.feet_age = 1 << 20;
     k.torso_age = 1 << 20;
+    k.root_prev_us = 0;
+    k.root_speed = 0.0f;
     k.mirror_held = false;
     std::memset(k.terms, 0, sizeof(k.terms));
     std::memset(k.s2, 0, sizeof(k.s2));
@@ -699,6 +707,37 @@ constexpr int kFeetAge = 5;
 // A sensor skeleton turned further than this from its camera (cosine) is
 // side-on, and pairs only as front.
 constexpr float kSideOnCos = 0.34f;
+// A tracker's skeleton turned further than this from its camera (50 deg:
+// its fitted torso read up to 56 deg on idle's side views, never more) is
+// side-on, and pairs only while its root moves faster than this.
+constexpr float kTrackerSideOnCos = 0.64f;
+constexpr float kTrackerWalkingMps = 0.25f;
+constexpr float kRootTau = 0.33f;  // s
+
+// How fast camera c's skeleton root moves across its view, m/s: its lead
+// over a running mean of itself (time constant kRootTau) over kRootTau, so
+// that a tracker's frame-to-frame jitter (1 cm a frame is 0.3 m/s) does
+// not read as walking. 0 before it is known.
+float RootSpeed(fusion *f, const frameset *fs, int c) {
+  Cam &k = f->cam[c];
+  const joint_sample &r = fs->cam[c].skel.joint[f->lay->root];
+  if (!fs->present[c] || r.state == JOINT_NOT_TRACKED) {
+    k.root_prev_us = 0;
+    return k.root_speed;
+  }
+  const Vector3f p(r.pos[0], r.pos[1], r.pos[2]);
+  const int64_t dt = fs->cam[c].utime - k.root_prev_us;
+  if (k.root_prev_us == 0 || dt <= 0 || dt > 200000) {
+    k.root_prev = p;  // (the running mean starts here)
+    k.root_speed = 0.0f;
+  } else {
+    const float a = std::min(1.0f, 1e-6f * dt / kRootTau);
+    k.root_prev += a * (p - k.root_prev);
+    k.root_speed = (p - k.root_prev).norm() / kRootTau;
+  }
+  k.root_prev_us = fs->cam[c].utime;
+  return k.root_speed;
+}
 
 // Where the feet point (front.h, FeetFacingCos): per camera in its own
 // frame, smoothed over about five framesets; and in the world from every
@@ -861,9 +900,27 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
     // hips turned more than 50 degrees from the camera, either way: where
     // a Kinect's joints jitter and fail) pairs only as front at any time.
     float fc = 0.0f;
+    const bool facing_known = BodyFacingCos(lay, fs->cam[c].skel, &fc);
     const bool side_on =
         fs->cam[c].skel.convention != SKELETON_BODY &&
-        !(BodyFacingCos(lay, fs->cam[c].skel, &fc) && std::fabs(fc) > kSideOnCos);
+        !(facing_known && std::fabs(fc) > kSideOnCos);
+    // A tracker's skeleton (body convention) seen side-on pairs only while
+    // the body moves across the floor. Side-on its far limbs are hidden and
+    // the near arm pulls the fit toward the camera: on idle (the actor
+    // still, facing camera 0) camera 3 at 90 deg was 16.9 cm off per joint,
+    // hips 15 cm toward it, TRACKED (1.0-1.1 cm from the front and the
+    // back). While the body walks that pull meets the pair at ever other
+    // places and averages out of its least squares; while it stands or
+    // turns on one spot it repeats and goes straight into the pose. Sim,
+    // sampling offsets on, seed 11, cameras' error: idle 1.0-1.3 m / 22-30
+    // deg, reported calibrated (now: not calibrated); turn 4.3-5.2 cm (now
+    // 0.7-2.9); walk kept as it was (excluding side-on there too: 3.2-3.8
+    // cm against 1.1-1.7).
+    const float root_speed = RootSpeed(f, fs, c);
+    const bool tracker_side_on =
+        fs->cam[c].skel.convention == SKELETON_BODY &&
+        !(facing_known && std::fabs(fc) > kTrackerSideOnCos) &&
+        root_speed < kTrackerWalkingMps;
     // And a sensor skeleton whose feet point away from its camera never
     // pairs (FeetForward): one fitted to the actor's back has its joints on
     // the back surface, and two such cameras agree with each other,
@@ -879,7 +936,7 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
     const bool feet_known = f->cam[c].feet_age <= kFeetAge;
     const float feet_cos = f->cam[c].feet_cos;
     const bool away = !body && feet_known && feet_cos < kFeetNotAway;
-    cal_ok[c] = fs->present[c] && !away &&
+    cal_ok[c] = fs->present[c] && !away && !tracker_side_on &&
                 (front[c] ||
                  (f->cp.any_pair && Tracks(fs->cam[c].skel) && !side_on &&
                   (pending || body || ev[c].value == -1)));

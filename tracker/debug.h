@@ -22,6 +22,17 @@ TRACKER_API int tracker_debug_energy(struct tracker *t,
 				     const struct skeleton *truth,
 				     float *mine, float *theirs);
 
+/* The tracker's depth input alone, everything tracker_step() does before
+ * the fit (the frame checked, the working image, floor, background, the
+ * people's regions, the actor's chosen and its points collected), for the
+ * input's fuzz target: the fit costs too much for 10^7 executions. Returns
+ * the actor's region (-1 none) or what tracker_step() would (-EINVAL,
+ * -ENOMEM); *points: the actor's points collected, *max_abs: the largest
+ * |coordinate| among them (INFINITY if one is not finite). */
+TRACKER_API int tracker_debug_input(struct tracker *t,
+				    const struct camera_frame *in,
+				    int *points, float *max_abs);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1141,7 +1141,45 @@ bool IntrinsicsOk(const intrinsics &k) {
   return k.fx > 0.0f && k.fy > 0.0f;
 }
 
+// The depth input, everything before the fit: the frame checked, brought
+// to the working image, the room and its people found, the actor's region
+// chosen (or none: -1) and committed, its points collected. -EINVAL for a
+// frame the tracker cannot use. (tracker_debug_input runs it alone.)
+int TakeInput(tracker *t, const camera_frame *in) {
+  if (!in || !in->depth || in->k.width <= 0 || in->k.height <= 0 ||
+      in->k.width > TRACKER_MAX_WIDTH || in->k.height > TRACKER_MAX_HEIGHT ||
+      !IntrinsicsOk(in->k) || !t->scene.Prepare(*in))
+    return -EINVAL;
+  int r = ChooseRegion(t, *in);
+  // Beyond the working range the depth is too coarse to fit a body
+  // (Kinect v1: 4 cm noise at 5 m): the track ends there.
+  if (r >= 0 && t->state != TRACKER_SEARCHING &&
+      t->scene.region(r).plan[1] > t->cfg.max_body_range_m + 0.3f)
+    r = -1;
+  t->scene.Commit(r, nullptr, 0);
+  CollectPoints(t);
+  return r;
+}
+
 }  // namespace
+
+TRACKER_API int tracker_debug_input(struct tracker *t,
+                                    const struct camera_frame *in,
+                                    int *points, float *max_abs) {
+  try {
+    const int r = TakeInput(t, in);
+    float m = 0;
+    for (int i = 0; i < t->npts; i++)
+      m = t->pts[i].allFinite()
+              ? std::max(m, t->pts[i].cwiseAbs().maxCoeff())
+              : INFINITY;
+    *points = r == -EINVAL ? 0 : t->npts;
+    *max_abs = r == -EINVAL ? 0 : m;
+    return r;
+  } catch (...) {
+    return -ENOMEM;
+  }
+}
 
 TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
                              struct skeleton *out,
@@ -1149,20 +1187,11 @@ TRACKER_API int tracker_step(struct tracker *t, const struct camera_frame *in,
   const int64_t c0 = ThreadCpuUs();
   int rc = 0;
   try {
-    if (!in || !in->depth || in->k.width <= 0 || in->k.height <= 0 ||
-        in->k.width > TRACKER_MAX_WIDTH || in->k.height > TRACKER_MAX_HEIGHT ||
-        !IntrinsicsOk(in->k) || !t->scene.Prepare(*in)) {
+    const int r = TakeInput(t, in);
+    if (r == -EINVAL) {
       NotTracked(t, out);
       rc = -EINVAL;
     } else {
-      int r = ChooseRegion(t, *in);
-      // Beyond the working range the depth is too coarse to fit a body
-      // (Kinect v1: 4 cm noise at 5 m): the track ends there.
-      if (r >= 0 && t->state != TRACKER_SEARCHING &&
-          t->scene.region(r).plan[1] > t->cfg.max_body_range_m + 0.3f)
-        r = -1;
-      t->scene.Commit(r, nullptr, 0);
-      CollectPoints(t);
       if (r < 0 || t->npts < 30) {
         if (t->state != TRACKER_SEARCHING && ++t->lost >= kLostFrames) {
           t->losses += t->state == TRACKER_TRACKING;

@@ -11,9 +11,10 @@
 // the next 600: the unified skeleton's MPJPE against the ground truth is
 // <= 4 cm, no unified frame has left and right swapped, and every camera's
 // pose (in the world frame, against the simulator's truth) is within 3 cm /
-// 2 deg (5 cm where the actor turns on one spot: see Run::max_dt_m). Two
-// runs, on bodies and seeds the tracker was not tuned on, side by side on
-// the machine's two cores.
+// 2 deg (5 cm where the actor turns on one spot: see Run::max_dt_m). Four
+// runs, on bodies and seeds the tracker was not tuned on, two at a time on
+// the machine's two cores: walking, turning on one spot, and two still
+// actors with the cameras sampling apart, as on a real rig.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -40,6 +41,12 @@ struct Run {
   // cm there since the torso's own girth (2.7-4.4 before). The issue's
   // 3 cm is NOT met on that run (said in the issue's note).
   double max_dt_m;
+  // The simulator's default sampling offsets (0-7 ms apart, as a real rig)
+  // instead of simultaneous sampling.
+  bool offsets = false;
+  // Cameras that only ever see the actor side-on (a still actor) may stay
+  // uncalibrated, and are then kept out; calibrated, they must be right.
+  bool side_may_wait = false;
   mocap::Evaluator ev;
   ScenarioResult res;
   fusion *fu = nullptr;
@@ -50,9 +57,10 @@ void Go(Run *r) {
   // Simultaneous sampling: with issue 17's default offsets (0-7 ms) turn/
   // broad's camera 2 came out 5.16 cm from the truth (bar 5 cm; the others
   // within it): open, see the noise report.
-  const std::string opts = std::string("render_colour=1 sensor_skeleton=no "
-                                       "sample_offsets_us=0 sample_jitter_us=0 "
-                                       "surface_detail=yes body=") + r->body;
+  const std::string opts =
+      std::string("render_colour=1 sensor_skeleton=no ") +
+      (r->offsets ? "" : "sample_offsets_us=0 sample_jitter_us=0 ") +
+      "surface_detail=yes body=" + r->body;
   r->ok = RunScenario(r->scenario, kCams, kFrames, r->seed, opts.c_str(), "",
                       -1, &r->ev, &r->res, &r->fu, 0, 640, kSettle);
 }
@@ -104,6 +112,12 @@ void Check(Run *r) {
     double dot = 0;
     for (int k = 0; k < 3; k++) dot += truth.r[3 + k] * got.r[3 + k];
     const double tilt = std::acos(std::min(1.0, std::max(-1.0, dot))) * 180 / M_PI;
+    if (r->side_may_wait && (c == 1 || c == 3) &&
+        cr.state == FUSION_CALIB_UNCALIBRATED) {
+      CHECK(rc != 0, "%s: camera %d (only ever side-on) not calibrated, and "
+            "so without a pose: kept out (state %d)", name, c, cr.state);
+      continue;
+    }
     CHECK(rc == 0 && cr.state == FUSION_CALIB_CALIBRATED && dt < r->max_dt_m &&
               da < 2.0,
           "%s: camera %d calibrated in the world frame within %.0f cm / 2 deg "
@@ -127,10 +141,39 @@ int main() {
   b.body = "broad";
   b.seed = 12;
   b.max_dt_m = 0.05;
-  std::thread ta(Go, &a), tb(Go, &b);
-  ta.join();
-  tb.join();
+  // Two still actors, sampled as a real rig is (offsets on). Idle: the
+  // actor stands facing camera 0; cameras 1 and 3 only ever see them
+  // side-on, where a tracker's fit is 15-17 cm off per joint, always the
+  // same way: those two came out 1.0-1.3 m / 22-30 deg off and were
+  // reported calibrated (unified MPJPE 38 cm). Reach: arms reaching out in
+  // front; a back view's skeleton read front for back for a while, the
+  // calibrator took it for a camera knocked and re-solved three cameras
+  // 175 deg off (26 swapped frames).
+  Run c, d;
+  c.scenario = "idle";
+  c.body = "average";
+  c.seed = 11;
+  c.max_dt_m = 0.03;
+  c.offsets = true;
+  c.side_may_wait = true;
+  d.scenario = "reach";
+  d.body = "petite";
+  d.seed = 11;
+  d.max_dt_m = 0.03;
+  d.offsets = true;
+  {
+    std::thread ta(Go, &a), tb(Go, &b);
+    ta.join();
+    tb.join();
+  }
   Check(&a);
   Check(&b);
+  {
+    std::thread tc(Go, &c), td(Go, &d);
+    tc.join();
+    td.join();
+  }
+  Check(&c);
+  Check(&d);
   return test_done();
 }

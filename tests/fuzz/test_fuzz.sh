@@ -12,7 +12,7 @@ for f in "$BUILD"/fuzz/fuzz_*; do
 	name=$(basename "$f"); corpus=tests/fuzz/corpus/${name#fuzz_}
 	runs=${FUZZ_RUNS:-3000}
 	# the tracker's inputs are whole images (about 10 ms each)
-	[ "$name" = fuzz_tracker ] && runs=${FUZZ_RUNS:-1000}
+	case $name in fuzz_tracker*) runs=${FUZZ_RUNS:-1000} ;; esac
 	out=$(FUZZ_RUNS=$runs "$f" "$corpus" "$SHARED_BAD" 2>&1); rc=$?
 	check "$name: $(echo "$out" | tail -n 1) (exit $rc)" [ "$rc" -eq 0 ]
 done
