@@ -175,6 +175,13 @@ $(BUILD)/fuzz/$(basename $(notdir $(1))): $(call obj,$(1)) $(call obj,tests/fuzz
 endef
 endif
 $(foreach t,$(FUZZ_SRC),$(eval $(call fuzz_rule,$(t))))
+ifeq ($(FUZZER),1)
+# The tracker's numerics (Eigen, per pixel): edge coverage only, no
+# comparison tracing (60 % of the tracker targets' time, on float
+# comparisons no mutation can use), and optimised; ASan and UBSan as
+# everywhere.
+$(call obj,$(wildcard tracker/*.cpp)): CXXFLAGS += -O2 -fno-sanitize-coverage=trace-cmp
+endif
 # Their seed corpora of camera frames, made by our own encoder: make
 # fuzz-corpus after camera_frame_t changes (test_fuzz.sh checks them).
 MKCORPUS := $(BUILD)/fuzz/mkcorpus

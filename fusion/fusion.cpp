@@ -98,6 +98,11 @@ struct Cam {
   Vector3f root_prev;
   int64_t root_prev_us;
   float root_speed;
+  // ... and how fast the body turns (deg/s, the same way; fwd_mean: the
+  // running mean of its forward direction).
+  Vector3f fwd_mean;
+  int64_t fwd_prev_us;
+  float turn_dps;
   bool mirror_held;
 };
 
@@ -251,6 +256,8 @@ int Init(fusion *f, const fusion_config *c, char *err, size_t errlen) {
     k.torso_age = 1 << 20;
     k.root_prev_us = 0;
     k.root_speed = 0.0f;
+    k.fwd_prev_us = 0;
+    k.turn_dps = 0.0f;
     k.mirror_held = false;
     std::memset(k.terms, 0, sizeof(k.terms));
     std::memset(k.s2, 0, sizeof(k.s2));
@@ -443,7 +450,8 @@ bool Tracks(const skeleton &s) {
 // hips and shoulders, crossed with its own up) and the direction from its
 // root to the camera, in the camera's frame: meaningful only for a
 // skeleton that names the body's own left and right (SKELETON_BODY).
-bool BodyFacingCos(const skeleton_layout *lay, const skeleton &s, float *cosv) {
+bool BodyFacingCos(const skeleton_layout *lay, const skeleton &s, float *cosv,
+                   Vector3f *forward = nullptr) {
   auto p = [&](int j) {
     return Vector3f(s.joint[j].pos[0], s.joint[j].pos[1], s.joint[j].pos[2]);
   };
@@ -463,6 +471,7 @@ bool BodyFacingCos(const skeleton_layout *lay, const skeleton &s, float *cosv) {
   to -= to.dot(up.normalized()) * up.normalized();
   if (fwd.norm() < 1e-6f || to.norm() < 1e-6f) return false;
   *cosv = fwd.normalized().dot(to.normalized());
+  if (forward) *forward = fwd.normalized();
   return true;
 }
 
@@ -709,9 +718,11 @@ constexpr int kFeetAge = 5;
 constexpr float kSideOnCos = 0.34f;
 // A tracker's skeleton turned further than this from its camera (50 deg:
 // its fitted torso read up to 56 deg on idle's side views, never more) is
-// side-on, and pairs only while its root moves faster than this.
+// side-on, and pairs only while its root moves or the body turns faster
+// than these (each over the last kRootTau).
 constexpr float kTrackerSideOnCos = 0.64f;
 constexpr float kTrackerWalkingMps = 0.25f;
+constexpr float kTrackerTurningDps = 30.0f;
 constexpr float kRootTau = 0.33f;  // s
 
 // How fast camera c's skeleton root moves across its view, m/s: its lead
@@ -737,6 +748,30 @@ float RootSpeed(fusion *f, const frameset *fs, int c) {
   }
   k.root_prev_us = fs->cam[c].utime;
   return k.root_speed;
+}
+
+// How fast the body turns in camera c's view, deg/s: its forward's lead
+// over a running mean of itself, as RootSpeed. 0 before it is known.
+float TurnRate(fusion *f, const frameset *fs, int c, const Vector3f *fwd) {
+  Cam &k = f->cam[c];
+  if (!fs->present[c] || !fwd) {
+    k.fwd_prev_us = 0;
+    return k.turn_dps;
+  }
+  const int64_t dt = fs->cam[c].utime - k.fwd_prev_us;
+  if (k.fwd_prev_us == 0 || dt <= 0 || dt > 200000) {
+    k.fwd_mean = *fwd;
+    k.turn_dps = 0.0f;
+  } else {
+    const float a = std::min(1.0f, 1e-6f * dt / kRootTau);
+    k.fwd_mean += a * (*fwd - k.fwd_mean);
+    const float n = k.fwd_mean.norm();
+    const float cosv = n > 1e-6f ? fwd->dot(k.fwd_mean) / n : 1.0f;
+    k.turn_dps = std::acos(std::max(-1.0f, std::min(1.0f, cosv))) *
+                 57.29578f / kRootTau;
+  }
+  k.fwd_prev_us = fs->cam[c].utime;
+  return k.turn_dps;
 }
 
 // Where the feet point (front.h, FeetFacingCos): per camera in its own
@@ -900,27 +935,29 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
     // hips turned more than 50 degrees from the camera, either way: where
     // a Kinect's joints jitter and fail) pairs only as front at any time.
     float fc = 0.0f;
-    const bool facing_known = BodyFacingCos(lay, fs->cam[c].skel, &fc);
+    Vector3f body_fwd;
+    const bool facing_known =
+        BodyFacingCos(lay, fs->cam[c].skel, &fc, &body_fwd);
     const bool side_on =
         fs->cam[c].skel.convention != SKELETON_BODY &&
         !(facing_known && std::fabs(fc) > kSideOnCos);
     // A tracker's skeleton (body convention) seen side-on pairs only while
-    // the body moves across the floor. Side-on its far limbs are hidden and
+    // the body moves: walks or turns. Side-on its far limbs are hidden and
     // the near arm pulls the fit toward the camera: on idle (the actor
     // still, facing camera 0) camera 3 at 90 deg was 16.9 cm off per joint,
     // hips 15 cm toward it, TRACKED (1.0-1.1 cm from the front and the
-    // back). While the body walks that pull meets the pair at ever other
-    // places and averages out of its least squares; while it stands or
-    // turns on one spot it repeats and goes straight into the pose. Sim,
-    // sampling offsets on, seed 11, cameras' error: idle 1.0-1.3 m / 22-30
-    // deg, reported calibrated (now: not calibrated); turn 4.3-5.2 cm (now
-    // 0.7-2.9); walk kept as it was (excluding side-on there too: 3.2-3.8
-    // cm against 1.1-1.7).
-    const float root_speed = RootSpeed(f, fs, c);
+    // back). While the body moves, that pull meets the pair at ever other
+    // places and angles and averages out of its least squares; while it
+    // stands still it repeats and goes straight into the pose (idle: the
+    // side cameras 1.0-1.3 m / 22-30 deg off, reported calibrated). Always
+    // left out, side views cost walk 2-3 cm and box (the reference camera
+    // side-on, swaying +-30 deg) every camera but the reference.
+    const bool moving = RootSpeed(f, fs, c) >= kTrackerWalkingMps ||
+                        TurnRate(f, fs, c, facing_known ? &body_fwd : nullptr) >=
+                            kTrackerTurningDps;
     const bool tracker_side_on =
         fs->cam[c].skel.convention == SKELETON_BODY &&
-        !(facing_known && std::fabs(fc) > kTrackerSideOnCos) &&
-        root_speed < kTrackerWalkingMps;
+        !(facing_known && std::fabs(fc) > kTrackerSideOnCos) && !moving;
     // And a sensor skeleton whose feet point away from its camera never
     // pairs (FeetForward): one fitted to the actor's back has its joints on
     // the back surface, and two such cameras agree with each other,

@@ -7,7 +7,10 @@
 # leaves its reproducer there (crash-*) and fails the run. The last line
 # per target: executions, execs/s, edges (cov) and features (ft).
 # FUZZ_SECS=N caps each target's time as well (-max_total_time): the run
-# then says how many executions it reached, short of FUZZ_EXECS.
+# then says how many executions it reached, short of FUZZ_EXECS. The whole
+# tracker step (fuzz_tracker: a body fit per input, tens of executions a
+# second) is capped at FUZZ_TRACKER_SECS (1800) unless FUZZ_SECS is set;
+# its depth input alone (fuzz_tracker_input) goes to FUZZ_EXECS.
 cd "$(dirname "$0")/.."
 BUILD=${BUILD:-build/libfuzzer}
 EXECS=${FUZZ_EXECS:-10000000}
@@ -21,7 +24,9 @@ for f in "$BUILD"/fuzz/fuzz_*; do
 	out=$BUILD/fuzz-out/$t; mkdir -p "$out"
 	seeds=tests/fuzz/corpus/$t
 	start=$(date +%s)
-	nice -n 19 "$f" -runs="$EXECS" ${FUZZ_SECS:+-max_total_time=$FUZZ_SECS} \
+	cap=$FUZZ_SECS
+	[ "$name" = fuzz_tracker ] && cap=${FUZZ_SECS:-${FUZZ_TRACKER_SECS:-1800}}
+	nice -n 19 "$f" -runs="$EXECS" ${cap:+-max_total_time=$cap} \
 		-print_final_stats=1 \
 		-rss_limit_mb=4096 -artifact_prefix="$out/" "$out" \
 		$( [ -d "$seeds" ] && echo "$seeds" ) \

@@ -212,7 +212,15 @@ static void TestCalib() {
 // A camera bumped during a take (issue 12): calibrated, then knocked 5 cm
 // and 4 degrees; it is reported drifted within 3 s, and calibrated again at
 // its new pose within 1 cm / 0.5 deg by the end.
-static void TestCalibBumped(bool young) {
+// kBumped: camera 1 knocked 5 cm / 4 deg at frameset 300, for good.
+// kYoung: the pair's first 12 framesets off (a tracker still learning the
+// body's shape), then right. kFlipped: for 90 framesets from 300 camera 1
+// reads the body front for back (as if seen from 175 deg round it: a
+// tracker's back view gone wrong), then right again.
+enum CalibTrouble { kBumped, kYoung, kFlipped };
+
+static void TestCalibBumped(CalibTrouble trouble) {
+  const bool young = trouble == kYoung;
   const int nc = 2;
   Matrix3d wr[nc];
   Vector3d wt[nc];
@@ -234,13 +242,19 @@ static void TestCalibBumped(bool young) {
   // first consensus must not hold the pair unlinked.
   const int bump = young ? 12 : 300, frames = 900;
   int calibrated_before = 0, drifted_at = -1;
-  double dt_before = 9, da_before = 999;
+  double dt_before = 9, da_before = 999, worst_da_after = 0;
   for (int fr = 0; fr < frames; fr++) {
     if (fr == 0 && young) {
       wr[1] = Eigen::AngleAxisd(4.0 * M_PI / 180, Vector3d::UnitY()) * wr[1];
       wt[1] += Vector3d(0.04, 0.0, 0.03);
     }
-    if (fr == bump) {
+    if (trouble == kFlipped && (fr == bump || fr == bump + 90)) {
+      const Matrix3d turn =
+          Eigen::AngleAxisd(fr == bump ? 175.0 * M_PI / 180 : 0.0,
+                            Vector3d::UnitY()).toRotationMatrix();
+      wr[1] = turn * r_before;
+      wt[1] = turn * t_before;
+    } else if (fr == bump) {
       if (young) {
         wr[1] = r_before;
         wt[1] = t_before;
@@ -259,6 +273,8 @@ static void TestCalibBumped(bool young) {
     }
     if (fr >= bump && drifted_at < 0 && cal.State(1) == kCalDrifted)
       drifted_at = fr;
+    if (fr >= bump)
+      worst_da_after = std::max(worst_da_after, AngleDeg(cal.R(1), r_before));
   }
   const double dt = (cal.T(1) - wt[1]).norm(), da = AngleDeg(cal.R(1), wr[1]);
   if (young) {
@@ -266,6 +282,15 @@ static void TestCalibBumped(bool young) {
           "a pair's first framesets off (a tracker learning the shape): "
           "calibrated at the true pose all the same (state %d, %.4f m, "
           "%.3f deg)", cal.State(1), dt, da);
+    return;
+  }
+  if (trouble == kFlipped) {
+    CHECK(calibrated_before && worst_da_after < 1.0 &&
+              cal.State(1) == kCalCalibrated && dt < 0.01 && da < 0.5,
+          "a camera reading the body front for back for 3 s is not taken "
+          "for a camera turned 175 deg: its pose held (worst %.2f deg from "
+          "the truth meanwhile; at the end state %d, %.4f m, %.3f deg)",
+          worst_da_after, cal.State(1), dt, da);
     return;
   }
   CHECK(calibrated_before && dt_before < 0.01 && da_before < 0.5,
@@ -781,8 +806,9 @@ int main() {
   rng.seed(test_seed());
   TestScore();
   TestCalib();
-  TestCalibBumped(false);
-  TestCalibBumped(true);
+  TestCalibBumped(kBumped);
+  TestCalibBumped(kYoung);
+  TestCalibBumped(kFlipped);
   TestNormals();
   TestSelect();
   TestOtherViews();

@@ -7,9 +7,13 @@
  * background carry over). The parser of the outside bytes, at 10^7
  * executions in make fuzz (fuzz_tracker.c goes on through the fit, much
  * slower). Seeded with tests/fuzz/corpus/tracker_input (the tracker's
- * seeds) and tests/data/bad-inputs. Under libFuzzer the tracker works at
- * its smallest working width (80) and images are binned to 160 x 120 at
- * most, so that the working image is still a reduction of the input.
+ * seeds) and tests/data/bad-inputs. Under libFuzzer images are binned
+ * to 16 x 12 at most (the working image is then the input itself; the
+ * per-pixel passes cost ~0.5 ms an input at 160 x 120 under ASan, and
+ * 10^7 executions need ~0.4), and the tracker works at its smallest
+ * working width (80); make test's replay (gcc) keeps the seeds' sizes,
+ * 640 x 480 among them, so the reduction to the working image is
+ * replayed there.
  * What must hold, else abort(): the call returns -EINVAL, -ENOMEM or a
  * region -1..15; the actor's points number 0..max_points, every one finite.
  */
@@ -36,7 +40,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 		if (!t)
 			abort();
 	}
-	if (fuzz_frames_decode(data, size, 160, 120, &ff) < 0)
+	if (fuzz_frames_decode(data, size, 16, 12, &ff) < 0)
 		return 0;
 	if (ff.flags & 4)
 		tracker_reset(t);
