@@ -46,21 +46,13 @@ static void check(int rc, const struct skeleton *s,
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-	static struct tracker *t;
 	static struct tracker_config c;
 	struct fuzz_frames ff;
-	char err[256];
+	struct tracker *t;
 
-	if (!t) {
-		tracker_config_default(&c, 20);
-		t = tracker_create(&c, err, sizeof(err));
-		if (!t)
-			abort();
-	}
 	if (fuzz_frames_decode(data, size, 160, 120, &ff) < 0)
 		return 0;
-	if (ff.flags & 4)
-		tracker_reset(t);
+	t = fuzz_tracker(&ff, 0, &c);
 	for (int i = 0; i < ff.frames; i++) {
 		struct skeleton out;
 		struct tracker_report rep;

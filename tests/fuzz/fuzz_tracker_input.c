@@ -26,24 +26,17 @@
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-	static struct tracker *t;
 	static struct tracker_config c;
 	struct fuzz_frames ff;
-	char err[256];
+	struct tracker *t;
 
-	if (!t) {
-		tracker_config_default(&c, 20);
-#ifdef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
-		c.work_width = 80;
-#endif
-		t = tracker_create(&c, err, sizeof(err));
-		if (!t)
-			abort();
-	}
 	if (fuzz_frames_decode(data, size, 16, 12, &ff) < 0)
 		return 0;
-	if (ff.flags & 4)
-		tracker_reset(t);
+#ifdef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
+	t = fuzz_tracker(&ff, 80, &c);
+#else
+	t = fuzz_tracker(&ff, 0, &c);
+#endif
 	for (int i = 0; i < ff.frames; i++) {
 		int points = -1, rc;
 		float max_abs = NAN;

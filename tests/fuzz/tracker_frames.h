@@ -99,6 +99,28 @@ static void scene(int w, int h, const uint8_t *d, size_t n, int frame)
 		}
 }
 
+/* The tracker the target keeps across inputs (created on the first, with
+ * the defaults and `work_width` when > 0), tracker_reset() first when the
+ * input's flag says so. Aborts if it cannot be created. */
+static struct tracker *fuzz_tracker(const struct fuzz_frames *ff,
+				    int work_width, struct tracker_config *c)
+{
+	static struct tracker *t;
+	char err[256];
+
+	if (!t) {
+		tracker_config_default(c, 20);
+		if (work_width > 0)
+			c->work_width = work_width;
+		t = tracker_create(c, err, sizeof(err));
+		if (!t)
+			abort();
+	}
+	if (ff->flags & 4)
+		tracker_reset(t);
+	return t;
+}
+
 /* The input's header into *ff, an in-bounds image beyond cap_w x cap_h
  * binned under libFuzzer. -1 for an input too short to hold one. */
 static int fuzz_frames_decode(const uint8_t *data, size_t size, int cap_w,

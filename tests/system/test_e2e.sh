@@ -8,13 +8,18 @@ cd "$(dirname "$0")/../.."
 in_private_netns "$0"
 URL=$LCM_TEST_URL
 out=$(mktemp); log=$(mktemp)
-"$BIN/mocapd" --foreground --source sim:walk --lcm-url "$URL" 2>"$log" &
-pid=$!
-sleep 1
-"$BIN/mocap-watch" --lcm-url "$URL" --duration 4 --summary --quiet >"$out"
-kill -TERM "$pid"
-wait "$pid"; rc=$?
-line=$(grep '^summary' "$out")
+# mocapd on the simulated rig (options "$@") for 4 s of a subscriber's
+# summary: sets line and rc (mocapd's exit after SIGTERM)
+stream() {
+	"$BIN/mocapd" --foreground "$@" --source sim:walk --lcm-url "$URL" 2>"$log" &
+	local pid=$!
+	sleep 1
+	"$BIN/mocap-watch" --lcm-url "$URL" --duration 4 --summary --quiet >"$out"
+	kill -TERM "$pid"
+	wait "$pid"; rc=$?
+	line=$(grep '^summary' "$out")
+}
+stream
 echo "# $line"
 get() { echo "$line" | tr ' ' '\n' | sed -n "s/^$1=//p"; }
 if [ -z "${SAN:-}" ]; then
@@ -42,13 +47,7 @@ check "mocapd logged its clean stop" grep -q 'stopped:' "$log"
 # give one frameset per instant with every camera (daemon/sync.c).
 conf=$(mktemp)
 printf '[sim]\nscenario = walk\nsample_offsets_us = 0,8333,16600,-8333\n' >"$conf"
-"$BIN/mocapd" --foreground -f "$conf" --source sim:walk --lcm-url "$URL" 2>"$log" &
-pid=$!
-sleep 1
-"$BIN/mocap-watch" --lcm-url "$URL" --duration 4 --summary --quiet >"$out"
-kill -TERM "$pid"
-wait "$pid"; rc=$?
-line=$(grep '^summary' "$out")
+stream -f "$conf"
 echo "# phases a quarter period apart: $line"
 if [ -z "${SAN:-}" ]; then
 	check "cameras a quarter period apart: rate is ~30 Hz (27..33): $(get rate_hz)" \
