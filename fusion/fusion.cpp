@@ -952,9 +952,12 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
     // side cameras 1.0-1.3 m / 22-30 deg off, reported calibrated). Always
     // left out, side views cost walk 2-3 cm and box (the reference camera
     // side-on, swaying +-30 deg) every camera but the reference.
-    const bool moving = RootSpeed(f, fs, c) >= kTrackerWalkingMps ||
-                        TurnRate(f, fs, c, facing_known ? &body_fwd : nullptr) >=
-                            kTrackerTurningDps;
+    // (both measured every frameset: their running means must not skip)
+    const float root_mps = RootSpeed(f, fs, c);
+    const float turn_dps =
+        TurnRate(f, fs, c, facing_known ? &body_fwd : nullptr);
+    const bool moving =
+        root_mps >= kTrackerWalkingMps || turn_dps >= kTrackerTurningDps;
     const bool tracker_side_on =
         fs->cam[c].skel.convention == SKELETON_BODY &&
         !(facing_known && std::fabs(fc) > kTrackerSideOnCos) && !moving;
