@@ -96,6 +96,7 @@ void Calibrator::Init(const CalibParams &p, int ncameras) {
       frame_[c][k].Reset();
       Ring &g = ring_[c][k];
       g.n = g.head = g.since = g.drift_votes = 0;
+      g.drift_seen = -2;
       g.has = false;
       g.r.setIdentity();
       g.t.setZero();
@@ -249,9 +250,35 @@ static int SolveFramePair(const skeleton &sa, const skeleton &sb,
 // best supported (at least half) becomes the pair's consensus. A consensus
 // that contradicts the one before (the archive no longer fits it) on most
 // framesets means a camera moved: the archive starts again from the
-// supporters, and both cameras are marked drifted.
-// A drift re-solve turns a pair by at most this.
+// supporters, and the camera to blame is marked drifted (kept out of the
+// fusion until its framesets agree again).
+// A drift re-solve turns a pair by at most this at once: a knocked camera
+// turns by degrees; more is far likelier a skeleton read front for back for
+// a while (reach, a tracker's back view: re-solved 175 deg off and reported
+// calibrated). Such a camera is kept out with its pose kept, and re-solved
+// only if the disagreement lasts kReaimedFramesets (a camera really re-aimed).
 constexpr double kMaxDriftDeg = 45.0;
+constexpr int kReaimedFramesets = 300;
+
+void Calibrator::MarkDrifted(int a, int b) {
+  // The camera to blame is the one that disagrees with more of its pairs
+  // (camera 1 of four flipped: pairs 0-1, 1-2 and 1-3 disagree, so pair
+  // 1-2 marks camera 1, not 2); both when that cannot tell.
+  auto disagreeing = [&](int c) {
+    int k = 0;
+    for (int o = 0; o < n_; o++)
+      if (o != c &&
+          ring_[std::min(c, o)][std::max(c, o)].drift_seen >= updates_ - 1)
+        k++;
+    return k;
+  };
+  const int da = disagreeing(a), db = disagreeing(b);
+  for (int c : {a, b})
+    if (c != p_.reference && !given_[c] &&
+        (state_[c] == kCalCalibrated || state_[c] == kCalDrifted) &&
+        (c == a ? da >= db : db >= da))
+      drifted_until_[c] = static_cast<int>(updates_) + 60;
+}
 
 void Calibrator::Consensus(int a, int b) {
   Ring &g = ring_[a][b];
@@ -285,6 +312,8 @@ void Calibrator::Consensus(int a, int b) {
       merged.Merge(g.fs[j]);
   if (!SolveRigid(merged, &r, &t)) return;
   PairAccum &acc = acc_[a][b];
+  Matrix3d ra;
+  Vector3d ta;
   if (!g.has || acc.frames < p_.min_frames) {
     // A first consensus, or one still too young to link the pair: taken
     // afresh from the recent framesets each time. Kept, a first consensus
@@ -296,26 +325,17 @@ void Calibrator::Consensus(int a, int b) {
     g.has = true;
     acc = merged;
   } else if (g.drift_votes >= 20 && g.n == kRing && 10 * best_n >= 7 * g.n &&
-             [&] {
-               // the archive fits the new consensus clearly worse than its
-               // own solution: the cameras' relation has changed; by less
-               // than kMaxDriftDeg, as a knocked camera's does (more is a
-               // skeleton turned front for back for a while: reach, a
-               // tracker's back view, re-solved 175 deg off, reported)
-               Matrix3d ra;
-               Vector3d ta;
-               if (!SolveRigid(acc, &ra, &ta)) return false;
-               const double cosang =
-                   ((ra.transpose() * r).trace() - 1.0) / 2.0;
-               return RigidRms(acc, r, t) >
-                          RigidRms(acc, ra, ta) + p_.consensus_gate_m &&
-                      cosang >= std::cos(kMaxDriftDeg * M_PI / 180.0);
-             }()) {
-    acc = merged;
-    g.drift_votes = 0;
-    for (int c : {a, b})
-      if (c != p_.reference && !given_[c] && state_[c] == kCalCalibrated)
-        drifted_until_[c] = static_cast<int>(updates_) + 60;
+             SolveRigid(acc, &ra, &ta) &&
+             RigidRms(acc, r, t) > RigidRms(acc, ra, ta) + p_.consensus_gate_m) {
+    // the archive fits the new consensus clearly worse than its own
+    // solution: the cameras' relation has changed
+    const double cosang = ((ra.transpose() * r).trace() - 1.0) / 2.0;
+    MarkDrifted(a, b);
+    if (cosang >= std::cos(kMaxDriftDeg * M_PI / 180.0) ||
+        g.drift_votes >= kReaimedFramesets) {
+      acc = merged;
+      g.drift_votes = 0;
+    }
   }
   if (SolveRigid(acc, &r, &t)) {
     g.r = r;
@@ -372,6 +392,7 @@ void Calibrator::Update(const uint8_t *cam_ok, const skeleton *const *skel,
           g.drift_votes = 0;
         } else if (++g.drift_votes >= 20) {
           g.since = 1 << 20;  // look again now
+          g.drift_seen = updates_;
         }
       }
       if (++g.since >= 10 && g.n >= 8) {

@@ -129,10 +129,12 @@ class Calibrator {
     Eigen::Matrix3d r;     // ... q_b = r p_a + t
     Eigen::Vector3d t;
     int drift_votes;
+    int64_t drift_seen;  // the last update it disagreed on, 20 in a row
   };
   void Chain(const PairAccum (*acc)[MOCAP_MAX_CAMERAS], int min_frames,
              bool keep_given);
   void Consensus(int a, int b);
+  void MarkDrifted(int a, int b);
   void UpdateStates();
   CalibParams p_;
   int n_ = 0;

@@ -216,12 +216,16 @@ static void TestCalib() {
 // kYoung: the pair's first 12 framesets off (a tracker still learning the
 // body's shape), then right. kFlipped: for 90 framesets from 300 camera 1
 // reads the body front for back (as if seen from 175 deg round it: a
-// tracker's back view gone wrong), then right again.
-enum CalibTrouble { kBumped, kYoung, kFlipped };
+// tracker's back view gone wrong), then right again. kReaimed: camera 1
+// turned 90 deg round the body at frameset 300, for good (someone moved the
+// tripod).
+enum CalibTrouble { kBumped, kYoung, kFlipped, kReaimed };
 
 static void TestCalibBumped(CalibTrouble trouble) {
   const bool young = trouble == kYoung;
-  const int nc = 2;
+  // three cameras: camera 1 is the one in trouble, camera 2 a bystander
+  // whose pair with camera 1 disagrees as well, yet it is not to blame
+  const int nc = 3;
   Matrix3d wr[nc];
   Vector3d wt[nc];
   for (int c = 0; c < nc; c++) {
@@ -235,23 +239,26 @@ static void TestCalibBumped(CalibTrouble trouble) {
   cal.Init(cp, nc);
   cal.SetGiven(0, wr[0], wt[0]);
   skeleton sk[nc];
-  const skeleton *skp[nc] = {&sk[0], &sk[1]};
+  const skeleton *skp[nc] = {&sk[0], &sk[1], &sk[2]};
   JointTerms terms[nc][SKELETON_MAX_JOINTS];
   // young: the pair's first framesets disagree with the rest (a tracker
   // still learning the body's shape), and the camera is not knocked: the
   // first consensus must not hold the pair unlinked.
   const int bump = young ? 12 : 300, frames = 900;
-  int calibrated_before = 0, drifted_at = -1;
+  int calibrated_before = 0, drifted_at = -1, calibrated_again_at = -1;
+  int calibrated_wrong = 0;  // framesets said calibrated at a pose > 1 deg off
+  int bystander_out = 0;     // framesets camera 2 was not calibrated after
   double dt_before = 9, da_before = 999, worst_da_after = 0;
   for (int fr = 0; fr < frames; fr++) {
     if (fr == 0 && young) {
       wr[1] = Eigen::AngleAxisd(4.0 * M_PI / 180, Vector3d::UnitY()) * wr[1];
       wt[1] += Vector3d(0.04, 0.0, 0.03);
     }
-    if (trouble == kFlipped && (fr == bump || fr == bump + 90)) {
+    if ((trouble == kFlipped && (fr == bump || fr == bump + 90)) ||
+        (trouble == kReaimed && fr == bump)) {
+      const double deg = trouble == kReaimed ? 90.0 : fr == bump ? 175.0 : 0.0;
       const Matrix3d turn =
-          Eigen::AngleAxisd(fr == bump ? 175.0 * M_PI / 180 : 0.0,
-                            Vector3d::UnitY()).toRotationMatrix();
+          Eigen::AngleAxisd(deg * M_PI / 180, Vector3d::UnitY()).toRotationMatrix();
       wr[1] = turn * r_before;
       wt[1] = turn * t_before;
     } else if (fr == bump) {
@@ -264,7 +271,7 @@ static void TestCalibBumped(CalibTrouble trouble) {
       }
     }
     ObserveBody(wr, wt, nc, sk, terms);
-    const uint8_t ok_cam[nc] = {1, 1};
+    const uint8_t ok_cam[nc] = {1, 1, 1};
     cal.Update(ok_cam, skp, terms, 20);
     if (fr == bump - 1) {
       calibrated_before = cal.State(1) == kCalCalibrated;
@@ -273,10 +280,22 @@ static void TestCalibBumped(CalibTrouble trouble) {
     }
     if (fr >= bump && drifted_at < 0 && cal.State(1) == kCalDrifted)
       drifted_at = fr;
-    if (fr >= bump)
+    if (fr >= bump && drifted_at >= 0 && cal.State(1) == kCalCalibrated &&
+        calibrated_again_at < 0)
+      calibrated_again_at = fr;
+    if (fr >= bump && cal.State(2) != kCalCalibrated) bystander_out++;
+    if (fr >= bump && cal.State(1) == kCalCalibrated &&
+        AngleDeg(cal.R(1), wr[1]) > 1.0)
+      calibrated_wrong++;
+    if (fr >= bump && (trouble != kReaimed || fr < bump + 200))
       worst_da_after = std::max(worst_da_after, AngleDeg(cal.R(1), r_before));
   }
   const double dt = (cal.T(1) - wt[1]).norm(), da = AngleDeg(cal.R(1), wr[1]);
+  if (!young)
+    CHECK(bystander_out == 0 && (cal.T(2) - wt[2]).norm() < 0.01,
+          "camera %d in trouble: camera 2, whose pair with it disagrees too, "
+          "is not blamed (not calibrated on %d framesets, %.4f m off at "
+          "the end)", 1, bystander_out, (cal.T(2) - wt[2]).norm());
   if (young) {
     CHECK(cal.State(1) == kCalCalibrated && dt < 0.01 && da < 0.5,
           "a pair's first framesets off (a tracker learning the shape): "
@@ -291,6 +310,30 @@ static void TestCalibBumped(CalibTrouble trouble) {
           "for a camera turned 175 deg: its pose held (worst %.2f deg from "
           "the truth meanwhile; at the end state %d, %.4f m, %.3f deg)",
           worst_da_after, cal.State(1), dt, da);
+    // and while it disagrees it is kept out, not fused as calibrated
+    CHECK(drifted_at >= bump && drifted_at < bump + 60 &&
+              calibrated_again_at > bump + 90 && calibrated_wrong < 60,
+          "a camera reading the body front for back: drifted (kept out) "
+          "%d framesets into it, calibrated again %d framesets after it "
+          "ended, said calibrated while disagreeing on %d framesets",
+          drifted_at < 0 ? -1 : drifted_at - bump,
+          calibrated_again_at < 0 ? -1 : calibrated_again_at - bump - 90,
+          calibrated_wrong);
+    return;
+  }
+  if (trouble == kReaimed) {
+    CHECK(drifted_at >= bump && drifted_at < bump + 60 && worst_da_after < 1.0,
+          "a camera turned 90 deg: drifted %d framesets after, its old pose "
+          "held for the first 200 framesets (worst %.2f deg from it)",
+          drifted_at < 0 ? -1 : drifted_at - bump, worst_da_after);
+    CHECK(cal.State(1) == kCalCalibrated && dt < 0.01 && da < 0.5 &&
+              calibrated_wrong < 60,
+          "a camera turned 90 deg for good: calibrated again at its new pose "
+          "(state %d, %.4f m, %.3f deg, after %d framesets), never said "
+          "calibrated at the old one for long (%d framesets)",
+          cal.State(1), dt, da,
+          calibrated_again_at < 0 ? -1 : calibrated_again_at - bump,
+          calibrated_wrong);
     return;
   }
   CHECK(calibrated_before && dt_before < 0.01 && da_before < 0.5,
@@ -809,6 +852,7 @@ int main() {
   TestCalibBumped(kBumped);
   TestCalibBumped(kYoung);
   TestCalibBumped(kFlipped);
+  TestCalibBumped(kReaimed);
   TestNormals();
   TestSelect();
   TestOtherViews();
