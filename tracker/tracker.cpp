@@ -769,9 +769,9 @@ void Stature(tracker *t, const tk::Region &g) {
 // of degrees with the legs crossed, an arm lost to the torso, front for
 // back, drawn toward the camera). Each frame two alternatives to the
 // tracked pose (four when it fits badly) are fitted to the same frame, from
-// a rota of 16 (the mirror hypothesis, the body turned 15/30/60 degrees
+// a rota of 20 (the mirror hypothesis, the body turned 15/30/60 degrees
 // either way, moved 6 cm back along the line of sight, limbs back to
-// neutral), and the best replaces the tracked pose if it explains the frame
+// neutral, turned square side-on and set back), and the best replaces the tracked pose if it explains the frame
 // clearly better (0.85 x the energy). The mirror hypothesis explains the
 // silhouette about as well: the joints' limits (knees and elbows bend one
 // way, feet point forward) and the colour cue tell front from back, and it
@@ -793,7 +793,7 @@ void Challengers(tracker *t, int n, const FitParams &base) {
   float be = 1e9f, need = 0.85f;
   for (int k = 0; k < n; k++) {
     Pose h = t->pose;
-    const int which = t->ch_next++ % 16;
+    const int which = t->ch_next++ % 20;
     const Vec3 up = sc.up();
     auto yaw = [&](float deg) {
       h.R = Eigen::AngleAxisf(deg / 57.2957795f, up).toRotationMatrix() *
@@ -807,7 +807,27 @@ void Challengers(tracker *t, int n, const FitParams &base) {
       h.q[a0 + tk::kElbow] = elbow;
     };
     switch (which) {
-      case 0: case 4: case 8: case 12: tk::FlipPose(t->pose, up, &h); break;
+      case 0: case 4: case 8: case 12: case 16:
+        tk::FlipPose(t->pose, up, &h);
+        break;
+      case 17: case 18: case 19: {
+        // Side-on: the body turned square to the line of sight and set
+        // back along it. A side view sees one arm and one leg; the fit
+        // can turn the body 20 degrees and bring it 10-15 cm nearer, the
+        // far leg beside the near one, at an energy the truth's beats by
+        // 5-30 % only after several iterations combining both moves (idle,
+        // a side camera: 12-20 cm per joint).
+        const float f = FacingDeg(t->pose, up);
+        if (f < 35.0f || f > 145.0f) break;
+        Vec3 fw = t->pose.R.col(2), to = -t->pose.t;
+        fw -= fw.dot(up) * up;
+        to -= to.dot(up) * up;
+        const float s = fw.cross(to).dot(up) >= 0 ? 1.0f : -1.0f;
+        yaw(-s * (90.0f - f));
+        h.t += (which == 17 ? 0.0f : which == 18 ? 0.06f : 0.12f) *
+               t->pose.t.normalized();
+        break;
+      }
       case 1: yaw(30); break;
       case 2: yaw(-30); break;
       case 5: yaw(60); break;
@@ -860,6 +880,61 @@ void Challengers(tracker *t, int n, const FitParams &base) {
   }
 }
 
+// Squared distance between the segment 0-Q (a line of sight) and A-B, and
+// the parameter s in [0, 1] of its closest point on 0-Q (Ericson 5.1.9).
+float SightSegment(const Vec3 &q, const Vec3 &a, const Vec3 &b, float *s) {
+  const Vec3 d2 = b - a, r = -a;
+  const float aa = q.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  const float c = q.dot(r), bb = q.dot(d2), den = aa * e - bb * bb;
+  float sc = 0, tc;
+  if (e <= 1e-12f) {
+    sc = aa > 1e-12f ? std::max(0.0f, std::min(1.0f, -c / aa)) : 0.0f;
+    tc = 0;
+  } else {
+    if (den > 1e-12f) sc = std::max(0.0f, std::min(1.0f, (bb * f - c * e) / den));
+    tc = (bb * sc + f) / e;
+    if (tc < 0) {
+      tc = 0;
+      sc = aa > 1e-12f ? std::max(0.0f, std::min(1.0f, -c / aa)) : 0.0f;
+    } else if (tc > 1) {
+      tc = 1;
+      sc = aa > 1e-12f ? std::max(0.0f, std::min(1.0f, (bb - c) / aa)) : 0.0f;
+    }
+  }
+  *s = sc;
+  return (sc * q - (a + tc * d2)).squaredNorm();
+}
+
+// Whether the model's own body hides the surface point X (camera frame) of
+// joint j: a capsule not attached to j, nor holding the joint, crosses the
+// line of sight at least 4 cm in front of X. Side-on, the fit can set the
+// far leg just behind the near one, at the depth the camera sees there,
+// where the depth test alone passes it as seen (idle, a side camera: the
+// far leg 20-24 cm off, TRACKED); the model knows it is behind the near leg.
+bool HiddenByModel(const tracker *t, const Prim *prims, int np, int j,
+                   const Vec3 &X) {
+  const Vec3 &J = t->kin.p[j];
+  const float len = X.norm();
+  if (len < 1e-3f) return false;
+  for (int k = 0; k < np; k++) {
+    const Prim &pr = prims[k];
+    if (pr.a == j || pr.b == j) continue;
+    const Vec3 &A = t->kin.p[pr.a], &B = t->kin.p[pr.b];
+    float s;
+    const float r2 = pr.r * pr.r;
+    if (SightSegment(X, A, B, &s) >= 0.8f * r2) continue;
+    // the joint itself inside this capsule (a hip in the pelvis): the same
+    // volume, not in front of it
+    const Vec3 ab = B - A;
+    const float l2 = ab.squaredNorm();
+    const float tt =
+        l2 > 1e-12f ? std::max(0.0f, std::min(1.0f, (J - A).dot(ab) / l2)) : 0.0f;
+    if ((J - (A + tt * ab)).squaredNorm() < r2) continue;
+    if (s * len < len - 0.04f) return true;
+  }
+  return false;
+}
+
 // Joint states from what the camera sees at each joint, and the joints'
 // positions from the fitted model.
 void Report(tracker *t, skeleton *out) {
@@ -874,6 +949,8 @@ void Report(tracker *t, skeleton *out) {
   rj[t->lay->root] = t->shape.torso_r;
   Kinematics &kin = t->kin;
   t->body.Forward(t->pose, t->shape, &kin);
+  Prim prims[tk::kMaxPrims];
+  const int np = t->body.Prims(t->shape, prims);
   const float quality = std::max(0.0f, std::min(1.0f,
       1.0f - (t->st.residual_m - 0.01f) / 0.04f));
   out->confidence = quality * std::min(1.0f, t->st.inliers /
@@ -894,7 +971,8 @@ void Report(tracker *t, skeleton *out) {
     const float zs = sc.z(i);
     const float ze = X.z() - rj[j];
     const float tol = 0.06f + 0.004f * X.z() * X.z();
-    if (zs > 0 && sc.actor(i) && std::fabs(zs - ze) < tol + rj[j]) {
+    if (zs > 0 && sc.actor(i) && std::fabs(zs - ze) < tol + rj[j] &&
+        !HiddenByModel(t, prims, np, j, X * (1.0f - rj[j] / X.norm()))) {
       js.state = JOINT_TRACKED;
       js.conf = 0.5f + 0.5f * quality;
     } else {

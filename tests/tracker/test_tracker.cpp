@@ -14,7 +14,9 @@
 //    is in some camera's view have a skeleton from at least one camera;
 //  - acquisition: every entry into a camera's view is acquired within 30
 //    frames (1 s);
-//  - no skeleton while nobody is there (no ghost).
+//  - no skeleton while nobody is there (no ghost);
+//  - idle: the side cameras report at most a third of the body's hidden
+//    far side TRACKED.
 // Then the bystander: the walk with a second person crossing against the
 // same walk without them (same seed, same body): the actor's MPJPE changes
 // by <= 1 cm. And leave: the actor leaves and comes back; the entries after
@@ -159,6 +161,20 @@ int main() {
           j.name.c_str(), r.acquire_frames.size(), r.entries, MaxAcquire(r));
     CHECK(r.ghost_frames == 0, "%s: no skeleton while nobody is there (%d)",
           j.name.c_str(), r.ghost_frames);
+    if (j.scenario == "idle") {
+      // Standing still facing camera 0, the side cameras never see the far
+      // arm and leg. A joint there may be TRACKED only if the fit put it
+      // where the camera sees a surface and nothing of the model is in
+      // front; the depth test alone passed the far leg, set beside the
+      // near one, as seen: 38-66 % of the far side's joints TRACKED on the
+      // average and broad bodies (slim 4 and 51 %, petite 8-13 %); 2-34 %
+      // on all four with the model's own occlusion (docs/tracker.md).
+      for (int c = 1; c < r.ncams; c += 2)
+        CHECK(r.side_far_n[c] > 1000 && r.side_far_share(c) <= 0.35,
+              "%s: side camera %d reports at most a third of the body's far "
+              "side TRACKED (%.1f %% of %d)", j.name.c_str(), c,
+              100 * r.side_far_share(c), r.side_far_n[c]);
+    }
   }
   const Job &bw = jobs[by_with], &bo = jobs[by_with + 1];
   if (bw.ok && bo.ok) {

@@ -32,6 +32,15 @@ struct TrackerRun {
   int present_frames[MOCAP_MAX_CAMERAS] = {};
   int present_tracked[MOCAP_MAX_CAMERAS] = {};
   int ghost_frames = 0;                       // skeleton while nobody there
+  // Side views (the camera 60-120 degrees round the body): joints whose true
+  // place is more than 12 cm behind the body's middle (the far side, hidden
+  // by the near one while the body stands square), and of them TRACKED.
+  int side_far_n[MOCAP_MAX_CAMERAS] = {};
+  int side_far_tracked[MOCAP_MAX_CAMERAS] = {};
+  double side_far_share(int c) const {
+    return side_far_n[c] ? static_cast<double>(side_far_tracked[c]) / side_far_n[c]
+                         : NAN;
+  }
   // Framesets with the actor in some camera's view once acquired (since
   // they last came in), and those in which some camera gave a skeleton.
   int covered_sets = 0, covered_with = 0;
@@ -209,6 +218,13 @@ static inline bool RunTracker(const char *scenario, int ncams, int frames,
         res->present_tracked[c] += has;
       }
       const double facing = sim_facing_deg(sm, c);
+      if (inview && has && facing >= 60.0 && facing <= 120.0)
+        for (int j = 0; j < out.layout; j++)
+          if (tc_cam.joint[j].pos[2] > tc_cam.joint[0].pos[2] + 0.12f &&
+              out.joint[j].state != JOINT_NOT_TRACKED) {
+            res->side_far_n[c]++;
+            res->side_far_tracked[c] += out.joint[j].state == JOINT_TRACKED;
+          }
       if (!inview || facing > faced_deg) continue;
       res->faced_frames[c]++;
       res->faced_tracked[c] += has;
