@@ -27,6 +27,7 @@ struct status {
 	int64_t last_mono;			/* of the last status */
 	int cam_state[MOCAP_MAX_CAMERAS];	/* as last published */
 	int calib_state[MOCAP_MAX_CAMERAS];	/* as last logged, -1 never */
+	unsigned side_on_said;	/* cameras whose side-on wait was logged */
 	/* status strings live here: status_t points into them */
 	char cam_error[MOCAP_MAX_CAMERAS][128];
 	char message[192];
@@ -137,6 +138,33 @@ static void log_calibration_state(struct status *s, int c,
 	s->calib_state[c] = cr->state;
 }
 
+/* Framesets a camera waits side-on before status and the log say so. */
+static int side_on_say_frames(const struct status *s)
+{
+	return s->period_us > 0 ? (int)(3000000 / s->period_us) : 90;
+}
+
+/* A camera kept uncalibrated because its tracker sees the actor only
+ * side-on while they stand still is said once until it is calibrated
+ * (fusion.h, side_on_wait): otherwise an installer sees "calibrated 2 of
+ * 4" and no reason, and the cure (the actor walks or turns) is nowhere. */
+static void log_side_on_wait(struct status *s, int c,
+			     const struct fusion_calib_report *cr)
+{
+	const unsigned bit = 1u << c;
+
+	if (cr->side_on_wait == 0 || cr->state == FUSION_CALIB_CALIBRATED) {
+		s->side_on_said &= ~bit;
+	} else if (cr->side_on_wait >= side_on_say_frames(s) &&
+		   !(s->side_on_said & bit)) {
+		log_info("camera %d not calibrating: it sees the actor only "
+			 "side-on while they stand still, where its tracker's "
+			 "fit is pulled toward it; it calibrates once they "
+			 "walk or turn", c);
+		s->side_on_said |= bit;
+	}
+}
+
 static void publish_calibration(struct status *s, int64_t now_real)
 {
 	mocap_calibration_t *m = &s->calib;
@@ -178,6 +206,7 @@ static void publish_calibration(struct status *s, int64_t now_real)
 			m->cameras[c].state = (int8_t)cr.state;
 			m->cameras[c].frames = cr.frames;
 			log_calibration_state(s, c, &cr);
+			log_side_on_wait(s, c, &cr);
 		}
 		if (fusion_get_extrinsics(s->d.fusion, c, &p, &res, &used) < 0)
 			continue;
@@ -225,17 +254,35 @@ static void status_message(struct status *s, const struct status_input *in,
 {
 	struct fusion_calib_report cr;
 	int calibrated = 0, n = 0, len;
+	unsigned waiting = 0;
 
 	for (int c = 0; c < s->ncameras; c++)
 		if (fusion_calibration_report(s->d.fusion, c, &cr) == 0) {
 			n++;
 			calibrated += cr.state == FUSION_CALIB_CALIBRATED;
+			if (cr.side_on_wait >= side_on_say_frames(s) &&
+			    cr.state != FUSION_CALIB_CALIBRATED)
+				waiting |= 1u << c;
 		}
 	len = snprintf(s->message, sizeof(s->message), "streaming %d of %d "
 		       "cameras", streaming, s->ncameras);
 	if (n && calibrated < n && s->d.conf->role != ROLE_CAPTURE)
 		len += snprintf(s->message + len, sizeof(s->message) - len,
 				"; calibrated %d of %d", calibrated, n);
+	for (int c = 0; c < s->ncameras && len < (int)sizeof(s->message) &&
+			s->d.conf->role != ROLE_CAPTURE; c++)
+		if (waiting & (1u << c))
+			len += snprintf(s->message + len,
+					sizeof(s->message) - len, "%s %d",
+					(waiting & ((1u << c) - 1))
+						? ","
+						: " (side-on, the actor still:"
+						  " camera",
+					c);
+	if (waiting && len < (int)sizeof(s->message) &&
+	    s->d.conf->role != ROLE_CAPTURE)
+		len += snprintf(s->message + len, sizeof(s->message) - len,
+				")");
 	if (tracked && len < (int)sizeof(s->message))
 		len += snprintf(s->message + len, sizeof(s->message) - len,
 				"; tracker on %d, tracking a person on %d",

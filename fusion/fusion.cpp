@@ -72,6 +72,15 @@ struct Held {
   Evidence ev[MOCAP_MAX_CAMERAS];
 };
 
+// A quantity's lead over a running mean of itself (time constant kRootTau)
+// over kRootTau: how fast it moves, without a tracker's frame-to-frame
+// jitter (1 cm a frame is 0.3 m/s) reading as motion (LeadRate).
+struct Lead {
+  Vector3f mean;
+  int64_t prev_us;  // 0: starts afresh
+  float rate;
+};
+
 struct Cam {
   FrontTrack track;
   ScoreHistory hist;
@@ -92,17 +101,13 @@ struct Cam {
   // (a Kinect past about 110 degrees) and has not flipped back.
   Vector3f torso[4];
   int torso_age;  // framesets since torso[] was set
-  // How fast its skeleton's root moves (m/s, camera frame; RootSpeed):
-  // whether a side-on tracker view may pair (Process). root_prev: the
-  // root's running mean.
-  Vector3f root_prev;
-  int64_t root_prev_us;
-  float root_speed;
-  // ... and how fast the body turns (deg/s, the same way; fwd_mean: the
-  // running mean of its forward direction).
-  Vector3f fwd_mean;
-  int64_t fwd_prev_us;
-  float turn_dps;
+  // How fast its skeleton's root moves (m/s, camera frame) and how fast
+  // the body turns (deg/s): whether a side-on tracker view may pair
+  // (Process; LeadRate).
+  Lead root_lead, turn_lead;
+  // Framesets it was kept from pairing only by that rule since it was
+  // last calibrated (fusion_calib_report).
+  int side_on_wait;
   bool mirror_held;
 };
 
@@ -254,10 +259,9 @@ int Init(fusion *f, const fusion_config *c, char *err, size_t errlen) {
     k.feet_cos = k.feet_now = 0.0f;
     k.feet_age = 1 << 20;
     k.torso_age = 1 << 20;
-    k.root_prev_us = 0;
-    k.root_speed = 0.0f;
-    k.fwd_prev_us = 0;
-    k.turn_dps = 0.0f;
+    k.root_lead.prev_us = k.turn_lead.prev_us = 0;
+    k.side_on_wait = 0;
+    k.root_lead.rate = k.turn_lead.rate = 0.0f;
     k.mirror_held = false;
     std::memset(k.terms, 0, sizeof(k.terms));
     std::memset(k.s2, 0, sizeof(k.s2));
@@ -725,53 +729,32 @@ constexpr float kTrackerWalkingMps = 0.25f;
 constexpr float kTrackerTurningDps = 30.0f;
 constexpr float kRootTau = 0.33f;  // s
 
-// How fast camera c's skeleton root moves across its view, m/s: its lead
-// over a running mean of itself (time constant kRootTau) over kRootTau, so
-// that a tracker's frame-to-frame jitter (1 cm a frame is 0.3 m/s) does
-// not read as walking. 0 before it is known.
-float RootSpeed(fusion *f, const frameset *fs, int c) {
-  Cam &k = f->cam[c];
-  const joint_sample &r = fs->cam[c].skel.joint[f->lay->root];
-  if (!fs->present[c] || r.state == JOINT_NOT_TRACKED) {
-    k.root_prev_us = 0;
-    return k.root_speed;
+// Follows x (null: not seen this frameset, the mean starts afresh next
+// time) at utime, and returns the lead's rate: m/s of a position, or, with
+// `angular`, deg/s of a direction. 0 before it is known.
+float LeadRate(Lead *l, const Vector3f *x, int64_t utime, bool angular) {
+  if (!x) {
+    l->prev_us = 0;
+    return l->rate;
   }
-  const Vector3f p(r.pos[0], r.pos[1], r.pos[2]);
-  const int64_t dt = fs->cam[c].utime - k.root_prev_us;
-  if (k.root_prev_us == 0 || dt <= 0 || dt > 200000) {
-    k.root_prev = p;  // (the running mean starts here)
-    k.root_speed = 0.0f;
+  const int64_t dt = utime - l->prev_us;
+  if (l->prev_us == 0 || dt <= 0 || dt > 200000) {
+    l->mean = *x;
+    l->rate = 0.0f;
   } else {
     const float a = std::min(1.0f, 1e-6f * dt / kRootTau);
-    k.root_prev += a * (p - k.root_prev);
-    k.root_speed = (p - k.root_prev).norm() / kRootTau;
+    l->mean += a * (*x - l->mean);
+    if (angular) {
+      const float n = l->mean.norm();
+      const float cosv = n > 1e-6f ? x->dot(l->mean) / n : 1.0f;
+      l->rate = std::acos(std::max(-1.0f, std::min(1.0f, cosv))) * 57.29578f /
+                kRootTau;
+    } else {
+      l->rate = (*x - l->mean).norm() / kRootTau;
+    }
   }
-  k.root_prev_us = fs->cam[c].utime;
-  return k.root_speed;
-}
-
-// How fast the body turns in camera c's view, deg/s: its forward's lead
-// over a running mean of itself, as RootSpeed. 0 before it is known.
-float TurnRate(fusion *f, const frameset *fs, int c, const Vector3f *fwd) {
-  Cam &k = f->cam[c];
-  if (!fs->present[c] || !fwd) {
-    k.fwd_prev_us = 0;
-    return k.turn_dps;
-  }
-  const int64_t dt = fs->cam[c].utime - k.fwd_prev_us;
-  if (k.fwd_prev_us == 0 || dt <= 0 || dt > 200000) {
-    k.fwd_mean = *fwd;
-    k.turn_dps = 0.0f;
-  } else {
-    const float a = std::min(1.0f, 1e-6f * dt / kRootTau);
-    k.fwd_mean += a * (*fwd - k.fwd_mean);
-    const float n = k.fwd_mean.norm();
-    const float cosv = n > 1e-6f ? fwd->dot(k.fwd_mean) / n : 1.0f;
-    k.turn_dps = std::acos(std::max(-1.0f, std::min(1.0f, cosv))) *
-                 57.29578f / kRootTau;
-  }
-  k.fwd_prev_us = fs->cam[c].utime;
-  return k.turn_dps;
+  l->prev_us = utime;
+  return l->rate;
 }
 
 // Where the feet point (front.h, FeetFacingCos): per camera in its own
@@ -953,9 +936,16 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
     // left out, side views cost walk 2-3 cm and box (the reference camera
     // side-on, swaying +-30 deg) every camera but the reference.
     // (both measured every frameset: their running means must not skip)
-    const float root_mps = RootSpeed(f, fs, c);
-    const float turn_dps =
-        TurnRate(f, fs, c, facing_known ? &body_fwd : nullptr);
+    const joint_sample &root = fs->cam[c].skel.joint[lay->root];
+    const Vector3f root_p(root.pos[0], root.pos[1], root.pos[2]);
+    const bool here = fs->present[c];
+    const float root_mps = LeadRate(
+        &f->cam[c].root_lead,
+        here && root.state != JOINT_NOT_TRACKED ? &root_p : nullptr,
+        fs->cam[c].utime, false);
+    const float turn_dps = LeadRate(
+        &f->cam[c].turn_lead, here && facing_known ? &body_fwd : nullptr,
+        fs->cam[c].utime, true);
     const bool moving =
         root_mps >= kTrackerWalkingMps || turn_dps >= kTrackerTurningDps;
     const bool tracker_side_on =
@@ -976,10 +966,18 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
     const bool feet_known = f->cam[c].feet_age <= kFeetAge;
     const float feet_cos = f->cam[c].feet_cos;
     const bool away = !body && feet_known && feet_cos < kFeetNotAway;
-    cal_ok[c] = fs->present[c] && !away && !tracker_side_on &&
-                (front[c] ||
-                 (f->cp.any_pair && Tracks(fs->cam[c].skel) && !side_on &&
-                  (pending || body || ev[c].value == -1)));
+    const bool may_pair =
+        fs->present[c] && !away &&
+        (front[c] ||
+         (f->cp.any_pair && Tracks(fs->cam[c].skel) && !side_on &&
+          (pending || body || ev[c].value == -1)));
+    cal_ok[c] = may_pair && !tracker_side_on;
+    // Said in status and the log: an installer sees why a camera stays
+    // uncalibrated, and that the actor walking or turning cures it.
+    if (f->calib.State(c) == kCalCalibrated)
+      f->cam[c].side_on_wait = 0;
+    else if (may_pair && tracker_side_on)
+      f->cam[c].side_on_wait++;
     anchor[c] = body || ev[c].value == 1 || (feet_known && feet_cos > kFeetFacing);
     std::memcpy(all_terms[c], f->cam[c].terms, sizeof(all_terms[c]));
   }
@@ -1493,6 +1491,7 @@ extern "C" int fusion_calibration_report(const fusion *f, int camera,
   out->frames = f->calib.Frames(camera);
   out->world = f->calib.HasGiven() ? FUSION_WORLD_GIVEN : f->world_how;
   out->mirrored = f->calib.Mirrored();
+  out->side_on_wait = f->cam[camera].side_on_wait;
   return 0;
 }
 

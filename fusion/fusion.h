@@ -182,6 +182,11 @@ struct fusion_calib_report {
 	int frames;		/* agreeing framesets on its weakest link */
 	int world;		/* FUSION_WORLD_* bits (the rig as a whole) */
 	long mirrored;		/* framesets left out, mirrored (all pairs) */
+	int side_on_wait;	/* framesets it was left out of calibration
+				   only because its tracker skeleton saw the
+				   body side-on while the body stood still,
+				   since it was last calibrated (0 while
+				   calibrated) */
 };
 
 /* Camera c's calibration state. 0, or -EINVAL. */

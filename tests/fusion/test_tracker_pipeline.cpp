@@ -116,6 +116,10 @@ void Check(Run *r) {
         cr.state == FUSION_CALIB_UNCALIBRATED) {
       CHECK(rc != 0, "%s: camera %d (only ever side-on) not calibrated, and "
             "so without a pose: kept out (state %d)", name, c, cr.state);
+      // and why, for status and the log: it waited side-on (3 s at least)
+      CHECK(cr.side_on_wait >= 90,
+            "%s: camera %d reported waiting side-on, the actor still "
+            "(%d framesets)", name, c, cr.side_on_wait);
       continue;
     }
     CHECK(rc == 0 && cr.state == FUSION_CALIB_CALIBRATED && dt < r->max_dt_m &&

@@ -18,18 +18,7 @@ trap 'rm -rf "$tmp"' EXIT
 printf '[sim]\nframes = 450\nwidth = 160\nheight = 120\nrender_colour = no\nrender_depth = no\n' >"$tmp/sim.conf"
 "$BIN/mocap-sim" --config "$tmp/sim.conf" -o "$tmp/truth.lcmlog" 2>/dev/null
 # the same log without its MOCAP_CALIBRATION: a rig nobody measured
-python3 - "$tmp/truth.lcmlog" "$tmp/new.lcmlog" <<'PY'
-import struct, sys
-out = open(sys.argv[2], 'wb')
-with open(sys.argv[1], 'rb') as f:
-    while True:
-        h = f.read(28)
-        if len(h) < 28: break
-        cl, dl = struct.unpack('>II', h[20:28])
-        ch = f.read(cl); data = f.read(dl)
-        if ch != b'MOCAP_CALIBRATION':
-            out.write(h + ch + data)
-PY
+python3 tests/system/strip_channel.py "$tmp/truth.lcmlog" "$tmp/new.lcmlog" MOCAP_CALIBRATION
 check "a recording with its extrinsics taken out" [ -s "$tmp/new.lcmlog" ]
 
 # No mocapd: nothing solved, nothing written.

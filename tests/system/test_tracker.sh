@@ -21,6 +21,9 @@
 #     and named, each camera's tracker starts over and acquires its person
 #     again (status: 2 acquisitions each); work_width and enable need a
 #     restart: refused by name, and the live key beside them not applied.
+#  5. A new rig (the recording's extrinsics taken out) where the actor
+#     stands still facing camera 0: the side cameras stay uncalibrated,
+#     and the log says why, once each, naming them and no other camera.
 cd "$(dirname "$0")/../.."
 . tests/lib.sh
 in_private_netns "$0"
@@ -143,4 +146,22 @@ check "... and the live key beside them (iterations) was not applied" \
 kill -TERM "$pid"; wait "$pid"; rc=$?
 check "... the daemon goes on and stops cleanly ($rc)" [ "$rc" -eq 0 ]
 grep -v '<7>' "$tmp/r.log" | sed 's/^/# /'
+
+# 5. self-calibrating on a still actor: why the side cameras wait
+printf '%s\nscenario = idle\nframes = 240\n' "$sim" >"$tmp/idle.conf"
+"$BIN/mocap-sim" --config "$tmp/idle.conf" --images -o "$tmp/idle.lcmlog" 2>/dev/null
+python3 tests/system/strip_channel.py "$tmp/idle.lcmlog" "$tmp/idle-new.lcmlog" MOCAP_CALIBRATION
+"$BIN/mocapd" --foreground --config "$tmp/replay.conf" \
+	--source "replay:$tmp/idle-new.lcmlog" 2>"$tmp/idle.log" &
+pid=$!
+sleep 6.5	# of the 8 s replay: the side cameras have waited 3 s
+st=$("$BIN/mocapctl" --lcm-url "$URL" status 2>&1 | grep -m1 -i 'streaming')
+wait "$pid"; rc=$?
+grep -E 'calibrat' "$tmp/idle.log" | sed 's/^/# /'
+echo "# status: $st"
+said=$(sed -n 's/.*camera \([0-9]\) not calibrating: it sees the actor only side-on.*/\1/p' "$tmp/idle.log" | sort -n | tr -d '\n')
+check "a still actor, a new rig: the replay exits 0 ($rc); the log says cameras 1 and 3 wait, seen only side-on, once each, and no other ('$said')" \
+	sh -c "[ $rc -eq 0 ] && [ '$said' = 13 ]"
+check "... and so does the status message" \
+	bash -c '[[ "$0" == *"calibrated 2 of 4 (side-on, the actor still: camera 1, 3)"* ]]' "$st"
 done_testing
