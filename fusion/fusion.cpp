@@ -976,7 +976,7 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
     // uncalibrated, and that the actor walking or turning cures it.
     if (f->calib.State(c) == kCalCalibrated)
       f->cam[c].side_on_wait = 0;
-    else if (may_pair && tracker_side_on)
+    else if (may_pair && tracker_side_on && f->cam[c].side_on_wait < (1 << 30))
       f->cam[c].side_on_wait++;
     anchor[c] = body || ev[c].value == 1 || (feet_known && feet_cos > kFeetFacing);
     std::memcpy(all_terms[c], f->cam[c].terms, sizeof(all_terms[c]));
@@ -1009,7 +1009,11 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
   for (int c = 0; c < n; c++) nfront += front[c] && posed[c];
   if (nfront == 0 && f->root_ok) {
     for (int c = 0; c < n; c++) {
-      if (!posed[c]) continue;
+      // (not a skeleton just found mirrored against the last unified
+      // torso: taken here it mirrored the unified skeleton, whose root
+      // normal then chose the camera opposite, and so on, every other
+      // frameset: dance, a tracker reading the body front for back)
+      if (!posed[c] || flipped[c]) continue;
       Vector3f v = f->calib.T(c).cast<float>() - f->root_pos;
       v.y() = 0.0f;
       float vn = v.norm();
@@ -1032,7 +1036,8 @@ void Process(fusion *f, const frameset *fs, const Evidence *ev,
                                      &fwd[c]);
     CrossViewFront(fwd, has_fwd, n, f->fwd_ok ? &f->fwd : nullptr, feet_fwd,
                    xfront, &agreed);
-    for (int c = 0; c < n; c++) front[c] = posed[c] && has_fwd[c] && xfront[c];
+    for (int c = 0; c < n; c++)
+      front[c] = posed[c] && has_fwd[c] && xfront[c] && !flipped[c];
     for (int c = 0; c < n; c++) nfront += front[c];
   }
   // Still none, while the cameras track the body (the face test between

@@ -771,11 +771,12 @@ void Stature(tracker *t, const tk::Region &g) {
 // tracked pose (four when it fits badly) are fitted to the same frame, from
 // a rota of 20 (the mirror hypothesis, the body turned 15/30/60 degrees
 // either way, moved 6 cm back along the line of sight, limbs back to
-// neutral, turned square side-on and set back), and the best replaces the tracked pose if it explains the frame
-// clearly better (0.85 x the energy). The mirror hypothesis explains the
-// silhouette about as well: the joints' limits (knees and elbows bend one
-// way, feet point forward) and the colour cue tell front from back, and it
-// wins only on evidence gathered over its trials (below log(kFlipWin)).
+// neutral, turned square side-on and set back), and the best replaces the
+// tracked pose if it explains the frame clearly better (0.85 x the
+// energy). The mirror hypothesis explains the silhouette about as well:
+// the joints' limits (knees and elbows bend one way, feet point forward)
+// and the colour cue tell front from back, and it wins only on evidence
+// gathered over its trials (below log(kFlipWin)).
 // Measured (test_tracker, reach): an actor seen 45 degrees from the side
 // held a pose 20 degrees turned and 5 cm toward the camera with twice the
 // truth's energy until the 15-degree and line-of-sight challengers were

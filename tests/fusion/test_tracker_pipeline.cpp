@@ -11,10 +11,11 @@
 // the next 600: the unified skeleton's MPJPE against the ground truth is
 // <= 4 cm, no unified frame has left and right swapped, and every camera's
 // pose (in the world frame, against the simulator's truth) is within 3 cm /
-// 2 deg (5 cm where the actor turns on one spot: see Run::max_dt_m). Four
-// runs, on bodies and seeds the tracker was not tuned on, two at a time on
-// the machine's two cores: walking, turning on one spot, and two still
-// actors with the cameras sampling apart, as on a real rig.
+// 2 deg (5 cm where the actor turns on one spot: see Run::max_dt_m), and a
+// unified skeleton comes out for >= 98 % of the framesets. Six runs, on
+// bodies and seeds the tracker was not tuned on, two at a time on the
+// machine's two cores: walking, turning on one spot, two still actors and
+// two dancers with the cameras sampling apart, as on a real rig.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -82,6 +83,12 @@ void Check(Run *r) {
   CHECK(r->res.swapped_frames.empty(),
         "%s: no unified frame with left and right swapped (%zu:%s)", name,
         r->res.swapped_frames.size(), frames.c_str());
+  // and the swaps are not traded for silence: a unified skeleton is
+  // published for the framesets as before
+  CHECK(r->res.evaluated >= kFrames - kSettle - 5 &&
+            r->res.covered >= 0.98 * r->res.evaluated,
+        "%s: a unified skeleton for >= 98 %% of framesets %d..%d (%d of %d)",
+        name, kSettle, kFrames, r->res.covered, r->res.evaluated);
   // The truth's rig, from the same options (the cameras look at the
   // actor's chest: their tilt depends on the body)
   sim_options so;
@@ -179,5 +186,24 @@ int main() {
   }
   Check(&c);
   Check(&d);
+  // Dance, offsets on: camera 0's tracker read the body front for back
+  // for 20 framesets; with no face evidence the root normal chose the
+  // front camera, and chose camera 0 (its skeleton mirrored) and camera 2
+  // by turns, each unified skeleton's normal picking the other camera
+  // next: 7-8 unified frames swapped, every other frameset.
+  Run e, g;
+  e.scenario = g.scenario = "dance";
+  e.body = "average";
+  g.body = "petite";
+  e.seed = g.seed = 11;
+  e.max_dt_m = g.max_dt_m = 0.03;
+  e.offsets = g.offsets = true;
+  {
+    std::thread te(Go, &e), tg(Go, &g);
+    te.join();
+    tg.join();
+  }
+  Check(&e);
+  Check(&g);
   return test_done();
 }
