@@ -77,6 +77,7 @@ struct Held {
 // jitter (1 cm a frame is 0.3 m/s) reading as motion (LeadRate).
 struct Lead {
   Vector3f mean;
+  Vector3f last;    // the last x
   int64_t prev_us;  // 0: starts afresh
   float rate;
 };
@@ -738,7 +739,12 @@ float LeadRate(Lead *l, const Vector3f *x, int64_t utime, bool angular) {
     return l->rate;
   }
   const int64_t dt = utime - l->prev_us;
-  if (l->prev_us == 0 || dt <= 0 || dt > 200000) {
+  // A direction reversed between two framesets is a skeleton flipped front
+  // for back, not a turn: read as one (500 deg/s for 10 framesets), it let
+  // idle's side view pair while flipped, calibrated 8.8 cm off (petite).
+  const bool flipped = angular && l->prev_us != 0 && x->dot(l->last) < 0.0f;
+  l->last = *x;
+  if (l->prev_us == 0 || dt <= 0 || dt > 200000 || flipped) {
     l->mean = *x;
     l->rate = 0.0f;
   } else {
