@@ -80,13 +80,19 @@ for t in common[5:]:
     for (pa, ca, sa), (pb, cb, sb) in zip(a[t], b[t]):
         worst = max(worst, max(abs(x - y) for x, y in zip(pa, pb)))
         cam_diff += ca != cb or sa != sb
-print("fused=%d allinone=%d common=%d worst_m=%.7f camera_or_state_diffs=%d" % (len(a), len(b), len(common), worst, cam_diff))
+# The framesets' instants: sync places its grid from the first frame to
+# arrive and walks it toward the cameras' phases while they settle, so the
+# first framesets' instants differ between the two (0-6 of them, measured
+# over seven runs); from the 10th on they must be the same.
+sa, sb = sorted(a), sorted(b)
+late_unmatched = len([t for t in sa[10:] if t not in b]) + len([t for t in sb[10:] if t not in a])
+print("fused=%d allinone=%d common=%d late_unmatched=%d worst_m=%.7f camera_or_state_diffs=%d" % (len(a), len(b), len(common), late_unmatched, worst, cam_diff))
 PY
 )
 echo "# $out"
 get() { echo "$out" | tr ' ' '\n' | sed -n "s/^$1=//p"; }
-check "the fusion node fused (nearly) every frameset: $(get fused) of $(get allinone)" \
-	test "$(get common)" -ge 115
+check "the fusion node fused (nearly) every frameset: $(get fused) of $(get allinone), at the same instants from the 10th on ($(get late_unmatched) not)" \
+	sh -c "[ $(get fused) -ge 115 ] && [ $(get allinone) -ge 115 ] && [ $(get late_unmatched) -eq 0 ]"
 check "fused stream equals all-in-one within 1e-4 m from the 6th frameset on (worst $(get worst_m) m)" \
 	awk -v w="$(get worst_m)" 'BEGIN { exit !(w != "" && w <= 1e-4) }'
 check "and every joint comes from the same camera with the same state" [ "$(get camera_or_state_diffs)" = 0 ]
