@@ -140,18 +140,34 @@ void Check(Run *r) {
   fusion_destroy(r->fu);
 }
 
+void Set(Run *r, const char *scenario, const char *body, uint64_t seed,
+         double max_dt_m, bool offsets, bool side_may_wait) {
+  r->scenario = scenario;
+  r->body = body;
+  r->seed = seed;
+  r->max_dt_m = max_dt_m;
+  r->offsets = offsets;
+  r->side_may_wait = side_may_wait;
+}
+
+// Two runs at once (the machine's two cores), then their checks.
+void Pair(Run *x, Run *y) {
+  {
+    std::thread tx(Go, x), ty(Go, y);
+    tx.join();
+    ty.join();
+  }
+  Check(x);
+  Check(y);
+}
+
 }  // namespace
 
 int main() {
   Run a, b;
-  a.scenario = "walk";
-  a.body = "petite";
-  a.seed = 11;
-  a.max_dt_m = 0.03;
-  b.scenario = "turn";
-  b.body = "broad";
-  b.seed = 12;
-  b.max_dt_m = 0.05;
+  Set(&a, "walk", "petite", 11, 0.03, false, false);
+  Set(&b, "turn", "broad", 12, 0.05, false, false);
+  Pair(&a, &b);
   // Two still actors, sampled as a real rig is (offsets on). Idle: the
   // actor stands facing camera 0; cameras 1 and 3 only ever see them
   // side-on, where a tracker's fit is 15-17 cm off per joint, always the
@@ -161,63 +177,26 @@ int main() {
   // calibrator took it for a camera knocked and re-solved three cameras
   // 175 deg off (26 swapped frames).
   Run c, d;
-  c.scenario = "idle";
-  c.body = "average";
-  c.seed = 11;
-  c.max_dt_m = 0.03;
-  c.offsets = true;
-  c.side_may_wait = true;
-  d.scenario = "reach";
-  d.body = "petite";
-  d.seed = 11;
-  d.max_dt_m = 0.03;
-  d.offsets = true;
-  {
-    std::thread ta(Go, &a), tb(Go, &b);
-    ta.join();
-    tb.join();
-  }
-  Check(&a);
-  Check(&b);
-  {
-    std::thread tc(Go, &c), td(Go, &d);
-    tc.join();
-    td.join();
-  }
-  Check(&c);
-  Check(&d);
+  Set(&c, "idle", "average", 11, 0.03, true, true);
+  Set(&d, "reach", "petite", 11, 0.03, true, false);
+  Pair(&c, &d);
   // Dance, offsets on: camera 0's tracker read the body front for back
   // for 20 framesets; with no face evidence the root normal chose the
   // front camera, and chose camera 0 (its skeleton mirrored) and camera 2
   // by turns, each unified skeleton's normal picking the other camera
   // next: 7-8 unified frames swapped, every other frameset.
   Run e, g;
-  e.scenario = g.scenario = "dance";
-  e.body = "average";
-  g.body = "petite";
-  e.seed = g.seed = 11;
-  e.max_dt_m = g.max_dt_m = 0.03;
-  e.offsets = g.offsets = true;
-  {
-    std::thread te(Go, &e), tg(Go, &g);
-    te.join();
-    tg.join();
-  }
-  Check(&e);
-  Check(&g);
+  Set(&e, "dance", "average", 11, 0.03, true, false);
+  Set(&g, "dance", "petite", 11, 0.03, true, false);
+  Pair(&e, &g);
   // Idle again, the petite body: a side camera's tracker flipped front for
   // back now and then, which read as the body turning at 500 deg/s, so
   // the side view paired while flipped and was calibrated 8.8 cm / 2 deg
   // off, its joints used (unified 2.3 cm); a reversal is not a turn now.
+  // (Its reference camera is placed 3.1 cm off: the world frame from two
+  // cameras; the 3 cm is not met there.)
   Run h;
-  h.scenario = "idle";
-  h.body = "petite";
-  h.seed = 11;
-  // (its reference camera is placed 3.1 cm off: the world frame from two
-  // cameras; the 3 cm is not met there)
-  h.max_dt_m = 0.035;
-  h.offsets = true;
-  h.side_may_wait = true;
+  Set(&h, "idle", "petite", 11, 0.035, true, true);
   Go(&h);
   Check(&h);
   return test_done();
